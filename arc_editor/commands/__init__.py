@@ -1,0 +1,1 @@
+"""Sub-commands of the ``arc-editor`` CLI (see :mod:`arc_editor.cli`)."""

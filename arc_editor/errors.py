@@ -1,0 +1,44 @@
+"""One exception hierarchy for every error a user can cause or fix.
+
+Every error that comes from a file names the file, the field (a key path such as
+``obstacles[2].size``) and what was expected, so the message alone tells the user what to change.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class ArcEditorError(Exception):
+    """Base class of every error raised on purpose by ARC Editor."""
+
+
+class RobotAssetsMissingError(ArcEditorError):
+    """The Sawyer URDF or gripper meshes (shipped by robosuite) cannot be found."""
+
+
+class InputFileError(ArcEditorError):
+    """A user file (scene, demonstration, constraint set, skill) is malformed.
+
+    Attributes:
+        path: the file, or ``None`` for in-memory data.
+        field: key path inside the file (``"frames[12].q"``), or ``""`` for the whole file.
+        expected: what would have been accepted.
+    """
+
+    def __init__(self, path: str | Path | None, field: str, expected: str) -> None:
+        self.path = None if path is None else Path(path)
+        self.field = field
+        self.expected = expected
+        where = str(self.path) if self.path is not None else "<data>"
+        if field:
+            where += f": {field}"
+        super().__init__(f"{where}: {expected}")
+
+
+class SceneError(InputFileError):
+    """A scene file is malformed."""
+
+
+class DemonstrationError(InputFileError):
+    """A demonstration file is malformed."""
