@@ -1,0 +1,146 @@
+"""Validation helpers shared by the demonstration readers.
+
+Every check raises :class:`DemonstrationError` naming the file and the frame (``frames[12].q``),
+so a user can find the bad value without a debugger. The happy path is vectorised (one numpy
+conversion per column); the slow per-row search only runs to locate an error.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from arc_editor.errors import DemonstrationError
+
+FieldOf = Callable[[int], str]
+"""Maps a frame index to the key path of the checked value in that frame."""
+
+QUATERNION_NORM_TOLERANCE = 1e-3
+"""A recorded quaternion further than this from unit norm is corrupt (the real data: < 1e-15)."""
+
+
+def describe(value: Any, limit: int = 60) -> str:
+    """A short, readable rendering of a bad value for an error message."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def is_number(value: Any) -> bool:
+    """JSON numbers only: ``bool`` is an ``int`` subclass in Python but not a number here."""
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _bad_number(path: Path, field: str, value: Any) -> DemonstrationError:
+    return DemonstrationError(path, field, f"a finite number (got {describe(value)})")
+
+
+def number_column(values: Sequence[Any], path: Path, field_of: FieldOf) -> NDArray[np.float64]:
+    """``values`` as a float (N,) array; every entry must be a finite JSON number."""
+    try:
+        array = np.asarray(values)
+    except (TypeError, ValueError):
+        array = np.asarray([None])
+    if array.ndim != 1 or array.dtype.kind not in "iuf" or len(array) != len(values):
+        for index, value in enumerate(values):
+            if not is_number(value):
+                raise _bad_number(path, field_of(index), value)
+        array = np.asarray(values, dtype=float)
+    array = array.astype(np.float64, copy=False)
+    finite = np.isfinite(array)
+    if not finite.all():
+        index = int(np.argmin(finite))
+        raise _bad_number(path, field_of(index), values[index])
+    return array
+
+
+def vector_column(
+    rows: Sequence[Any], width: int, path: Path, field_of: FieldOf, what: str = "numbers"
+) -> NDArray[np.float64]:
+    """``rows`` as a float (N, width) array; each row a list of ``width`` finite numbers."""
+    expected = f"a list of {width} finite {what}"
+    try:
+        array = np.asarray(rows)
+    except (TypeError, ValueError):  # ragged rows
+        array = np.asarray([None])
+    if array.ndim != 2 or array.shape != (len(rows), width) or array.dtype.kind not in "iuf":
+        for index, row in enumerate(rows):
+            if not isinstance(row, list | tuple):
+                raise DemonstrationError(path, field_of(index), f"{expected} (got {describe(row)})")
+            if len(row) != width:
+                raise DemonstrationError(
+                    path, field_of(index), f"{expected} (got {len(row)}: {describe(row)})"
+                )
+            for value in row:
+                if not is_number(value):
+                    raise DemonstrationError(
+                        path, field_of(index), f"{expected} (got {describe(row)})"
+                    )
+        array = np.asarray(rows, dtype=float).reshape(len(rows), width)
+    array = array.astype(np.float64, copy=False)
+    finite = np.isfinite(array).all(axis=1)
+    if not finite.all():
+        index = int(np.argmin(finite))
+        raise DemonstrationError(path, field_of(index), f"{expected} (got {describe(rows[index])})")
+    return array
+
+
+def check_unit_quaternions(quats: NDArray[np.float64], path: Path, field_of: FieldOf) -> None:
+    """Reject quaternions that are not unit length (a corrupt recording, not a rounding error)."""
+    norms = np.linalg.norm(quats, axis=1)
+    bad = np.flatnonzero(np.abs(norms - 1.0) > QUATERNION_NORM_TOLERANCE)
+    if bad.size:
+        index = int(bad[0])
+        raise DemonstrationError(
+            path, field_of(index), f"a unit quaternion (got norm {norms[index]:.6g})"
+        )
+
+
+def check_times(times: NDArray[np.float64], path: Path, field_of: FieldOf) -> None:
+    """Time may repeat (the 2D recordings repeat ~37 % of their stamps) but never go backwards."""
+    backwards = np.flatnonzero(np.diff(times) < 0)
+    if backwards.size:
+        index = int(backwards[0]) + 1
+        raise DemonstrationError(
+            path,
+            field_of(index),
+            f"a time stamp not before the previous frame's ({times[index - 1]!r} s), "
+            f"got {times[index]!r} s",
+        )
+
+
+def constraint_ids(
+    value: Any, path: Path, field: str, cache: dict[tuple[Any, ...], frozenset[str]]
+) -> frozenset[str]:
+    """A list of constraint ids (ints or strings) as a frozenset of strings.
+
+    ``cache`` maps the raw id tuple to its set: a demonstration has only a handful of distinct
+    sets, so the frames share a few frozensets instead of building a thousand.
+    """
+    if not isinstance(value, list):
+        raise DemonstrationError(path, field, f"a list of constraint ids (got {describe(value)})")
+    # Types are checked before the cache lookup: 1 == 1.0 == True as dict keys.
+    for item in value:
+        kind = type(item)
+        if not (kind is int or (kind is str and item)):
+            raise DemonstrationError(
+                path,
+                field,
+                f"a list of constraint ids, integers or strings (got {describe(value)})",
+            )
+    key = tuple(value)
+    ids = cache.get(key)
+    if ids is None:
+        ids = cache[key] = frozenset(str(item) for item in value)
+    return ids
+
+
+def demo_name(path: Path) -> str:
+    """The file name without ``.json`` / ``.json.gz``: ``raw_demonstration10``."""
+    name = path.name
+    for suffix in (".gz", ".json"):
+        name = name.removesuffix(suffix)
+    return name
