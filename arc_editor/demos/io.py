@@ -276,7 +276,7 @@ def load_demonstrations(
 
     ``progress`` shows a tqdm bar on stderr (the CLI turns it on for many files on a tty).
     """
-    items = list(paths)
+    items: Iterable[str | Path] = list(paths)
     if progress:
         from tqdm import tqdm
 
