@@ -1,4 +1,4 @@
-"""The ``arc-editor`` command line: one sub-command module per verb under ``arc_editor.commands``."""
+"""The ``arc-editor`` command line: one sub-command module per verb in ``arc_editor.commands``."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from arc_editor import __version__
 from arc_editor.errors import ArcEditorError
 
 COMMANDS: tuple[str, ...] = ("serve", "snapshot", "inspect", "generate_demos")
-"""Modules of :mod:`arc_editor.commands`; each defines ``add_parser(subparsers)`` and ``run(args)``."""
+"""Modules of :mod:`arc_editor.commands`, each with ``add_parser(subparsers)`` and ``run(args)``."""
 
 
 def build_parser() -> argparse.ArgumentParser:

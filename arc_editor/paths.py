@@ -14,7 +14,7 @@ DATA_ENV = "ARC_EDITOR_DATA"
 
 
 def data_dir() -> Path:
-    """The real demonstration data: ``$ARC_EDITOR_DATA``, else ``../shared/data`` beside the checkout."""
+    """The real data: ``$ARC_EDITOR_DATA``, else ``shared/data`` beside the checkout."""
     configured = os.environ.get(DATA_ENV)
     if configured:
         return Path(configured).expanduser().resolve()

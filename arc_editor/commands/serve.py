@@ -1,0 +1,44 @@
+"""``arc-editor serve``: open the editor in the browser."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from arc_editor.workspace import DEFAULT_SCENE, open_workspace
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    parser = subparsers.add_parser(
+        "serve",
+        help="start the editor (viser) and print its URL",
+        description="Start the editor. With no arguments: the pouring scene and its built-in "
+        "demonstrations. The server binds 127.0.0.1 unless --host says otherwise; if the port is "
+        "taken, the next free one is used and printed.",
+    )
+    parser.add_argument("--scene", default=DEFAULT_SCENE, help="built-in scene name or path")
+    parser.add_argument("--demos", nargs="+", metavar="FILE", help="demonstration files to open")
+    parser.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    parser.add_argument("--port", type=int, default=8080, help="port to try first (default 8080)")
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    from arc_editor.ui.app import EditorApp
+    from arc_editor.ui.controller import EditorController
+
+    workspace = open_workspace(args.scene, args.demos)
+    for error in workspace.load_errors:
+        print(f"arc-editor: skipped demonstration: {error}", file=sys.stderr)
+    controller = EditorController(workspace.robot, workspace.scene, workspace.demos)
+    app = EditorApp(controller, host=args.host, port=args.port)
+    print(f"ARC Editor serving at {app.url}", flush=True)
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        app.stop()
+    return 0

@@ -1,0 +1,39 @@
+"""``arc-editor snapshot``: write the editor's scene state as JSON, without a browser."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from arc_editor.workspace import DEFAULT_SCENE, open_workspace
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    parser = subparsers.add_parser(
+        "snapshot",
+        help="write the scene state (every node) as deterministic JSON",
+        description="Build exactly what `serve` would show and write it as JSON: every node with "
+        "name, kind, pose, colour, opacity, visibility and parameters.",
+    )
+    parser.add_argument("--scene", default=DEFAULT_SCENE, help="built-in scene name or path")
+    parser.add_argument("--demos", nargs="+", metavar="FILE", help="demonstration files to open")
+    parser.add_argument("--demo", type=int, default=1, help="demonstration to play (1-based)")
+    parser.add_argument("--frame", type=int, default=0, help="playback frame to show")
+    parser.add_argument("--decimals", type=int, default=6, help="rounding of floats")
+    parser.add_argument("--out", required=True, help="output JSON file")
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    from arc_editor.ui.controller import EditorController
+
+    workspace = open_workspace(args.scene, args.demos)
+    for error in workspace.load_errors:
+        print(f"arc-editor: skipped demonstration: {error}", file=sys.stderr)
+    controller = EditorController(workspace.robot, workspace.scene, workspace.demos)
+    if workspace.demos:
+        controller.select_demo(args.demo - 1)
+        controller.seek(args.frame)
+    path = controller.state.save(args.out, decimals=args.decimals)
+    print(f"wrote {len(controller.state.nodes)} nodes to {path}")
+    return 0

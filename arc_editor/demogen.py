@@ -1,0 +1,189 @@
+"""A scripted demonstrator: noisy task-space pouring demonstrations turned into joint trajectories.
+
+The project ships demonstrations of its own so the editor opens with something to teach from even
+without the real data. Each demo follows the pouring task of thesis Domain III as recorded by the
+lab (``data/cairo_lfd/ipd_pouring``): start low on the left, lift the cup upright above a clearance
+height, carry it over the receptacle, then pour by rolling the wrist while descending. Waypoints
+are jittered per demonstration (seeded), joined by a smooth C¹ spline in position and spherical
+interpolation in orientation, and tracked frame by frame with mink IK
+(:class:`arc_editor.robot.ik.PoseIK`). Constraint annotations are applied as a demonstrator would
+toggle them: ``upright`` until the pour, ``clearance`` while carrying, ``over_receptacle`` from
+arrival over the receptacle to the end.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.interpolate import PchipInterpolator
+from scipy.spatial.transform import Rotation, Slerp
+
+from arc_editor.demos.model import Demonstration
+from arc_editor.errors import ArcEditorError
+from arc_editor.robot import Sawyer
+from arc_editor.robot.ik import PoseIK
+
+# The lab's recording start configuration for the pouring task (ipd_pouring config.json,
+# settings.recording_settings.start_configuration).
+POURING_START_Q = np.array(
+    [
+        0.5889033203125,
+        0.5130458984375,
+        -0.585072265625,
+        0.61779296875,
+        0.98657421875,
+        -0.8804697265625,
+        -1.3759873046875,
+    ]
+)
+# Upright cup orientation: the cone constraint's reference of ipd_pouring (x, y, z, w there).
+UPRIGHT_XYZW = (0.724142324757704, -0.011632070356660449, 0.687893404040879, 0.047804321047140386)
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """A task-space key pose of the script: time (s), tool position, roll about world x (rad)."""
+
+    time: float
+    position: tuple[float, float, float]
+    pour_roll: float
+    applied: frozenset[str]
+
+
+def pouring_script(receptacle_xy: tuple[float, float], rng: np.random.Generator) -> list[Waypoint]:
+    """The pouring task's waypoints with per-demonstration noise (a few centimetres, ±15 % time)."""
+    rx, ry = receptacle_xy
+
+    def jitter(scale: float) -> NDArray[np.float64]:
+        return rng.normal(0.0, scale, size=3)
+
+    upright = frozenset({"upright"})
+    carrying = frozenset({"upright", "clearance"})
+    arriving = frozenset({"upright", "over_receptacle"})
+    pouring = frozenset({"over_receptacle"})
+    start = (0.728, 0.443, -0.139)
+    cruise = 0.30 + rng.normal(0.0, 0.02)
+    pour_roll = -np.radians(rng.uniform(110.0, 150.0))
+    key = [
+        (0.0, start, 0.0, frozenset()),
+        (1.0, np.add((0.745, 0.45, -0.10), jitter(0.01)), 0.0, upright),
+        (3.0, np.add((0.80, 0.42, cruise), jitter(0.02)), 0.0, carrying),
+        (6.5, (rx + rng.normal(0, 0.01), ry + rng.normal(0, 0.01), cruise), 0.0, arriving),
+        (8.0, (rx + rng.normal(0, 0.008), ry + rng.normal(0, 0.008), cruise - 0.03), 0.0, arriving),
+        (
+            10.5,
+            (rx + rng.normal(0, 0.01), ry + rng.normal(0, 0.01), -0.06 + rng.normal(0, 0.01)),
+            pour_roll,
+            pouring,
+        ),
+        (11.5, (rx, ry, -0.06), pour_roll, pouring),
+    ]
+    stretch = rng.uniform(0.85, 1.15)
+    points = []
+    for index, (time, position, roll, applied) in enumerate(key):
+        pos = tuple(float(v) for v in position)
+        if index == len(key) - 1:
+            pos = points[-1].position
+        points.append(Waypoint(time * stretch, pos, float(roll), applied))
+    return points
+
+
+def track_script(
+    robot: Sawyer,
+    waypoints: list[Waypoint],
+    *,
+    q_start: NDArray[np.float64],
+    rate_hz: float = 20.0,
+    gripper: float = 0.0313,
+    position_tolerance: float = 0.005,
+) -> Demonstration:
+    """Turn task-space waypoints into a demonstration by tracking them with IK at ``rate_hz``.
+
+    Raises:
+        ArcEditorError: the IK could not follow the path within ``position_tolerance``.
+    """
+    times = np.array([w.time for w in waypoints])
+    frame_times = np.arange(0.0, times[-1] + 1e-9, 1.0 / rate_hz)
+    positions = PchipInterpolator(times, np.array([w.position for w in waypoints]))(frame_times)
+    upright = Rotation.from_quat(UPRIGHT_XYZW)
+    rotations = Rotation.from_rotvec([[w.pour_roll, 0.0, 0.0] for w in waypoints]) * upright
+    orientations = Slerp(times, rotations)(frame_times)
+    ik = PoseIK(robot)
+    q = np.asarray(q_start, dtype=float).copy()
+    qs, applied = [], []
+    for time, position, rotation in zip(frame_times, positions, orientations, strict=True):
+        x, y, z, w = rotation.as_quat()
+        result = ik.solve(position, (w, x, y, z), q, posture=q_start)
+        if result.position_error > position_tolerance:
+            raise ArcEditorError(
+                f"scripted demonstrator: IK missed the path by {result.position_error * 1e3:.1f} "
+                f"mm at t={time:.2f} s (target {np.round(position, 3).tolist()})"
+            )
+        q = result.q
+        qs.append(q)
+        segment = int(np.searchsorted(times, time, side="right") - 1)
+        applied.append(waypoints[min(segment, len(waypoints) - 1)].applied)
+    q_array = np.array(qs)
+    fk_positions, fk_quats = robot.fk_pose(q_array)
+    return Demonstration(
+        times=frame_times,
+        q=q_array,
+        positions=fk_positions,
+        quaternions_wxyz=fk_quats,
+        gripper=np.full(len(frame_times), gripper),
+        applied=applied,
+    )
+
+
+def generate_pouring_demos(
+    robot: Sawyer,
+    scene: object,
+    *,
+    count: int,
+    seed: int,
+    receptacle_xy: tuple[float, float],
+    scene_name: str = "pouring",
+    progress: Callable[[int], None] | None = None,
+    max_attempts_per_demo: int = 5,
+) -> list[Demonstration]:
+    """``count`` collision-free scripted pouring demonstrations, deterministic given ``seed``.
+
+    A draw whose path collides with the scene or leaves the IK's reach is redrawn (at most
+    ``max_attempts_per_demo`` times) so the set never contains an infeasible demonstration.
+    """
+    rng = np.random.default_rng(seed)
+    demos: list[Demonstration] = []
+    for index in range(count):
+        last_error = ""
+        for attempt in range(max_attempts_per_demo):
+            script = pouring_script(receptacle_xy, rng)
+            try:
+                demo = track_script(robot, script, q_start=POURING_START_Q)
+            except ArcEditorError as exc:
+                last_error = str(exc)
+                continue
+            hits = robot.in_collision(demo.q, scene)
+            if np.any(hits):
+                last_error = f"{int(np.sum(hits))} frames in collision"
+                continue
+            demo.metadata.update(
+                name=f"scripted_pour_{index + 1:02d}",
+                source="arc-editor generate-demos",
+                robot="sawyer",
+                scene=scene_name,
+                format="arc-editor",
+                generator={"seed": seed, "index": index, "attempt": attempt},
+            )
+            demos.append(demo)
+            break
+        else:
+            raise ArcEditorError(
+                f"scripted demonstrator: demo {index + 1} failed {max_attempts_per_demo} times "
+                f"({last_error})"
+            )
+        if progress is not None:
+            progress(index + 1)
+    return demos

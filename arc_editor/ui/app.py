@@ -1,0 +1,166 @@
+"""The viser application: GUI panels wired to the controller, and the render/playback loop.
+
+Every GUI callback calls one :class:`~arc_editor.ui.controller.EditorController` method and then
+asks the renderer to sync; viser's scene is shared, so every open tab sees the same state.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+import viser
+
+from arc_editor import __version__
+from arc_editor.ui.controller import EditorController
+from arc_editor.ui.render import ViserRenderer
+
+FRAME_PERIOD_S = 1.0 / 30.0
+CAMERA_POSITION = (2.1, 1.5, 1.1)
+CAMERA_LOOK_AT = (0.55, 0.0, -0.1)
+LABEL_CHARS = 22
+
+
+def short_label(index: int, name: str) -> str:
+    """GUI label of a demonstration: its number and a name short enough for the panel."""
+    text = name if len(name) <= LABEL_CHARS else name[: LABEL_CHARS - 1] + "…"
+    return f"{index + 1}: {text}"
+
+
+class EditorApp:
+    """One running editor: a viser server, its GUI and the loop that animates playback."""
+
+    def __init__(
+        self, controller: EditorController, *, host: str = "127.0.0.1", port: int = 8080
+    ) -> None:
+        self.controller = controller
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.server.gui.configure_theme(
+            titlebar_content=None, control_layout="collapsible", dark_mode=False
+        )
+        self.server.scene.set_up_direction("+z")
+        self.server.initial_camera.position = CAMERA_POSITION
+        self.server.initial_camera.look_at = CAMERA_LOOK_AT
+        self.renderer = ViserRenderer(self.server, controller.robot)
+        self._stop = threading.Event()
+        self._syncing_gui = False
+        self._build_gui()
+        self.sync()
+        self._thread = threading.Thread(target=self._loop, name="arc-editor-loop", daemon=True)
+        self._thread.start()
+
+    @property
+    def url(self) -> str:
+        host = self.server.get_host()
+        return f"http://{host}:{self.server.get_port()}"
+
+    def sync(self) -> None:
+        """Draw the controller's scene state and mirror its GUI state into the widgets."""
+        with self.controller.lock:
+            self.renderer.sync(self.controller.state)
+            playback = dict(self.controller.state.gui.get("playback", {}))
+        self._syncing_gui = True
+        try:
+            if self.frame_slider is not None and playback:
+                self.frame_slider.max = max(int(playback["frames"]) - 1, 1)
+                self.frame_slider.value = int(playback["frame"])
+                self.play_button.label = "Pause" if playback["playing"] else "Play"
+                self.play_button.icon = (
+                    viser.Icon.PLAYER_PAUSE if playback["playing"] else viser.Icon.PLAYER_PLAY
+                )
+                self.status.content = (
+                    f"**{playback['demo']}** — frame {playback['frame'] + 1}/"
+                    f"{playback['frames']}, t = {playback['time_s']:.2f} s"
+                )
+        finally:
+            self._syncing_gui = False
+
+    def _action(self, call: Callable[..., Any]) -> Callable[[Any], None]:
+        """Wrap a GUI callback: run it, sync, and notify the user instead of crashing."""
+
+        def handler(event: Any) -> None:
+            if self._syncing_gui:
+                return
+            try:
+                call(event)
+            except Exception as exc:  # a GUI event must never kill the server
+                client = getattr(event, "client", None)
+                target = client if client is not None else self.server
+                target.add_notification(
+                    title="Action failed", body=str(exc), color="red", auto_close_seconds=8.0
+                )
+            self.sync()
+
+        return handler
+
+    def _build_gui(self) -> None:
+        gui = self.server.gui
+        ctl = self.controller
+        gui.add_markdown(f"**ARC Editor** {__version__} — scene *{ctl.scene.name}*")
+        self.frame_slider: viser.GuiSliderHandle | None = None
+
+        with gui.add_folder("Scene"):
+            for obstacle in ctl.scene.obstacles:
+                box = gui.add_checkbox(obstacle.name, obstacle.enabled, hint="obstacle enabled")
+                box.on_update(
+                    self._action(
+                        lambda event, name=obstacle.name: ctl.set_obstacle_enabled(
+                            name, event.target.value
+                        )
+                    )
+                )
+
+        with gui.add_folder("Demonstrations"):
+            if not ctl.demos:
+                gui.add_markdown("*No demonstrations loaded.*")
+            for index, name in enumerate(ctl.demo_names()):
+                box = gui.add_checkbox(
+                    short_label(index, name), True, hint=f"show the tool path of {name}"
+                )
+                box.on_update(
+                    self._action(lambda event, i=index: ctl.set_demo_visible(i, event.target.value))
+                )
+
+        with gui.add_folder("Playback"):
+            if not ctl.demos:
+                self.status = gui.add_markdown("*Nothing to play.*")
+                self.play_button = gui.add_button("Play", disabled=True)
+                return
+            names = ctl.demo_names()
+            chooser = gui.add_dropdown("Demo", [short_label(i, n) for i, n in enumerate(names)])
+            chooser.on_update(
+                self._action(
+                    lambda event: ctl.select_demo(int(event.target.value.split(":")[0]) - 1)
+                )
+            )
+            self.play_button = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY)
+            self.play_button.on_click(self._action(lambda _: self._toggle_play()))
+            self.frame_slider = gui.add_slider(
+                "Frame", min=0, max=max(ctl.playback.n_frames - 1, 1), step=1, initial_value=0
+            )
+            self.frame_slider.on_update(self._action(lambda event: ctl.seek(event.target.value)))
+            speed = gui.add_slider("Speed", min=0.1, max=4.0, step=0.1, initial_value=1.0)
+            speed.on_update(self._action(lambda event: ctl.set_speed(event.target.value)))
+            self.status = gui.add_markdown("")
+
+    def _toggle_play(self) -> None:
+        if self.controller.playback.playing:
+            self.controller.pause()
+        else:
+            self.controller.play()
+
+    def _loop(self) -> None:
+        last = time.perf_counter()
+        while not self._stop.wait(FRAME_PERIOD_S):
+            now = time.perf_counter()
+            dt, last = now - last, now
+            was_playing = self.controller.playback.playing
+            if self.controller.tick(dt) or was_playing != self.controller.playback.playing:
+                self.sync()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        self.server.stop()

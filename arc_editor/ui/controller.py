@@ -1,0 +1,115 @@
+"""The editor's controller: owns the scene state and turns user intents into core calls.
+
+The viser GUI (:mod:`arc_editor.ui.app`) and headless scripts/tests call the same methods; nothing
+here imports viser. After each call the scene state describes what the browser must show.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Sequence
+
+import numpy as np
+
+from arc_editor.demos.model import Demonstration
+from arc_editor.robot import Sawyer
+from arc_editor.scene import Scene
+from arc_editor.ui.playback import Playback
+from arc_editor.ui.scene_nodes import ROBOT_NODE, demo_path_node, robot_node, scene_nodes
+from arc_editor.ui.state import SceneState
+
+
+class EditorController:
+    """State of one editing session shared by every browser tab."""
+
+    def __init__(self, robot: Sawyer, scene: Scene, demos: Sequence[Demonstration]) -> None:
+        self.robot = robot
+        self.scene = scene
+        self.demos = list(demos)
+        self.playback = Playback(self.demos)
+        self.state = SceneState()
+        self.lock = threading.RLock()
+        for node in scene_nodes(scene):
+            self.state.put(node)
+        for index, demo in enumerate(self.demos):
+            self.state.put(demo_path_node(demo, index))
+        start = self.playback.configuration()
+        q, gripper = start if start is not None else (np.zeros(7), 0.0)
+        self.state.put(robot_node(q, gripper))
+        self._publish_playback()
+
+    # -- demonstrations -------------------------------------------------------------------
+    def demo_names(self) -> list[str]:
+        return [demo.name for demo in self.demos]
+
+    def set_demo_visible(self, index: int, visible: bool) -> None:
+        """Show or hide the end-effector path of demonstration ``index``."""
+        with self.lock:
+            name = demo_path_node(self.demos[index], index).name
+            self.state.update(name, visible=bool(visible))
+
+    # -- scene ----------------------------------------------------------------------------
+    def set_obstacle_enabled(self, name: str, enabled: bool) -> None:
+        """Enable/disable an obstacle (drawn and used for collision checks only when enabled)."""
+        with self.lock:
+            self.scene = self.scene.with_obstacle_enabled(name, enabled)
+            for node in scene_nodes(self.scene):
+                if node.name.startswith("/scene/obstacles/"):
+                    self.state.put(node)
+
+    # -- playback -------------------------------------------------------------------------
+    def select_demo(self, index: int) -> None:
+        with self.lock:
+            self.playback.select(index)
+            self._show_frame()
+
+    def play(self) -> None:
+        with self.lock:
+            self.playback.play()
+            self._publish_playback()
+
+    def pause(self) -> None:
+        with self.lock:
+            self.playback.pause()
+            self._publish_playback()
+
+    def seek(self, frame: int) -> None:
+        with self.lock:
+            self.playback.seek(frame)
+            self._show_frame()
+
+    def set_speed(self, speed: float) -> None:
+        with self.lock:
+            self.playback.speed = float(np.clip(speed, 0.1, 10.0))
+            self._publish_playback()
+
+    def tick(self, dt: float) -> bool:
+        """Advance playback by ``dt`` seconds; returns whether the robot moved."""
+        with self.lock:
+            was_playing = self.playback.playing
+            moved = self.playback.advance(dt)
+            if moved or was_playing != self.playback.playing:
+                self._show_frame()
+            return moved
+
+    def _show_frame(self) -> None:
+        config = self.playback.configuration()
+        if config is not None:
+            q, gripper = config
+            self.state.update(ROBOT_NODE, params={"q": q, "gripper": gripper})
+        self._publish_playback()
+
+    def _publish_playback(self) -> None:
+        demo = self.playback.demo
+        self.state.set_gui(
+            playback={
+                "demo": demo.name if demo is not None else None,
+                "frame": self.playback.frame,
+                "frames": self.playback.n_frames,
+                "playing": self.playback.playing,
+                "speed": self.playback.speed,
+                "time_s": float(demo.times[self.playback.frame] - demo.times[0])
+                if demo is not None and demo.n_frames
+                else 0.0,
+            }
+        )
