@@ -248,7 +248,7 @@ def _build_obstacle(raw: dict[str, Any], path: str, mesh_dir: Path) -> Obstacle:
 def _check_mesh(path: Path, key_path: str) -> None:
     """Load the mesh now, so a broken file fails at load time rather than mid-planning."""
     try:
-        mesh = Obstacle("mesh", "mesh", Pose(), mesh=path).load_mesh()
+        mesh = Obstacle("mesh", "mesh", Pose(), mesh=path).trimesh()
     except Exception as exc:  # trimesh raises many types for unreadable files
         raise Invalid(key_path, f"expected a mesh file trimesh can read ({path}: {exc})") from exc
     if len(mesh.faces) == 0 or not np.all(np.isfinite(mesh.vertices)):

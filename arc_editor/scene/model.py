@@ -107,7 +107,7 @@ class Obstacle:
     colour: str = "#9e9e9e"
     enabled: bool = True
 
-    def load_mesh(self) -> trimesh.Trimesh:
+    def trimesh(self) -> trimesh.Trimesh:
         """The mesh in the obstacle's own frame, scaled (only for ``shape == "mesh"``)."""
         if self.mesh is None:
             raise ValueError(f"obstacle {self.name!r} is a {self.shape}, not a mesh")
@@ -193,7 +193,7 @@ class Scene:
             if not (obstacle.enabled or include_disabled):
                 continue
             if obstacle.shape == "mesh":
-                mesh = obstacle.load_mesh()
+                mesh = obstacle.trimesh()
                 shapes.append(
                     CollisionShape(
                         name=obstacle.name,
