@@ -25,6 +25,7 @@ if TYPE_CHECKING:
 JOINT_NAMES: tuple[str, ...] = tuple(f"right_j{i}" for i in range(7))
 TOOL_FRAME = "right_hand"
 BASE_FRAME = "right_arm_base_link"
+MAX_CACHED_WORLDS = 8
 
 
 class JointLimits(NamedTuple):
@@ -162,6 +163,8 @@ class Sawyer:
         cached = self._worlds.get(id(scene))
         if cached is None or cached[0] is not scene:
             world = self.collision_world(scene.collision_shapes())  # type: ignore[attr-defined]
+            if len(self._worlds) >= MAX_CACHED_WORLDS:  # scenes are edited by copying: bound it
+                self._worlds.pop(next(iter(self._worlds)))
             self._worlds[id(scene)] = (scene, world)
         else:
             world = cached[1]

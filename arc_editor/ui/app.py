@@ -37,9 +37,7 @@ class EditorApp:
     ) -> None:
         self.controller = controller
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
-        self.server.gui.configure_theme(
-            titlebar_content=None, control_layout="collapsible", dark_mode=False
-        )
+        self.server.gui.configure_theme(titlebar_content=None, dark_mode=False)
         self.server.scene.set_up_direction("+z")
         self.server.initial_camera.position = CAMERA_POSITION
         self.server.initial_camera.look_at = CAMERA_LOOK_AT
