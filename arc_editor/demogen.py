@@ -107,9 +107,14 @@ def track_script(
     """
     times = np.array([w.time for w in waypoints])
     frame_times = np.arange(0.0, times[-1] + 1e-9, 1.0 / rate_hz)
-    positions = PchipInterpolator(times, np.array([w.position for w in waypoints]))(frame_times)
+    # The path starts exactly at the start configuration's pose, then settles into the script.
+    start = robot.fk(np.asarray(q_start, dtype=float))
+    key_positions = np.array([w.position for w in waypoints])
+    key_positions[0] = start[:3, 3]
+    positions = PchipInterpolator(times, key_positions)(frame_times)
     upright = Rotation.from_quat(UPRIGHT_XYZW)
     rotations = Rotation.from_rotvec([[w.pour_roll, 0.0, 0.0] for w in waypoints]) * upright
+    rotations = Rotation.concatenate([Rotation.from_matrix(start[:3, :3]), rotations[1:]])
     orientations = Slerp(times, rotations)(frame_times)
     ik = PoseIK(robot)
     q = np.asarray(q_start, dtype=float).copy()

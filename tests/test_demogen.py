@@ -1,0 +1,69 @@
+"""The scripted demonstrator: deterministic, collision-free, on the task, annotated in order."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from arc_editor.cli import main
+from arc_editor.demogen import POURING_START_Q, generate_pouring_demos
+from arc_editor.demos import find_demo_files, load_demonstration
+from arc_editor.robot import Sawyer
+from arc_editor.scene import load_scene
+from arc_editor.workspace import builtin_demo_dir
+
+
+@pytest.fixture(scope="module")
+def robot() -> Sawyer:
+    return Sawyer()
+
+
+def test_generation_is_deterministic_and_feasible(robot: Sawyer) -> None:
+    scene = load_scene("pouring")
+    receptacle = scene.points["receptacle"].position[:2]
+    first = generate_pouring_demos(robot, scene, count=2, seed=7, receptacle_xy=receptacle)
+    second = generate_pouring_demos(robot, scene, count=2, seed=7, receptacle_xy=receptacle)
+    other = generate_pouring_demos(robot, scene, count=1, seed=8, receptacle_xy=receptacle)
+    for a, b in zip(first, second, strict=True):
+        np.testing.assert_array_equal(a.q, b.q)
+    assert not np.allclose(first[0].q[-1], other[0].q[-1])
+    for demo in first:
+        assert not np.any(robot.in_collision(demo.q, scene))
+        assert robot.joint_limits.contains(demo.q).all()
+        np.testing.assert_allclose(demo.q[0], POURING_START_Q, atol=1e-3)
+        step = np.abs(np.diff(demo.q, axis=0)).max(axis=0) / np.diff(demo.times).min()
+        assert np.all(step <= robot.joint_limits.velocity), "joint speed above the URDF limit"
+
+
+def test_builtin_demos_pour_over_the_receptacle_in_the_annotated_order() -> None:
+    scene = load_scene("pouring")
+    files = find_demo_files(builtin_demo_dir("pouring"))
+    assert len(files) >= 3
+    rx, ry = scene.points["receptacle"].position[:2]
+    for path in files:
+        demo = load_demonstration(path)
+        order: list[frozenset[str]] = []
+        for ids in demo.applied:
+            if not order or order[-1] != ids:
+                order.append(ids)
+        assert order == [
+            frozenset(),
+            frozenset({"upright"}),
+            frozenset({"upright", "clearance"}),
+            frozenset({"upright", "over_receptacle"}),
+            frozenset({"over_receptacle"}),
+        ]
+        carrying = np.array([ids == {"upright", "clearance"} for ids in demo.applied])
+        assert demo.positions[carrying][-10:, 2].min() > 0.15  # lifted above the clearance
+        end = demo.positions[-1]
+        assert np.hypot(end[0] - rx, end[1] - ry) < 0.075  # ends over the receptacle
+
+
+def test_cli_writes_demos(tmp_path: Path) -> None:
+    assert main(["generate-demos", "--count", "1", "--seed", "3", "--out", str(tmp_path)]) == 0
+    (written,) = find_demo_files(tmp_path)
+    demo = load_demonstration(written)
+    assert demo.metadata["generator"]["seed"] == 3
+    assert demo.metadata["scene"] == "pouring"
