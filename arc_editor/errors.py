@@ -42,3 +42,7 @@ class SceneError(InputFileError):
 
 class DemonstrationError(InputFileError):
     """A demonstration file is malformed."""
+
+
+class ConstraintError(InputFileError):
+    """A constraint, a constraint set file or a constraint expression is malformed."""

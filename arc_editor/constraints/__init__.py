@@ -1,0 +1,53 @@
+"""Constraints on the tool pose: templates, Boolean expressions, sets, cairo-lfd import, labels.
+
+One template per module (:mod:`~arc_editor.constraints.height`,
+:mod:`~arc_editor.constraints.orientation`, :mod:`~arc_editor.constraints.over_under`), all
+derived from :class:`~arc_editor.constraints.base.Constraint`.
+"""
+
+from arc_editor.constraints.annotation import propagate_applied, toggle_applied
+from arc_editor.constraints.base import Constraint, Terms
+from arc_editor.constraints.cairo import (
+    CONE_AXIS,
+    constraints_from_cairo_config,
+    label_consistency,
+    load_cairo_config,
+)
+from arc_editor.constraints.constraint_set import ConstraintSet
+from arc_editor.constraints.expression import (
+    And,
+    Expression,
+    ExpressionSyntaxError,
+    Identifier,
+    Not,
+    Or,
+    parse_expression,
+)
+from arc_editor.constraints.height import HeightConstraint
+from arc_editor.constraints.orientation import OrientationConstraint
+from arc_editor.constraints.over_under import OverUnderConstraint
+from arc_editor.constraints.registry import TEMPLATES, constraint_from_json
+
+__all__ = [
+    "CONE_AXIS",
+    "TEMPLATES",
+    "And",
+    "Constraint",
+    "ConstraintSet",
+    "Expression",
+    "ExpressionSyntaxError",
+    "HeightConstraint",
+    "Identifier",
+    "Not",
+    "Or",
+    "OrientationConstraint",
+    "OverUnderConstraint",
+    "Terms",
+    "constraint_from_json",
+    "constraints_from_cairo_config",
+    "label_consistency",
+    "load_cairo_config",
+    "parse_expression",
+    "propagate_applied",
+    "toggle_applied",
+]

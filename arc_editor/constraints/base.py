@@ -1,0 +1,308 @@
+"""The abstract :class:`Constraint` every template derives from, and its shared helpers.
+
+A constraint is a frozen dataclass whose fields *are* its parameters, in the units a person types
+(metres, degrees in keys ending ``_deg``). Every template reduces to one method, :meth:`terms`,
+which returns ``k`` scalar terms per pose together with their gradients:
+
+.. math::
+
+    r_j(p, q),\\quad \\frac{\\partial r_j}{\\partial p} \\in \\mathbb{R}^3,\\quad
+    \\frac{\\partial r_j}{\\partial \\omega} \\in \\mathbb{R}^3
+
+where :math:`\\partial r / \\partial \\omega` is the rate of change of the term under an
+infinitesimal rotation :math:`\\dot R = [\\omega]_\\times R` with :math:`\\omega` in the base
+frame. The residual is :math:`r = \\max_j r_j` (≤ 0 satisfied) and, with the robot's world
+Jacobian :math:`J = [J_v; J_\\omega]` (6 × 7),
+
+.. math::
+
+    \\frac{\\partial r}{\\partial q} = \\frac{\\partial r_a}{\\partial p} J_v
+        + \\frac{\\partial r_a}{\\partial \\omega} J_\\omega,\\qquad a = \\arg\\max_j r_j .
+
+The residual is therefore continuous everywhere and differentiable wherever one term is strictly
+largest (and the term itself is smooth, see each template).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple, Self
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from arc_editor.errors import ConstraintError
+
+if TYPE_CHECKING:
+    from arc_editor.robot import Sawyer
+
+ID_PATTERN = re.compile(r"[A-Za-z0-9_]+")
+"""Constraint ids: letters, digits, underscores (all-digit ids such as cairo-lfd's ``"1"`` too)."""
+
+RESERVED_IDS = frozenset({"and", "or", "not"})
+AXIS_NAMES: dict[str, tuple[float, float, float]] = {
+    "x": (1.0, 0.0, 0.0),
+    "y": (0.0, 1.0, 0.0),
+    "z": (0.0, 0.0, 1.0),
+}
+UNIT_TOLERANCE = 1e-3
+"""How far from norm 1 an axis or quaternion typed into a file may be (it is then normalised)."""
+
+Axis = str | tuple[float, float, float]
+
+
+class Terms(NamedTuple):
+    """The terms of a residual for N poses: values (N, k), gradients (N, k, 3)."""
+
+    value: NDArray[np.float64]
+    d_position: NDArray[np.float64]
+    d_omega: NDArray[np.float64]
+
+
+# --------------------------------------------------------------------------- validation helpers
+
+
+def fail(field: str, expected: str) -> ConstraintError:
+    """A :class:`ConstraintError` about ``field`` of in-memory data (no file yet)."""
+    return ConstraintError(None, field, expected)
+
+
+def check_id(value: Any, field: str = "id") -> str:
+    if not isinstance(value, str) or not ID_PATTERN.fullmatch(value) or value in RESERVED_IDS:
+        raise fail(
+            field,
+            f"an identifier of letters, digits and underscores, not and/or/not (got {value!r})",
+        )
+    return value
+
+
+def check_number(value: Any, field: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise fail(field, f"a finite number (got {value!r})")
+    return float(value)
+
+
+def check_positive(value: Any, field: str, unit: str) -> float:
+    number = check_number(value, field)
+    if number <= 0.0:
+        raise fail(field, f"a number > 0 {unit} (got {number})")
+    return number
+
+
+def check_angle_deg(value: Any, field: str) -> float:
+    number = check_number(value, field)
+    if not 0.0 < number < 180.0:
+        raise fail(field, f"an angle in degrees strictly between 0 and 180 (got {number})")
+    return number
+
+
+def check_vector(value: Any, size: int, field: str) -> tuple[float, ...]:
+    if isinstance(value, str) or not isinstance(value, list | tuple | np.ndarray):
+        raise fail(field, f"a list of {size} numbers (got {value!r})")
+    if len(value) != size:
+        raise fail(field, f"a list of {size} numbers (got {len(value)} values)")
+    return tuple(check_number(item, f"{field}[{index}]") for index, item in enumerate(value))
+
+
+def check_unit(value: Any, size: int, field: str, what: str) -> tuple[float, ...]:
+    vector = check_vector(value, size, field)
+    norm = math.sqrt(sum(item * item for item in vector))
+    if abs(norm - 1.0) > UNIT_TOLERANCE:
+        raise fail(field, f"a unit {what} (norm 1 ± {UNIT_TOLERANCE}, got norm {norm:.6g})")
+    return tuple(item / norm for item in vector)
+
+
+def check_axis(value: Any, field: str) -> Axis:
+    """``"x"``, ``"y"``, ``"z"`` (kept as the name) or a unit 3-vector (normalised)."""
+    if isinstance(value, str):
+        if value not in AXIS_NAMES:
+            raise fail(field, f'"x", "y", "z" or a unit vector [x, y, z] (got {value!r})')
+        return value
+    return check_unit(value, 3, field, "vector")  # type: ignore[return-value]
+
+
+def check_choice(value: Any, choices: tuple[str, ...], field: str) -> str:
+    if value not in choices:
+        raise fail(field, f"one of {', '.join(repr(c) for c in choices)} (got {value!r})")
+    return str(value)
+
+
+def axis_vector(axis: Axis) -> NDArray[np.float64]:
+    return np.array(AXIS_NAMES[axis] if isinstance(axis, str) else axis, dtype=float)
+
+
+def jsonable(value: Any) -> Any:
+    if isinstance(value, tuple | list):
+        return [jsonable(item) for item in value]
+    return value
+
+
+# --------------------------------------------------------------------------- rotation helpers
+
+
+def quat_to_matrix(quaternions_wxyz: ArrayLike) -> NDArray[np.float64]:
+    """Rotation matrices (N, 3, 3) of quaternions (N, 4) in (w, x, y, z) order (normalised)."""
+    quats = np.asarray(quaternions_wxyz, dtype=float)
+    quats = quats / np.linalg.norm(quats, axis=-1, keepdims=True)
+    w, x, y, z = np.moveaxis(quats, -1, 0)
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        -2,
+    )
+
+
+def as_poses(
+    positions: ArrayLike, quaternions_wxyz: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Validate shapes: positions (N, 3) and quaternions (N, 4) → positions, unit quaternions."""
+    p = np.asarray(positions, dtype=float)
+    quats = np.asarray(quaternions_wxyz, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"positions must have shape (N, 3), got {p.shape}")
+    if quats.shape != (p.shape[0], 4):
+        raise ValueError(f"quaternions_wxyz must have shape ({p.shape[0]}, 4), got {quats.shape}")
+    norms = np.linalg.norm(quats, axis=1, keepdims=True)
+    if np.any(norms == 0.0) or not np.all(np.isfinite(quats)):
+        raise ValueError("quaternions_wxyz must be finite and non-zero")
+    return p, quats / norms
+
+
+# --------------------------------------------------------------------------- the base class
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Constraint(ABC):
+    """A geometric condition on the tool pose (``right_hand`` in the base frame).
+
+    Attributes:
+        id: identifier used in demonstrations' applied sets and in expressions.
+        name: a human-readable label (free text, may be empty).
+    """
+
+    id: str
+    name: str = ""
+    template: ClassVar[str]
+    """The template's name in files (``"height"``, ``"orientation"``, ``"over_under"``)."""
+
+    def __post_init__(self) -> None:
+        check_id(self.id)
+        if not isinstance(self.name, str):
+            raise fail("name", f"a string (got {self.name!r})")
+        self._validate()
+
+    def _set(self, field: str, value: Any) -> None:
+        """Normalise a field while validating (the dataclass is frozen)."""
+        object.__setattr__(self, field, value)
+
+    @abstractmethod
+    def _validate(self) -> None:
+        """Check and normalise the parameters, raising ``ConstraintError("params.<key>", …)``."""
+
+    @abstractmethod
+    def terms(self, positions: NDArray[np.float64], quaternions_wxyz: NDArray[np.float64]) -> Terms:
+        """The residual terms and gradients for positions (N, 3) and unit quaternions (N, 4)."""
+
+    @abstractmethod
+    def test(self, positions: ArrayLike, quaternions_wxyz: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each pose satisfies the constraint, (N,) — computed without the residual."""
+
+    # ------------------------------------------------------------------ residuals
+
+    def residual(self, positions: ArrayLike, quaternions_wxyz: ArrayLike) -> NDArray[np.float64]:
+        """Signed residual (N,), metres or radians: ≤ 0 satisfied, > 0 the amount of violation."""
+        p, quats = as_poses(positions, quaternions_wxyz)
+        return self.terms(p, quats).value.max(axis=1)
+
+    def pose_gradient(
+        self, positions: ArrayLike, quaternions_wxyz: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Residual (N,), ∂r/∂p (N, 3) and ∂r/∂ω (N, 3) of the active (largest) term."""
+        p, quats = as_poses(positions, quaternions_wxyz)
+        terms = self.terms(p, quats)
+        active = terms.value.argmax(axis=1)
+        rows = np.arange(len(active))
+        return (
+            terms.value[rows, active],
+            terms.d_position[rows, active],
+            terms.d_omega[rows, active],
+        )
+
+    def residual_q(self, robot: Sawyer, q: ArrayLike) -> float:
+        """Residual of the tool pose at joint configuration ``q`` (7,)."""
+        position, quat = robot.fk_pose(np.asarray(q, dtype=float))
+        return float(self.residual(position[None], quat[None])[0])
+
+    def jacobian_q(self, robot: Sawyer, q: ArrayLike) -> NDArray[np.float64]:
+        """∂ residual / ∂q (7,) through the world Jacobian (see the module docstring)."""
+        q = np.asarray(q, dtype=float)
+        position, quat = robot.fk_pose(q)
+        _, d_position, d_omega = self.pose_gradient(position[None], quat[None])
+        jac = robot.jacobian(q)
+        return d_position[0] @ jac[:3] + d_omega[0] @ jac[3:]
+
+    # ------------------------------------------------------------------ parameters and JSON
+
+    @classmethod
+    def param_names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in dataclasses.fields(cls) if f.name not in ("id", "name"))
+
+    @classmethod
+    def required_params(cls) -> tuple[str, ...]:
+        return tuple(
+            f.name
+            for f in dataclasses.fields(cls)
+            if f.name not in ("id", "name")
+            and f.default is dataclasses.MISSING
+            and f.default_factory is dataclasses.MISSING
+        )
+
+    def params(self) -> dict[str, Any]:
+        """The editable parameters as plain JSON types (lists, floats, strings, ``None``)."""
+        return {key: jsonable(getattr(self, key)) for key in self.param_names()}
+
+    def with_params(self, **changes: Any) -> Self:
+        """A validated copy with some parameters (or ``id``/``name``) changed."""
+        unknown = sorted(set(changes) - {*self.param_names(), "id", "name"})
+        if unknown:
+            raise fail(f"params.{unknown[0]}", f"one of {', '.join(self.param_names())}")
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def from_params(cls, id: str, params: Mapping[str, Any], name: str = "") -> Self:
+        """Build from a parameter mapping, rejecting unknown and missing keys."""
+        if not isinstance(params, Mapping):
+            raise fail("params", f"a JSON object of parameters (got {params!r})")
+        known = cls.param_names()
+        for key in params:
+            if key not in known:
+                raise fail(
+                    f"params.{key}",
+                    f"a parameter of the {cls.template} template: {', '.join(known)}",
+                )
+        for key in cls.required_params():
+            if key not in params:
+                raise fail(f"params.{key}", f"the required parameter {key!r} (missing)")
+        return cls(id=id, name=name, **params)
+
+    def to_json(self) -> dict[str, Any]:
+        payload: dict[str, Any] = {"id": self.id}
+        if self.name:
+            payload["name"] = self.name
+        payload["template"] = self.template
+        payload["params"] = self.params()
+        return payload
+
+    @staticmethod
+    def from_json(payload: Any) -> Constraint:
+        """Any template from ``{"id", "name"?, "template", "params"}`` (see :data:`TEMPLATES`)."""
+        from arc_editor.constraints.registry import constraint_from_json
+
+        return constraint_from_json(payload)

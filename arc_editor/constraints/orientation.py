@@ -1,0 +1,169 @@
+"""Orientation: a tool axis stays within a cone around its reference direction (free twist,
+optionally bounded).
+
+This is the project's **one** orientation definition, used by the classifier, the gizmo, the IK
+assist and the planner alike. Let :math:`R` be the tool rotation, :math:`R_{ref}` the rotation of
+``reference_quaternion_wxyz`` and :math:`a` the unit tool-frame ``axis``. The tool axis and its
+reference, in the base frame, are :math:`u = R a` and :math:`r = R_{ref} a`.
+
+**Cone (swing) angle** — the absolute geodesic angle between them, computed robustly (no
+``arccos``, exact near 0 and π):
+
+.. math::
+
+    \\theta = \\operatorname{atan2}(\\lVert u \\times r \\rVert,\\; u \\cdot r) \\in [0, \\pi],
+    \\qquad r_{cone} = \\theta - \\theta_{max} .
+
+Under :math:`\\dot R = [\\omega]_\\times R`, :math:`\\dot u = \\omega \\times u` and
+
+.. math::
+
+    \\frac{\\partial \\theta}{\\partial \\omega} = -\\frac{u \\times r}{\\lVert u \\times r \\rVert}
+
+(undefined at :math:`\\theta = 0` and :math:`\\pi`, where 0 is used).
+
+**Twist** — the rotation about :math:`a` left once the swing is removed. Write the error
+rotation :math:`q_e = \\bar q_{ref} \\otimes q = (w, v)` (:math:`R_e = R_{ref}^T R`), in the
+hemisphere :math:`w \\ge 0`, and its swing–twist decomposition :math:`q_e = q_{swing} \\otimes
+q_{twist}` with :math:`q_{twist} \\propto (w, (v \\cdot a)\\,a)`. With :math:`s = v \\cdot a`:
+
+.. math::
+
+    \\varphi = 2 \\operatorname{atan2}(|s|, w) \\in [0, \\pi],\\qquad
+    r_{twist} = \\varphi - \\varphi_{max} .
+
+The swing of this decomposition turns :math:`a` into :math:`R_e a` so its angle is exactly
+:math:`\\theta` above: cone and twist split one rotation error without overlap. With
+:math:`\\dot q_e = \\tfrac12 (0, \\omega_{ref}) \\otimes q_e`, :math:`\\omega_{ref} =
+R_{ref}^T \\omega`:
+
+.. math::
+
+    \\frac{\\partial \\varphi}{\\partial \\omega} = R_{ref}\\,
+        \\frac{\\operatorname{sign}(s)}{w^2 + s^2}\\big(w\\,(w\\,a + v \\times a) + s\\,v\\big).
+
+Without ``max_twist_deg`` the twist is free and the residual is :math:`r_{cone}`; with it the
+residual is :math:`\\max(r_{cone}, r_{twist})` (radians), so it is satisfied only when both are.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from arc_editor.constraints.base import (
+    Axis,
+    Constraint,
+    Terms,
+    as_poses,
+    axis_vector,
+    check_angle_deg,
+    check_axis,
+    check_unit,
+    quat_to_matrix,
+)
+
+
+def quat_multiply(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Hamilton product of (…, 4) quaternions in (w, x, y, z) order."""
+    aw, av = a[..., :1], a[..., 1:]
+    bw, bv = b[..., :1], b[..., 1:]
+    w = aw * bw - np.sum(av * bv, axis=-1, keepdims=True)
+    v = aw * bv + bw * av + np.cross(av, bv)
+    return np.concatenate([w, v], axis=-1)
+
+
+def quat_conjugate(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    return q * np.array([1.0, -1.0, -1.0, -1.0])
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class OrientationConstraint(Constraint):
+    """Tool axis within ``max_angle_deg`` of its reference; twist optionally within bound."""
+
+    template: ClassVar[str] = "orientation"
+    reference_quaternion_wxyz: tuple[float, float, float, float]
+    max_angle_deg: float
+    axis: Axis = "z"
+    max_twist_deg: float | None = None
+
+    def _validate(self) -> None:
+        self._set(
+            "reference_quaternion_wxyz",
+            check_unit(
+                self.reference_quaternion_wxyz, 4, "params.reference_quaternion_wxyz", "quaternion"
+            ),
+        )
+        self._set("axis", check_axis(self.axis, "params.axis"))
+        self._set("max_angle_deg", check_angle_deg(self.max_angle_deg, "params.max_angle_deg"))
+        if self.max_twist_deg is not None:
+            self._set("max_twist_deg", check_angle_deg(self.max_twist_deg, "params.max_twist_deg"))
+
+    @property
+    def max_angle(self) -> float:
+        """Cone half-angle in radians."""
+        return math.radians(self.max_angle_deg)
+
+    @property
+    def max_twist(self) -> float | None:
+        return None if self.max_twist_deg is None else math.radians(self.max_twist_deg)
+
+    @property
+    def reference_axis(self) -> NDArray[np.float64]:
+        """:math:`r = R_{ref} a` in the base frame."""
+        return quat_to_matrix(np.asarray(self.reference_quaternion_wxyz)) @ axis_vector(self.axis)
+
+    def _error_quaternion(self, quats: NDArray[np.float64]) -> NDArray[np.float64]:
+        error = quat_multiply(quat_conjugate(np.asarray(self.reference_quaternion_wxyz)), quats)
+        return np.where(error[:, :1] < 0.0, -error, error)
+
+    def angles(
+        self, positions: ArrayLike, quaternions_wxyz: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Cone angle θ and twist φ (N,) in radians, as defined in the module docstring."""
+        _, quats = as_poses(positions, quaternions_wxyz)
+        tool_axis = quat_to_matrix(quats) @ axis_vector(self.axis)
+        ref = self.reference_axis
+        theta = np.arctan2(np.linalg.norm(np.cross(tool_axis, ref), axis=1), tool_axis @ ref)
+        error = self._error_quaternion(quats)
+        phi = 2.0 * np.arctan2(np.abs(error[:, 1:] @ axis_vector(self.axis)), error[:, 0])
+        return theta, phi
+
+    def terms(self, positions: NDArray[np.float64], quaternions_wxyz: NDArray[np.float64]) -> Terms:
+        a = axis_vector(self.axis)
+        ref = self.reference_axis
+        tool_axis = quat_to_matrix(quaternions_wxyz) @ a
+        cross = np.cross(tool_axis, ref)
+        sin = np.linalg.norm(cross, axis=1)
+        theta = np.arctan2(sin, tool_axis @ ref)
+        d_theta = -cross / np.where(sin > 0.0, sin, 1.0)[:, None]
+        values = [theta - self.max_angle]
+        grads = [d_theta]
+        if self.max_twist is not None:
+            error = self._error_quaternion(quaternions_wxyz)
+            w, v = error[:, 0], error[:, 1:]
+            s = v @ a
+            phi = 2.0 * np.arctan2(np.abs(s), w)
+            denom = np.where(w * w + s * s > 0.0, w * w + s * s, 1.0)
+            g_ref = (np.sign(s) / denom)[:, None] * (
+                w[:, None] * (w[:, None] * a + np.cross(v, a)) + s[:, None] * v
+            )
+            r_ref = quat_to_matrix(np.asarray(self.reference_quaternion_wxyz))
+            values.append(phi - self.max_twist)
+            grads.append(g_ref @ r_ref.T)
+        d_omega = np.stack(grads, axis=1)
+        return Terms(np.stack(values, axis=1), np.zeros_like(d_omega), d_omega)
+
+    def test(self, positions: ArrayLike, quaternions_wxyz: ArrayLike) -> NDArray[np.bool_]:
+        """cos θ ≥ cos θ_max and |s| ≤ tan(φ_max / 2)·w — the same sets as the residual ≤ 0."""
+        _, quats = as_poses(positions, quaternions_wxyz)
+        a = axis_vector(self.axis)
+        ok = (quat_to_matrix(quats) @ a) @ self.reference_axis >= math.cos(self.max_angle)
+        if self.max_twist is not None:
+            error = self._error_quaternion(quats)
+            ok &= np.abs(error[:, 1:] @ a) <= math.tan(self.max_twist / 2.0) * error[:, 0]
+        return ok

@@ -1,0 +1,97 @@
+"""Over-under: the tool stays within a cylinder (e.g. centred over a bowl).
+
+With ``center`` :math:`c`, unit ``axis`` :math:`n`, ``radius`` :math:`\\rho` and
+:math:`d = p - c`, the distance to the axis line and the height along it are
+
+.. math::
+
+    d_\\perp = d - (d \\cdot n)\\,n,\\qquad \\delta = \\lVert d_\\perp \\rVert,\\qquad
+    h = d \\cdot n .
+
+Terms (metres): :math:`r_1 = \\delta - \\rho` with :math:`\\partial r_1/\\partial p =
+d_\\perp / \\delta` (undefined on the axis itself, where 0 is used); optionally
+:math:`r_2 = h_{min} - h` (:math:`-n`) and :math:`r_3 = h - h_{max}` (:math:`+n`), with
+``height_min``/``height_max`` measured along the axis from ``center``. The residual is their
+maximum; none depends on the orientation (:math:`\\partial r/\\partial \\omega = 0`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from arc_editor.constraints.base import (
+    Axis,
+    Constraint,
+    Terms,
+    as_poses,
+    axis_vector,
+    check_axis,
+    check_number,
+    check_positive,
+    check_vector,
+    fail,
+)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class OverUnderConstraint(Constraint):
+    """The tool origin stays within ``radius`` of the line through ``center`` along ``axis``."""
+
+    template: ClassVar[str] = "over_under"
+    center: tuple[float, float, float]
+    radius: float
+    axis: Axis = "z"
+    height_min: float | None = None
+    height_max: float | None = None
+
+    def _validate(self) -> None:
+        self._set("center", check_vector(self.center, 3, "params.center"))
+        self._set("radius", check_positive(self.radius, "params.radius", "m"))
+        self._set("axis", check_axis(self.axis, "params.axis"))
+        for key in ("height_min", "height_max"):
+            value = getattr(self, key)
+            if value is not None:
+                self._set(key, check_number(value, f"params.{key}"))
+        if (
+            self.height_min is not None
+            and self.height_max is not None
+            and self.height_min >= self.height_max
+        ):
+            raise fail("params.height_max", f"a number > height_min = {self.height_min}")
+
+    def _offsets(
+        self, positions: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        normal = axis_vector(self.axis)
+        d = positions - np.asarray(self.center)
+        h = d @ normal
+        return normal, d - h[:, None] * normal, h
+
+    def terms(self, positions: NDArray[np.float64], quaternions_wxyz: NDArray[np.float64]) -> Terms:
+        normal, perp, h = self._offsets(positions)
+        distance = np.linalg.norm(perp, axis=1)
+        safe = np.where(distance > 0.0, distance, 1.0)
+        values = [distance - self.radius]
+        grads = [perp / safe[:, None]]
+        if self.height_min is not None:
+            values.append(self.height_min - h)
+            grads.append(np.broadcast_to(-normal, perp.shape))
+        if self.height_max is not None:
+            values.append(h - self.height_max)
+            grads.append(np.broadcast_to(normal, perp.shape))
+        d_position = np.stack(grads, axis=1)
+        return Terms(np.stack(values, axis=1), d_position, np.zeros_like(d_position))
+
+    def test(self, positions: ArrayLike, quaternions_wxyz: ArrayLike) -> NDArray[np.bool_]:
+        p, _ = as_poses(positions, quaternions_wxyz)
+        _, perp, h = self._offsets(p)
+        inside = np.einsum("ij,ij->i", perp, perp) <= self.radius**2
+        if self.height_min is not None:
+            inside &= h >= self.height_min
+        if self.height_max is not None:
+            inside &= h <= self.height_max
+        return inside
