@@ -72,7 +72,8 @@ def pouring_script(receptacle_xy: tuple[float, float], rng: np.random.Generator)
         (1.0, np.add((0.745, 0.45, -0.10), jitter(0.01)), 0.0, upright),
         (3.0, np.add((0.80, 0.42, cruise), jitter(0.02)), 0.0, carrying),
         (6.5, (rx + rng.normal(0, 0.01), ry + rng.normal(0, 0.01), cruise), 0.0, arriving),
-        (8.0, (rx + rng.normal(0, 0.008), ry + rng.normal(0, 0.008), cruise - 0.03), 0.0, arriving),
+        # The pour starts here: from now on the cup tilts, so "upright" is no longer applied.
+        (8.0, (rx + rng.normal(0, 0.008), ry + rng.normal(0, 0.008), cruise - 0.03), 0.0, pouring),
         (
             10.5,
             (rx + rng.normal(0, 0.01), ry + rng.normal(0, 0.01), -0.06 + rng.normal(0, 0.01)),

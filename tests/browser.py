@@ -42,12 +42,25 @@ def free_port() -> int:
         return int(sock.getsockname()[1])
 
 
+def arc_editor_command(*args: str) -> list[str]:
+    exe = shutil.which("arc-editor", path=str(Path(sys.executable).parent)) or "arc-editor"
+    return [exe, "serve", "--port", str(free_port()), *args]
+
+
 @contextmanager
 def serve(*args: str, timeout: float = 60.0) -> Iterator[tuple[str, subprocess.Popen[str]]]:
     """Start ``arc-editor serve ARGS`` and yield the URL it printed."""
-    exe = shutil.which("arc-editor", path=str(Path(sys.executable).parent)) or "arc-editor"
+    with run_server(arc_editor_command(*args), timeout=timeout) as started:
+        yield started
+
+
+@contextmanager
+def run_server(
+    command: list[str], *, timeout: float = 60.0, pattern: str = r"serving at (http://\S+)"
+) -> Iterator[tuple[str, subprocess.Popen[str]]]:
+    """Start a server process and yield the URL it prints (matched by ``pattern``)."""
     process = subprocess.Popen(
-        [exe, "serve", "--port", str(free_port()), *args],
+        command,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
@@ -61,15 +74,15 @@ def serve(*args: str, timeout: float = 60.0) -> Iterator[tuple[str, subprocess.P
         assert process.stdout is not None
         for line in process.stdout:
             lines.append(line)
-            match = re.search(r"ARC Editor serving at (http://\S+)", line)
-            if match:
+            match = re.search(pattern, line)
+            if match and not url:
                 url.append(match.group(1))
                 found.set()
 
     threading.Thread(target=reader, daemon=True).start()
     try:
         if not found.wait(timeout):
-            raise AssertionError("serve did not print its URL:\n" + "".join(lines))
+            raise AssertionError("server did not print its URL:\n" + "".join(lines))
         yield url[0], process
     finally:
         process.terminate()

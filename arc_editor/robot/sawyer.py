@@ -172,10 +172,14 @@ class Sawyer:
 
     @cached_property
     def urdf(self) -> yourdfpy.URDF:
-        """The drawing model (coloured meshes, movable fingers) as a yourdfpy ``URDF``."""
+        """The drawing model (coloured, decimated meshes; movable fingers) as a yourdfpy ``URDF``."""
         import io
 
         import yourdfpy
 
+        from arc_editor.robot.display import decimate_scene
+
         text = sawyer_urdf_text(for_mujoco=False)
-        return yourdfpy.URDF.load(io.StringIO(text), load_meshes=True, build_scene_graph=True)
+        urdf = yourdfpy.URDF.load(io.StringIO(text), load_meshes=True, build_scene_graph=True)
+        decimate_scene(urdf.scene)
+        return urdf

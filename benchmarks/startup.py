@@ -1,0 +1,92 @@
+"""Start-up of `arc-editor serve` (default scene + built-in demos) to the first drawn frame.
+
+Measures, over repeated runs: seconds until the URL is printed, until a headless Chromium page
+has its canvas, until its first frame is rendered (first screenshot returns: software WebGL
+here, so this is dominated by shader compilation in SwiftShader), and until the Sawyer is visibly
+drawn (red arm pixels in a screenshot); and the
+server's resident memory (VmRSS, VmHWM peak) once the page is drawn. Baseline in the same run: a
+bare viser server with an empty scene, started and loaded the same way.
+
+    python benchmarks/startup.py [--repeats 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+
+from _common import save  # noqa: E402
+from browser import arc_editor_command, browser_page, free_port, run_server  # noqa: E402
+from test_browser import red_pixels  # noqa: E402
+
+BARE_VISER = (
+    "import time, viser; s = viser.ViserServer(port={port}, verbose=False); "
+    "print(f'serving at http://127.0.0.1:{{s.get_port()}}', flush=True); time.sleep(600)"
+)
+
+
+def memory_mb(pid: int) -> dict[str, float]:
+    fields = {}
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        key, _, value = line.partition(":")
+        if key in ("VmRSS", "VmHWM"):
+            fields[key] = int(value.split()[0]) / 1024.0
+    return fields
+
+
+def measure(command: list[str], *, wait_for_robot: bool) -> dict[str, float]:
+    start = time.perf_counter()
+    with run_server(command) as (url, process), browser_page() as page:
+        printed = time.perf_counter() - start
+        page.goto(url)
+        page.wait_for_selector("canvas", timeout=60_000)
+        canvas = time.perf_counter() - start
+        first_png = page.screenshot()
+        first_frame = time.perf_counter() - start
+        drawn = first_frame
+        if wait_for_robot and red_pixels(first_png) < 2000:
+            deadline = time.monotonic() + 60
+            while red_pixels(page.screenshot()) < 2000:
+                if time.monotonic() > deadline:
+                    raise RuntimeError("robot never drawn")
+                time.sleep(0.1)
+            drawn = time.perf_counter() - start
+        memory = memory_mb(process.pid)
+    return {"url_s": printed, "canvas_s": canvas, "first_frame_s": first_frame,
+            "robot_drawn_s": drawn,
+            "rss_mb": memory["VmRSS"], "peak_rss_mb": memory["VmHWM"]}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    ours, bare = [], []
+    for _ in range(args.repeats):
+        ours.append(measure(arc_editor_command(), wait_for_robot=True))
+        code = BARE_VISER.format(port=free_port())
+        bare.append(measure([sys.executable, "-c", code], wait_for_robot=False))
+
+    def median(rows: list[dict[str, float]], key: str) -> float:
+        return statistics.median(row[key] for row in rows)
+
+    result = {key: median(ours, key) for key in ours[0]}
+    baseline = {key: median(bare, key) for key in bare[0]}
+    print(f"arc-editor serve, median of {args.repeats} (baseline: bare viser server, same run)")
+    for key, label in [("url_s", "URL printed"), ("canvas_s", "page canvas"),
+                       ("first_frame_s", "first frame"), ("robot_drawn_s", "robot drawn")]:
+        print(f"  {label:12s}: {result[key]:6.2f} s   (baseline {baseline[key]:.2f} s)")
+    print(f"  resident mem: {result['rss_mb']:6.0f} MB  peak {result['peak_rss_mb']:.0f} MB "
+          f"(baseline {baseline['rss_mb']:.0f} MB, ratio {result['rss_mb'] / baseline['rss_mb']:.1f}x)")
+    path = save("startup", {"repeats": args.repeats, "arc_editor": result, "bare_viser": baseline,
+                            "runs": ours})
+    print(f"saved {path}")
+
+
+if __name__ == "__main__":
+    main()
