@@ -20,9 +20,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
-from _common import save  # noqa: E402
-from browser import arc_editor_command, browser_page, free_port, run_server  # noqa: E402
-from test_browser import red_pixels  # noqa: E402
+from _common import save
+from browser import arc_editor_command, browser_page, free_port, run_server
+from test_browser import red_pixels
 
 BARE_VISER = (
     "import time, viser; s = viser.ViserServer(port={port}, verbose=False); "
@@ -57,9 +57,14 @@ def measure(command: list[str], *, wait_for_robot: bool) -> dict[str, float]:
                 time.sleep(0.1)
             drawn = time.perf_counter() - start
         memory = memory_mb(process.pid)
-    return {"url_s": printed, "canvas_s": canvas, "first_frame_s": first_frame,
-            "robot_drawn_s": drawn,
-            "rss_mb": memory["VmRSS"], "peak_rss_mb": memory["VmHWM"]}
+    return {
+        "url_s": printed,
+        "canvas_s": canvas,
+        "first_frame_s": first_frame,
+        "robot_drawn_s": drawn,
+        "rss_mb": memory["VmRSS"],
+        "peak_rss_mb": memory["VmHWM"],
+    }
 
 
 def main() -> None:
@@ -78,13 +83,22 @@ def main() -> None:
     result = {key: median(ours, key) for key in ours[0]}
     baseline = {key: median(bare, key) for key in bare[0]}
     print(f"arc-editor serve, median of {args.repeats} (baseline: bare viser server, same run)")
-    for key, label in [("url_s", "URL printed"), ("canvas_s", "page canvas"),
-                       ("first_frame_s", "first frame"), ("robot_drawn_s", "robot drawn")]:
+    for key, label in [
+        ("url_s", "URL printed"),
+        ("canvas_s", "page canvas"),
+        ("first_frame_s", "first frame"),
+        ("robot_drawn_s", "robot drawn"),
+    ]:
         print(f"  {label:12s}: {result[key]:6.2f} s   (baseline {baseline[key]:.2f} s)")
-    print(f"  resident mem: {result['rss_mb']:6.0f} MB  peak {result['peak_rss_mb']:.0f} MB "
-          f"(baseline {baseline['rss_mb']:.0f} MB, ratio {result['rss_mb'] / baseline['rss_mb']:.1f}x)")
-    path = save("startup", {"repeats": args.repeats, "arc_editor": result, "bare_viser": baseline,
-                            "runs": ours})
+    ratio = result["rss_mb"] / baseline["rss_mb"]
+    print(
+        f"  resident mem: {result['rss_mb']:6.0f} MB  peak {result['peak_rss_mb']:.0f} MB "
+        f"(baseline {baseline['rss_mb']:.0f} MB, ratio {ratio:.1f}x)"
+    )
+    path = save(
+        "startup",
+        {"repeats": args.repeats, "arc_editor": result, "bare_viser": baseline, "runs": ours},
+    )
     print(f"saved {path}")
 
 

@@ -6,7 +6,9 @@ import math
 from typing import Any
 
 
-def differences(expected: Any, actual: Any, *, tolerance: float = 1e-5, path: str = "") -> list[str]:
+def differences(
+    expected: Any, actual: Any, *, tolerance: float = 1e-5, path: str = ""
+) -> list[str]:
     """Every place where ``actual`` differs from ``expected`` (floats within ``tolerance``)."""
     if isinstance(expected, dict) and isinstance(actual, dict):
         found = []

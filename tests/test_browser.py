@@ -8,9 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from PIL import Image
-
 from browser import browser_page, require_chromium, serve, wait_until
+from PIL import Image
 
 pytestmark = [pytest.mark.slow, pytest.mark.browser]
 

@@ -113,20 +113,14 @@ def test_cone_axis_is_the_most_consistent(ipd_demos: list) -> None:
 
 def test_scripted_pouring_demos_vs_builtin_constraints() -> None:
     files = sorted((PROJECT_ROOT / "scenes" / "pouring_demos").glob("*.json"))
-    if not files:
-        pytest.skip("no scripted pouring demos")
+    assert files, "the project's built-in pouring demos are missing"
     cs = ConstraintSet.load(CONSTRAINTS_DIR / "pouring_builtin.json")
     for demo in map(load_demonstration, files):
         report = label_consistency(cs, demo)
-        assert report["clearance"]["labelled_frames"] > 0
-        assert report["clearance"]["violating_frames"] == 0
-        assert report["over_receptacle"]["violating_frames"] == 0
-        # "upright" is violated only while pouring over the receptacle (still labelled upright)
-        violating = ~cs["upright"].test(demo.positions, demo.quaternions_wxyz)
-        labelled = np.array(["upright" in ids for ids in demo.applied])
-        assert all(
-            "over_receptacle" in demo.applied[i] for i in np.flatnonzero(violating & labelled)
-        )
+        for constraint_id in ("upright", "clearance", "over_receptacle"):
+            assert report[constraint_id]["labelled_frames"] > 0
+            # The scripted demonstrator applies a constraint only while it holds.
+            assert report[constraint_id]["violating_frames"] == 0, constraint_id
 
 
 # --------------------------------------------------------------------------- bad configs

@@ -45,8 +45,9 @@ def test_tool_frame_is_l6_offset_and_turned(robot: Sawyer) -> None:
     urdf.update_cfg(np.r_[q, 0.0])
     l6 = urdf.get_transform("right_l6", "right_arm_base_link")
     hand = robot.fk(q)
-    np.testing.assert_allclose(np.linalg.inv(l6)[:3, :] @ np.r_[hand[:3, 3], 1], [0, 0, 0.0245],
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        np.linalg.inv(l6)[:3, :] @ np.r_[hand[:3, 3], 1], [0, 0, 0.0245], atol=1e-9
+    )
     relative = l6[:3, :3].T @ hand[:3, :3]
     np.testing.assert_allclose(relative, [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-6)
 
@@ -94,8 +95,14 @@ def test_collision_world_against_primitives(robot: Sawyer) -> None:
     assert world.in_collision(home)
     contacts = world.contacts(home)
     assert contacts and {c.obstacle for c in contacts} == {"probe"}
-    assert contacts[0].robot_link in {"right_l6", "right_hand", "gripper_base", "l_finger",
-                                      "r_finger", "right_l5"}
+    assert contacts[0].robot_link in {
+        "right_l6",
+        "right_hand",
+        "gripper_base",
+        "l_finger",
+        "r_finger",
+        "right_l5",
+    }
     empty = robot.collision_world([far_away])
     assert not empty.in_collision(home)
     batch = world.in_collision(np.stack([home, home]))
@@ -111,7 +118,9 @@ def test_missing_robosuite_names_the_fix(monkeypatch: pytest.MonkeyPatch) -> Non
 
     monkeypatch.setattr(importlib.util, "find_spec", no_robosuite)
     try:
-        with pytest.raises(RobotAssetsMissingError, match=r'pip install --no-deps "robosuite==1.5.2"'):
+        with pytest.raises(
+            RobotAssetsMissingError, match=r'pip install --no-deps "robosuite==1.5.2"'
+        ):
             assets.find_robot_assets()
     finally:
         monkeypatch.undo()

@@ -11,12 +11,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from snapshot_compare import differences, nodes_by_name
 
 from arc_editor.cli import main
 from arc_editor.ui.controller import EditorController
 from arc_editor.ui.scene_nodes import ROBOT_NODE
 from arc_editor.workspace import open_workspace
-from snapshot_compare import differences, nodes_by_name
 
 GOLDEN = Path(__file__).parent / "golden" / "default_scene.json"
 

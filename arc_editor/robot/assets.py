@@ -82,9 +82,7 @@ def find_robot_assets() -> RobotAssets:
 
 
 def _mesh(path: Path, rpy: str = "0 0 0", xyz: str = "0 0 0", rgba: str | None = None) -> str:
-    material = (
-        f'<material name="m_{path.stem}"><color rgba="{rgba}"/></material>' if rgba else ""
-    )
+    material = f'<material name="m_{path.stem}"><color rgba="{rgba}"/></material>' if rgba else ""
     return (
         f'<visual><origin xyz="{xyz}" rpy="{rpy}"/>'
         f"<geometry><mesh filename={quoteattr(str(path))}/></geometry>{material}</visual>"

@@ -172,7 +172,7 @@ class Sawyer:
 
     @cached_property
     def urdf(self) -> yourdfpy.URDF:
-        """The drawing model (coloured, decimated meshes; movable fingers) as a yourdfpy ``URDF``."""
+        """The drawing model (coloured decimated meshes, movable fingers) as yourdfpy ``URDF``."""
         import io
 
         import yourdfpy
