@@ -46,3 +46,7 @@ class DemonstrationError(InputFileError):
 
 class ConstraintError(InputFileError):
     """A constraint, a constraint set file or a constraint expression is malformed."""
+
+
+class LfdError(ArcEditorError):
+    """Learning or reconstructing a skill failed (the message says which keyframe and why)."""
