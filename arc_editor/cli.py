@@ -10,7 +10,15 @@ from collections.abc import Sequence
 from arc_editor import __version__
 from arc_editor.errors import ArcEditorError
 
-COMMANDS: tuple[str, ...] = ("serve", "snapshot", "inspect", "generate_demos")
+COMMANDS: tuple[str, ...] = (
+    "serve",
+    "snapshot",
+    "inspect",
+    "generate_demos",
+    "build",
+    "reconstruct",
+    "bench",
+)
 """Modules of :mod:`arc_editor.commands`, each with ``add_parser(subparsers)`` and ``run(args)``."""
 
 

@@ -35,30 +35,47 @@ def test_transitions() -> None:
     assert transitions([A] * 5) == []
 
 
-def test_segmentation_rule_both() -> None:
-    specs = segment_keyframes(SEQUENCE, window=10, interval=20, boundary_rule="both")
-    assert summary(specs) == [
-        ("b", 0, 10, ()),
-        ("i", 20, 30, ()),
-        ("b", 45, 55, ("a",)),
-        ("i", 65, 75, ("a",)),
-        ("i", 85, 95, ("a",)),
-        ("i", 105, 115, ("a",)),
-        ("b", 115, 125, ("a", "b")),
-        ("i", 135, 145, ("a", "b")),
-        ("i", 155, 165, ("a", "b")),
-        ("i", 175, 185, ("a", "b")),
-        ("b", 195, 205, ("a", "b")),  # where "a" ends: both sides
-        ("i", 215, 225, ("b",)),
-        ("i", 235, 245, ("b",)),
-        ("b", 250, 260, ("b",)),
-    ]
+BOTH_SEGMENT_TABLE = [
+    ("b", 0, 10, ()),
+    ("i", 20, 30, ()),
+    ("b", 45, 55, ("a",)),
+    ("i", 65, 75, ("a",)),
+    ("i", 85, 95, ("a",)),
+    ("i", 105, 115, ("a",)),
+    ("b", 115, 125, ("a", "b")),
+    ("i", 135, 145, ("a", "b")),
+    ("i", 155, 165, ("a", "b")),
+    ("i", 175, 185, ("a", "b")),
+    ("b", 195, 205, ("a", "b")),  # where "a" ends: both sides
+    ("i", 215, 225, ("b",)),
+    ("i", 235, 245, ("b",)),
+    ("b", 250, 260, ("b",)),
+]
+
+
+def test_segmentation_rule_both_inheriting_the_segment() -> None:
+    specs = segment_keyframes(
+        SEQUENCE, window=10, interval=20, boundary_rule="both", inherit="segment"
+    )
+    assert summary(specs) == BOTH_SEGMENT_TABLE
     assert [s.index for s in specs] == list(range(len(specs)))
 
 
+def test_intermediates_inherit_the_preceding_boundary_by_default() -> None:
+    """Thesis rule: after the boundary where "a" ends, the intermediates still carry "a"."""
+    specs = segment_keyframes(SEQUENCE, window=10, interval=20, boundary_rule="both")
+    expected = [
+        (kind, start, end, ("a", "b") if start in (215, 235) else ids)
+        for kind, start, end, ids in BOTH_SEGMENT_TABLE
+    ]
+    assert summary(specs) == expected
+    with pytest.raises(LfdError, match="inherit"):
+        segment_keyframes(SEQUENCE, inherit="nope")
+
+
 def test_segmentation_rule_after() -> None:
-    both = segment_keyframes(SEQUENCE, boundary_rule="both")
-    after = segment_keyframes(SEQUENCE, boundary_rule="after")
+    both = segment_keyframes(SEQUENCE, boundary_rule="both", inherit="segment")
+    after = segment_keyframes(SEQUENCE, boundary_rule="after", inherit="segment")
     assert [(k, s, e) for k, s, e, _ in summary(after)] == [
         (k, s, e) for k, s, e, _ in summary(both)
     ]

@@ -10,8 +10,14 @@ The aligned steps :math:`0..L-1` carry merged constraint sets :math:`c_0..c_{L-1
   transitions are closer than :math:`w`;
 - *intermediate* keyframes between consecutive boundary keyframes, centred every
   :math:`\\Delta` (``interval``) steps after the preceding boundary's centre, each with a
-  :math:`w`-step window that overlaps no boundary window, and the constraints in force in that
-  segment (the preceding boundary's *after* set).
+  :math:`w`-step window that overlaps no boundary window. By default (``inherit="boundary"``)
+  they inherit the constraints of the preceding boundary keyframe, as the thesis states; with
+  ``inherit="segment"`` they take the set in force in that segment (the boundary's *after* set).
+  The difference matters right after a constraint ends: on the cup-pour repair data the poor
+  demonstrations are still tipping the cup at the start side when the constrained one starts
+  pouring over the plate, so the unconstrained keyframes there are dominated by the spill
+  (0/10 repairs); inheriting "upright" makes those keyframes infeasible, they are skipped, and
+  the path goes from the last upright keyframe over the plate straight into the pour.
 
 A transition keyframe lies on both constraint manifolds (IPD-Relaxation assumes the same), so by
 default it must satisfy :math:`c_{t-1} \\cup c_t` (rule ``"both"``); the lab's rule ``"after"``
@@ -36,6 +42,8 @@ BOUNDARY = "boundary"
 INTERMEDIATE = "intermediate"
 BOUNDARY_RULES = ("both", "after")
 DEFAULT_BOUNDARY_RULE = "both"
+INHERIT_RULES = ("boundary", "segment")
+DEFAULT_INHERIT = "boundary"
 
 
 class KeyframeSpec(NamedTuple):
@@ -70,6 +78,7 @@ def segment_keyframes(
     window: int = 10,
     interval: int = 20,
     boundary_rule: str = DEFAULT_BOUNDARY_RULE,
+    inherit: str = DEFAULT_INHERIT,
 ) -> list[KeyframeSpec]:
     """Boundary and intermediate keyframes of an aligned, merged constraint sequence.
 
@@ -81,12 +90,20 @@ def segment_keyframes(
         window: :math:`w`, steps per keyframe window.
         interval: :math:`\\Delta`, steps between intermediate keyframe centres.
         boundary_rule: ``"both"`` (:math:`c_{t-1} \\cup c_t`) or ``"after"`` (:math:`c_t`).
+        inherit: what an intermediate keyframe must satisfy: ``"boundary"`` — the constraints
+            of the preceding boundary keyframe, as the thesis states (under ``"both"`` this keeps
+            a constraint that just ended on the keyframes after it; where the demonstrations
+            then violate it, those keyframes are infeasible and skipped, so the path goes
+            straight from the boundary to the next feasible keyframe) — or ``"segment"``, the set
+            in force after the transition (:math:`c_t`).
 
     Raises:
         LfdError: an empty sequence, ``window`` or ``interval`` below 1 or an unknown rule.
     """
     if boundary_rule not in BOUNDARY_RULES:
         raise LfdError(f"boundary_rule must be one of {BOUNDARY_RULES}, got {boundary_rule!r}")
+    if inherit not in INHERIT_RULES:
+        raise LfdError(f"inherit must be one of {INHERIT_RULES}, got {inherit!r}")
     for name, value in (("window", window), ("interval", interval)):
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise LfdError(f"{name} must be an integer of at least 1, got {value!r}")
@@ -119,7 +136,8 @@ def segment_keyframes(
         c = centre + interval
         while c - half + window <= free_to:
             if c - half >= free_from:
-                kinds_steps_ids.append((INTERMEDIATE, _window(c - half, window, length), after))
+                inherited = ids if inherit == "boundary" else after
+                kinds_steps_ids.append((INTERMEDIATE, _window(c - half, window, length), inherited))
             c += interval
     return [
         KeyframeSpec(index=i, kind=kind, steps=steps, constraint_ids=ids)

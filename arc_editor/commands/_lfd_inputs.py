@@ -1,0 +1,109 @@
+"""Shared argument handling of the CC-LfD commands (demo lists, constraint sources, parameters)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from arc_editor.constraints import ConstraintSet, load_cairo_config
+from arc_editor.demos import find_demo_files, load_demonstrations
+from arc_editor.demos.model import Demonstration
+from arc_editor.errors import ArcEditorError
+from arc_editor.lfd import LearningParameters
+
+
+def add_learning_arguments(parser: argparse.ArgumentParser) -> None:
+    defaults = LearningParameters()
+    group = parser.add_argument_group("learning parameters")
+    group.add_argument(
+        "--bandwidth",
+        type=float,
+        default=defaults.bandwidth,
+        help=f"KDE bandwidth in joint space, rad (default {defaults.bandwidth})",
+    )
+    group.add_argument(
+        "--boundary-rule",
+        choices=("both", "after"),
+        default=defaults.boundary_rule,
+        help="constraints of a boundary keyframe: both sides of the transition "
+        "(default) or only the set after it (the lab's rule)",
+    )
+    group.add_argument(
+        "--inherit",
+        choices=("boundary", "segment"),
+        default=defaults.inherit,
+        help="constraints of intermediate keyframes: the preceding boundary "
+        "keyframe's (default, as in the thesis) or the segment's",
+    )
+    group.add_argument(
+        "--reference",
+        default=str(defaults.reference),
+        help="DTW reference: longest (default), shortest or a demo index",
+    )
+    group.add_argument(
+        "--window",
+        type=int,
+        default=defaults.window,
+        help=f"aligned steps per keyframe window (default {defaults.window})",
+    )
+    group.add_argument(
+        "--interval",
+        type=int,
+        default=defaults.interval,
+        help=f"steps between intermediate keyframes (default {defaults.interval})",
+    )
+    group.add_argument(
+        "--samples",
+        type=int,
+        default=defaults.reconstruction_samples,
+        help="samples per keyframe when reconstructing (default "
+        f"{defaults.reconstruction_samples})",
+    )
+
+
+def learning_parameters(args: argparse.Namespace) -> LearningParameters:
+    reference: str | int = args.reference
+    if isinstance(reference, str) and reference.isdigit():
+        reference = int(reference)
+    return LearningParameters(
+        reference=reference,
+        window=args.window,
+        interval=args.interval,
+        boundary_rule=args.boundary_rule,
+        inherit=args.inherit,
+        bandwidth=args.bandwidth,
+        reconstruction_samples=args.samples,
+    )
+
+
+def expand_demo_paths(items: Sequence[str]) -> list[Path]:
+    """Files as given; directories expand to their demo files (recursively, natural order)."""
+    paths: list[Path] = []
+    for item in items:
+        path = Path(item)
+        paths.extend(find_demo_files(path, recursive=True) if path.is_dir() else [path])
+    return paths
+
+
+def load_demos_or_fail(items: Sequence[str]) -> list[Demonstration]:
+    """Load every demonstration; any bad file stops the command (a skill needs them all)."""
+    demos, errors = load_demonstrations(expand_demo_paths(items))
+    for error in errors:
+        print(f"arc-editor: {error}", file=sys.stderr)
+    if errors:
+        raise ArcEditorError(f"{len(errors)} demonstration file(s) could not be loaded")
+    if not demos:
+        raise ArcEditorError("no demonstration files given")
+    return demos
+
+
+def load_constraints(args: argparse.Namespace) -> ConstraintSet:
+    if args.constraints and args.cairo_config:
+        raise ArcEditorError("give either --constraints or --cairo-config, not both")
+    if args.constraints:
+        return ConstraintSet.load(args.constraints)
+    if args.cairo_config:
+        return load_cairo_config(args.cairo_config)
+    return ConstraintSet()

@@ -1,0 +1,233 @@
+"""Reconstruct a skill from its keyframes (thesis Alg. 3) and check the path between them.
+
+For each active keyframe: draw ``reconstruction_samples`` configurations from its KDE, discard
+those that violate its constraints, leave the joint limits or collide with the scene, and keep
+the most likely survivor (highest KDE log-density — deterministic, no "random one of the top 6").
+An intermediate keyframe with no survivor is skipped; a boundary keyframe with none fails the
+reconstruction with the keyframe and the constraint that rejected most samples.
+
+Between consecutive waypoints the path is interpolated linearly in joint space so that no joint
+moves more than ``interpolation_step`` between two checked configurations. Each interpolated
+configuration is checked against the constraints that both end keyframes share (a constraint
+applied at both ends must hold in between) and against collisions; the fraction that passes is
+the path's *compliance*. Joint interpolation is not constrained planning: a low compliance is
+reported, not hidden (IPD-Relaxation replaces this step).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from arc_editor.constraints import ConstraintSet
+from arc_editor.lfd.keyframe_model import (
+    RECONSTRUCT,
+    LearnedKeyframe,
+    check_configurations,
+    keyframe_seed,
+)
+from arc_editor.lfd.parameters import LearningParameters
+from arc_editor.robot import Sawyer
+
+
+class Waypoint(NamedTuple):
+    """The configuration chosen for one keyframe."""
+
+    keyframe: int
+    kind: str
+    q: NDArray[np.float64]
+    position: NDArray[np.float64]
+    quaternion_wxyz: NDArray[np.float64]
+    log_likelihood: float
+    valid_samples: int
+    total_samples: int
+
+
+class Path(NamedTuple):
+    """A densely interpolated joint path with its tool poses."""
+
+    q: NDArray[np.float64]
+    position: NDArray[np.float64]
+    quaternion_wxyz: NDArray[np.float64]
+    segment: NDArray[np.int64]
+    """Per step, the index of the waypoint the step's segment starts from."""
+    compliant: NDArray[np.bool_]
+    """Per step, whether it satisfies its segment's constraints and is collision-free."""
+    collision: NDArray[np.bool_]
+    """Per step, whether the robot touches the scene there."""
+
+    def to_json(self) -> dict[str, list]:
+        return {
+            "q": self.q.tolist(),
+            "position": self.position.tolist(),
+            "quaternion_wxyz": self.quaternion_wxyz.tolist(),
+            "compliant": self.compliant.tolist(),
+        }
+
+
+class Reconstruction(NamedTuple):
+    """Result of one seeded reconstruction."""
+
+    success: bool
+    reason: str
+    seed: int
+    waypoints: list[Waypoint]
+    skipped: list[int]
+    """Intermediate keyframes skipped because none of their samples was valid."""
+    path: Path | None
+    compliance: float
+    """Fraction of the interpolated path that satisfies its segments' constraints (no collision)."""
+    collisions: int
+
+
+def choose_waypoint(
+    keyframe: LearnedKeyframe,
+    robot: Sawyer,
+    constraints: ConstraintSet,
+    params: LearningParameters,
+    seed: int,
+    scene: object | None,
+    trial: int = 0,
+) -> tuple[Waypoint | None, dict[str, int]]:
+    """The most likely valid sample of ``keyframe``, or ``None`` with the rejection counts."""
+    kde = keyframe.kde(params.bandwidth)
+    samples = kde.sample(
+        params.reconstruction_samples,
+        random_state=keyframe_seed(seed, keyframe.index, RECONSTRUCT, trial),
+    )
+    validity = check_configurations(robot, constraints, keyframe.constraint_ids, samples)
+    valid = validity.valid.copy()
+    violations = dict(validity.violations)
+    if scene is not None and np.any(valid):
+        hits = np.zeros(len(samples), dtype=bool)
+        hits[valid] = robot.in_collision(samples[valid], scene)
+        violations["collision"] = int(np.sum(hits))
+        valid &= ~hits
+    if not np.any(valid):
+        return None, violations
+    candidates = samples[valid]
+    scores = kde.score_samples(candidates)
+    best = int(np.argmax(scores))
+    q = candidates[best]
+    position, quat = robot.fk_pose(q)
+    return (
+        Waypoint(
+            keyframe.index,
+            keyframe.kind,
+            q,
+            position,
+            quat,
+            float(scores[best]),
+            int(np.sum(valid)),
+            len(samples),
+        ),
+        violations,
+    )
+
+
+def interpolate(
+    waypoints: Sequence[Waypoint], step: float
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Joint-space straight lines between waypoints, no joint moving more than ``step``."""
+    qs: list[NDArray[np.float64]] = [waypoints[0].q[None, :]]
+    segments: list[NDArray[np.int64]] = [np.zeros(1, dtype=np.int64)]
+    for index in range(len(waypoints) - 1):
+        start, end = waypoints[index].q, waypoints[index + 1].q
+        count = max(1, int(np.ceil(np.max(np.abs(end - start)) / step)))
+        fractions = np.arange(1, count + 1)[:, None] / count
+        qs.append(start + fractions * (end - start))
+        segments.append(np.full(count, index, dtype=np.int64))
+    return np.vstack(qs), np.concatenate(segments)
+
+
+def reconstruct(
+    keyframes: Sequence[LearnedKeyframe],
+    robot: Sawyer,
+    constraints: ConstraintSet,
+    params: LearningParameters,
+    seed: int,
+    scene: object | None = None,
+) -> Reconstruction:
+    """One reconstruction of the skill: waypoints per keyframe, then the checked path."""
+    waypoints: list[Waypoint] = []
+    skipped: list[int] = []
+    for keyframe in keyframes:
+        if not keyframe.active:
+            if keyframe.status == "infeasible" and keyframe.kind == "boundary":
+                return _failure(
+                    seed,
+                    waypoints,
+                    skipped,
+                    f"boundary keyframe {keyframe.index} is infeasible: no relearning sample "
+                    f"satisfies its constraints (most rejections: "
+                    f"{keyframe.worst_constraint() or 'none'})",
+                )
+            continue
+        waypoint, violations = choose_waypoint(keyframe, robot, constraints, params, seed, scene)
+        if waypoint is None:
+            if keyframe.kind == "boundary":
+                worst = max(violations, key=lambda k: violations[k]) if violations else "none"
+                return _failure(
+                    seed,
+                    waypoints,
+                    skipped,
+                    f"boundary keyframe {keyframe.index}: none of "
+                    f"{params.reconstruction_samples} samples is valid (most rejected by "
+                    f"{worst}: {violations.get(worst, 0)})",
+                )
+            skipped.append(keyframe.index)
+            continue
+        waypoints.append(waypoint)
+    if len(waypoints) < 2:
+        return _failure(seed, waypoints, skipped, "fewer than two valid waypoints")
+    path = checked_path(waypoints, keyframes, robot, constraints, params, scene)
+    return Reconstruction(
+        True,
+        "",
+        seed,
+        waypoints,
+        skipped,
+        path,
+        float(np.mean(path.compliant)),
+        int(np.sum(path.collision)),
+    )
+
+
+def _collisions(robot: Sawyer, qs: NDArray[np.float64], scene: object | None) -> NDArray[np.bool_]:
+    if scene is None:
+        return np.zeros(len(qs), dtype=bool)
+    return np.asarray(robot.in_collision(qs, scene), dtype=bool)
+
+
+def checked_path(
+    waypoints: Sequence[Waypoint],
+    keyframes: Sequence[LearnedKeyframe],
+    robot: Sawyer,
+    constraints: ConstraintSet,
+    params: LearningParameters,
+    scene: object | None,
+) -> Path:
+    """Interpolate between waypoints and check every step against its segment's constraints."""
+    by_index = {k.index: k for k in keyframes}
+    qs, segments = interpolate(waypoints, params.interpolation_step)
+    positions, quats = robot.fk_pose(qs)
+    collision = _collisions(robot, qs, scene)
+    compliant = ~collision
+    for segment in range(len(waypoints) - 1):
+        shared = (
+            by_index[waypoints[segment].keyframe].constraint_ids
+            & by_index[waypoints[segment + 1].keyframe].constraint_ids
+        )
+        steps = segments == segment
+        for constraint_id in sorted(shared):
+            compliant[steps] &= constraints[constraint_id].test(positions[steps], quats[steps])
+    return Path(qs, positions, quats, segments, compliant, collision)
+
+
+def _failure(
+    seed: int, waypoints: list[Waypoint], skipped: list[int], reason: str
+) -> Reconstruction:
+    return Reconstruction(False, reason, seed, waypoints, skipped, None, 0.0, 0)

@@ -1,0 +1,144 @@
+"""The skill-repair benchmark of thesis Table 2.2, on any data set of the cairo-lfd layout.
+
+A data directory holds ``poor/`` (low-quality demonstrations), ``constrained/`` (the annotated
+repair demonstration(s)), ``good/`` (unannotated high-quality demonstrations) and
+``config.json[.gz]`` (the constraints). Conditions: *Baseline* (the poor demos), *+k good* for
+k = 7, 14, 21, 28 (as many as the data has, in natural file order), and *Constrained* (poor +
+constrained). Each condition is learnt once (seed 0) and reconstructed ``trials`` times with seeds
+0…trials−1. A trial succeeds when the reconstruction succeeds *and* the task oracle, derived from
+the good demonstrations alone, accepts its interpolated path
+(:func:`arc_editor.lfd.oracle.oracle_from_good_demos`).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from arc_editor.constraints import ConstraintSet, load_cairo_config
+from arc_editor.demos import find_demo_files, load_demonstrations
+from arc_editor.demos.model import Demonstration
+from arc_editor.errors import LfdError
+from arc_editor.lfd.oracle import RepairOracle, oracle_from_good_demos
+from arc_editor.lfd.parameters import LearningParameters
+from arc_editor.lfd.skill import build_skill
+from arc_editor.robot import Sawyer
+
+THESIS_POURING = {
+    "Baseline": 0,
+    "+7 good": 40,
+    "+14 good": 60,
+    "+21 good": 70,
+    "+28 good": 60,
+    "Constrained": 100,
+}
+"""Success % of thesis Table 2.2 (pouring), for printing beside ours."""
+
+GOOD_STEP = 7
+
+
+@dataclass(frozen=True)
+class RepairData:
+    """The demonstrations and constraints of one data directory."""
+
+    poor: list[Demonstration]
+    constrained: list[Demonstration]
+    good: list[Demonstration]
+    constraints: ConstraintSet
+    directory: Path
+
+
+def load_repair_data(directory: str | Path) -> RepairData:
+    """Load ``poor/``, ``constrained/``, ``good/`` and the config; any bad file is an error."""
+    root = Path(directory)
+    config = next((p for p in (root / "config.json", root / "config.json.gz") if p.exists()), None)
+    if config is None:
+        raise LfdError(f"{root}: no config.json or config.json.gz (the constraints)")
+    groups = {}
+    for name in ("poor", "constrained", "good"):
+        folder = root / name
+        if not folder.is_dir():
+            raise LfdError(f"{root}: missing the {name}/ directory")
+        demos, errors = load_demonstrations(find_demo_files(folder))
+        if errors:
+            raise LfdError(f"{folder}: {len(errors)} file(s) failed to load; first: {errors[0]}")
+        if not demos:
+            raise LfdError(f"{folder}: no demonstration files")
+        groups[name] = demos
+    return RepairData(
+        groups["poor"], groups["constrained"], groups["good"], load_cairo_config(config), root
+    )
+
+
+def conditions(data: RepairData) -> list[tuple[str, list[Demonstration]]]:
+    """The benchmark's conditions, in Table 2.2's order."""
+    counts = list(range(GOOD_STEP, len(data.good) + 1, GOOD_STEP))
+    if len(data.good) not in counts:
+        counts.append(len(data.good))
+    rows = [("Baseline", list(data.poor))]
+    rows += [(f"+{k} good", [*data.poor, *data.good[:k]]) for k in counts]
+    rows.append(("Constrained", [*data.poor, *data.constrained]))
+    return rows
+
+
+@dataclass
+class ConditionResult:
+    name: str
+    demos: int
+    successes: int
+    trials: list[dict[str, Any]]
+    build_s: float
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / len(self.trials) if self.trials else 0.0
+
+
+def run_repair_benchmark(
+    data: RepairData,
+    *,
+    trials: int,
+    params: LearningParameters | None = None,
+    robot: Sawyer | None = None,
+    scene: object | None = None,
+    keep_paths: bool = False,
+    progress: Callable[[str, int, int], None] | None = None,
+    only: Sequence[str] | None = None,
+) -> tuple[RepairOracle, list[ConditionResult]]:
+    """Run every condition (or those named in ``only``) and judge each trial with the oracle."""
+    robot = robot or Sawyer()
+    oracle = oracle_from_good_demos(data.good)
+    results = []
+    for name, demos in conditions(data):
+        if only is not None and name not in only:
+            continue
+        start = time.perf_counter()
+        skill = build_skill(demos, data.constraints, robot=robot, params=params, seed=0)
+        build_s = time.perf_counter() - start
+        outcomes = []
+        for seed in range(trials):
+            reconstruction = skill.reconstruct(robot, seed=seed, scene=scene)
+            if reconstruction.path is None:
+                verdict_ok, reason = False, f"reconstruction failed: {reconstruction.reason}"
+            else:
+                verdict = oracle.judge(
+                    reconstruction.path.position, reconstruction.path.quaternion_wxyz
+                )
+                verdict_ok, reason = verdict.success, verdict.reason
+            trial: dict[str, Any] = {"seed": seed, "success": verdict_ok, "reason": reason}
+            if keep_paths and reconstruction.path is not None:
+                path = reconstruction.path
+                trial["path"] = {
+                    "q": path.q.tolist(),
+                    "position": path.position.tolist(),
+                    "quaternion_wxyz": path.quaternion_wxyz.tolist(),
+                }
+            outcomes.append(trial)
+            if progress is not None:
+                progress(name, seed + 1, trials)
+        successes = sum(t["success"] for t in outcomes)
+        results.append(ConditionResult(name, len(demos), successes, outcomes, build_s))
+    return oracle, results
