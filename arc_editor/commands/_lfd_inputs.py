@@ -107,3 +107,30 @@ def load_constraints(args: argparse.Namespace) -> ConstraintSet:
     if args.cairo_config:
         return load_cairo_config(args.cairo_config)
     return ConstraintSet()
+
+
+def label_report(constraints: ConstraintSet, demos: Sequence[Demonstration]) -> dict[str, dict]:
+    """Per constraint, over all demos: labelled frames and how many violate the constraint."""
+    from arc_editor.constraints import label_consistency
+
+    totals: dict[str, dict[str, int]] = {}
+    for demo in demos:
+        for cid, counts in label_consistency(constraints, demo).items():
+            entry = totals.setdefault(cid, {"labelled_frames": 0, "violating_frames": 0})
+            entry["labelled_frames"] += counts["labelled_frames"]
+            entry["violating_frames"] += counts["violating_frames"]
+    return totals
+
+
+def warn_label_conflicts(report: dict[str, dict], constraints: ConstraintSet) -> None:
+    """Tell the user when the demonstrations' own labels contradict a constraint."""
+    for cid, counts in report.items():
+        labelled, violating = counts["labelled_frames"], counts["violating_frames"]
+        if labelled and violating / labelled > 0.05:
+            name = constraints[cid].name or cid
+            print(
+                f"arc-editor: warning: {violating} of {labelled} frames labelled with constraint "
+                f"{cid} ({name}) violate it as defined ({constraints[cid].params()}); the "
+                "recording behaved differently — edit the constraint if the labels are right",
+                file=sys.stderr,
+            )

@@ -8,7 +8,12 @@ import sys
 
 from tqdm import tqdm
 
-from arc_editor.commands._lfd_inputs import add_learning_arguments, learning_parameters
+from arc_editor.commands._lfd_inputs import (
+    add_learning_arguments,
+    label_report,
+    learning_parameters,
+    warn_label_conflicts,
+)
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -55,6 +60,8 @@ def run(args: argparse.Namespace) -> int:
 
         data = replace(data, constraints=ConstraintSet.load(args.constraints))
     scene = load_scene(args.scene) if args.scene else None
+    labels = label_report(data.constraints, [*data.poor, *data.constrained, *data.good])
+    warn_label_conflicts(labels, data.constraints)
     bars: dict[str, tqdm] = {}
 
     def progress(name: str, done: int, total: int) -> None:
@@ -96,7 +103,13 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(
             json.dumps(
-                {"data": directory, "oracle": oracle.to_json(), "conditions": rows}, indent=1
+                {
+                    "data": directory,
+                    "oracle": oracle.to_json(),
+                    "label_consistency": labels,
+                    "conditions": rows,
+                },
+                indent=1,
             )
         )
         return 0

@@ -12,9 +12,11 @@ from tqdm import tqdm
 
 from arc_editor.commands._lfd_inputs import (
     add_learning_arguments,
+    label_report,
     learning_parameters,
     load_constraints,
     load_demos_or_fail,
+    warn_label_conflicts,
 )
 
 
@@ -117,6 +119,8 @@ def run(args: argparse.Namespace) -> int:
     params = learning_parameters(args)
     constraints = load_constraints(args)
     demos = load_demos_or_fail(args.demos)
+    labels = label_report(constraints, demos)
+    warn_label_conflicts(labels, constraints)
     robot = Sawyer()
     scene = load_scene(args.scene) if args.scene else None
     update, close = progress_bar(sys.stderr.isatty() and not args.json)
@@ -150,6 +154,7 @@ def run(args: argparse.Namespace) -> int:
             "collisions": reconstruction.collisions,
             "skipped": reconstruction.skipped,
         },
+        "label_consistency": labels,
         "timings": {k: round(v, 4) if isinstance(v, float) else v for k, v in timings.items()},
         "output": args.output,
     }
