@@ -89,3 +89,58 @@ def test_bad_layout_is_named(tmp_path: Path) -> None:
     (tmp_path / "config.json").write_text('{"constraints": [], "robots": []}')
     with pytest.raises(LfdError, match="poor/"):
         load_repair_data(tmp_path)
+
+
+def write_cairo_demo(path: Path, demo, applied_ids: list[int], upto: int) -> None:
+    frames = []
+    for i in range(upto):
+        w, x, y, z = demo.quaternions_wxyz[i]
+        frames.append(
+            {
+                "time": float(demo.times[i]),
+                "applied_constraints": applied_ids if 5 <= i < upto - 5 else [],
+                "triggered_constraints": [],
+                "items": [],
+                "robot": {
+                    "id": 1,
+                    "joints": demo.q[i].tolist(),
+                    "position": demo.positions[i].tolist(),
+                    "orientation": [x, y, z, w],
+                    "gripper": 0.03,
+                },
+            }
+        )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(frames))
+
+
+def test_same_layout_without_pouring_runs_unchanged(tmp_path: Path, capsys) -> None:
+    """A task that never pours (the scripted demos cut before the pour) works with no change."""
+    from arc_editor.demogen import UPRIGHT_XYZW
+    from arc_editor.demos import find_demo_files, load_demonstration
+    from arc_editor.workspace import builtin_demo_dir
+
+    scripted = [load_demonstration(p) for p in find_demo_files(builtin_demo_dir("pouring"))]
+    carry = [
+        next(i for i, ids in enumerate(d.applied) if "over_receptacle" in ids) for d in scripted
+    ]
+    write_cairo_demo(tmp_path / "poor" / "p1.json", scripted[0], [], carry[0])
+    write_cairo_demo(tmp_path / "constrained" / "c1.json", scripted[1], [1], carry[1])
+    for k in (2, 3, 4):
+        write_cairo_demo(tmp_path / "good" / f"g{k}.json", scripted[k], [], carry[k])
+    config = {
+        "constraints": [
+            {
+                "class": "OrientationConstraint",
+                "init_args": {"constraint_id": 1, "item_id": 1, "threshold_angle": 15, "axis": "x"},
+            }
+        ],
+        "robots": [{"init_args": {"upright_pose": {"orientation": list(UPRIGHT_XYZW)}}}],
+    }
+    (tmp_path / "config.json").write_text(json.dumps(config))
+    assert main(["bench", "repair", "--data", str(tmp_path), "--trials", "2", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["oracle"]["pour_center"] is None
+    names = [row["name"] for row in report["conditions"]]
+    assert names == ["Baseline", "+3 good", "Constrained"]
+    assert all(row["trials"] == 2 for row in report["conditions"])
