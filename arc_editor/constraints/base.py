@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 from arc_editor.errors import ConstraintError
 
 if TYPE_CHECKING:
+    from arc_editor.constraints.gizmo import Slider
     from arc_editor.robot import Sawyer
 
 ID_PATTERN = re.compile(r"[A-Za-z0-9_]+")
@@ -247,6 +248,39 @@ class Constraint(ABC):
         _, d_position, d_omega = self.pose_gradient(position[None], quat[None])
         jac = robot.jacobian(q)
         return d_position[0] @ jac[:3] + d_omega[0] @ jac[3:]
+
+    # ------------------------------------------------------------------ gizmo and sliders
+
+    @abstractmethod
+    def gizmo_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Position (3,) and quaternion (4,) (w, x, y, z) the editor's transform gizmo shows."""
+
+    @abstractmethod
+    def with_gizmo_pose(self, position: ArrayLike, quaternion_wxyz: ArrayLike) -> Self:
+        """The constraint moved to a gizmo pose; inverse of :meth:`gizmo_pose`.
+
+        Raises:
+            ConstraintError: ``gizmo.position`` / ``gizmo.quaternion_wxyz`` for NaN, inf or a
+                degenerate (near-zero) quaternion.
+        """
+
+    @abstractmethod
+    def sliders(self) -> list[Slider]:
+        """The numeric parameters a person tunes, with ranges that cover the current values."""
+
+    def choices(self) -> dict[str, tuple[str, ...]]:
+        """Parameters chosen from a fixed set of strings (none unless a template says so)."""
+        return {}
+
+    def with_slider(self, param: str, value: Any) -> tuple[Self, float]:
+        """The constraint with slider ``param`` set to ``value`` clamped into its range.
+
+        Returns the clamped value too, so the GUI shows what was actually applied.
+        """
+        from arc_editor.constraints.gizmo import clamp_slider
+
+        clamped = clamp_slider(self.sliders(), param, value)
+        return self.with_params(**{param: clamped}), clamped
 
     # ------------------------------------------------------------------ parameters and JSON
 

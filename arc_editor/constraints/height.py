@@ -10,12 +10,17 @@ The plane is :math:`\\{x : x \\cdot n = h\\}` with unit normal ``axis`` :math:`n
     \\frac{\\partial r}{\\partial \\omega} = 0 .
 
 The residual is the signed distance (m) to the plane, ≤ 0 on the allowed side.
+
+**Gizmo.** The plane is shown at its point nearest the origin, :math:`h\\,n`, with local
+:math:`+z = n` (the allowed side is the ``direction``, not the orientation). Moving the gizmo to
+:math:`(p, R)` gives :math:`n' = R\\hat z` and :math:`h' = p \\cdot n'`: the plane through
+:math:`p` with normal :math:`n'`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from typing import ClassVar, Literal
+from typing import ClassVar, Literal, Self
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -30,8 +35,19 @@ from arc_editor.constraints.base import (
     check_choice,
     check_number,
 )
+from arc_editor.constraints.gizmo import (
+    Slider,
+    check_gizmo_pose,
+    gizmo_z_axis,
+    keep_axis,
+    keep_number,
+    quaternion_z_to,
+    slider,
+)
 
 DIRECTIONS = ("above", "below")
+HEIGHT_RANGE = (-1.0, 1.5)
+"""Slider range of ``reference_height`` (m): below the table to above the robot's reach."""
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -67,3 +83,24 @@ class HeightConstraint(Constraint):
         if self.direction == "above":
             return height >= self.reference_height
         return height <= self.reference_height
+
+    # ------------------------------------------------------------------ gizmo and sliders
+
+    def gizmo_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """:math:`(h\\,n,\\; q_{\\hat z \\to n})`."""
+        normal = axis_vector(self.axis)
+        return normal * self.reference_height, quaternion_z_to(normal)
+
+    def with_gizmo_pose(self, position: ArrayLike, quaternion_wxyz: ArrayLike) -> Self:
+        p, q = check_gizmo_pose(position, quaternion_wxyz)
+        axis = keep_axis(self.axis, gizmo_z_axis(q))
+        height = keep_number(self.reference_height, float(p @ axis_vector(axis)))
+        return self.with_params(axis=axis, reference_height=height)
+
+    def sliders(self) -> list[Slider]:
+        return [
+            slider("reference_height", "height", *HEIGHT_RANGE, 0.005, self.reference_height, "m")
+        ]
+
+    def choices(self) -> dict[str, tuple[str, ...]]:
+        return {"direction": DIRECTIONS}

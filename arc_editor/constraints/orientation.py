@@ -44,13 +44,16 @@ R_{ref}^T \\omega`:
 
 Without ``max_twist_deg`` the twist is free and the residual is :math:`r_{cone}`; with it the
 residual is :math:`\\max(r_{cone}, r_{twist})` (radians), so it is satisfied only when both are.
+
+**Gizmo.** The cone is drawn at the tool, so only the gizmo's rotation matters: it *is*
+``reference_quaternion_wxyz`` (the position is shown as the origin and ignored when moved).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import ClassVar
+from typing import ClassVar, Self
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -66,6 +69,10 @@ from arc_editor.constraints.base import (
     check_unit,
     quat_to_matrix,
 )
+from arc_editor.constraints.gizmo import Slider, check_gizmo_pose, keep_quaternion, slider
+
+ANGLE_RANGE_DEG = (0.5, 179.5)
+"""Slider range of ``max_angle_deg`` and ``max_twist_deg`` (validation needs 0 < angle < 180)."""
 
 
 def quat_multiply(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -167,3 +174,24 @@ class OrientationConstraint(Constraint):
             error = self._error_quaternion(quats)
             ok &= np.abs(error[:, 1:] @ a) <= math.tan(self.max_twist / 2.0) * error[:, 0]
         return ok
+
+    # ------------------------------------------------------------------ gizmo and sliders
+
+    def gizmo_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        return np.zeros(3), np.asarray(self.reference_quaternion_wxyz, dtype=float)
+
+    def with_gizmo_pose(self, position: ArrayLike, quaternion_wxyz: ArrayLike) -> Self:
+        _, q = check_gizmo_pose(position, quaternion_wxyz)
+        return self.with_params(
+            reference_quaternion_wxyz=keep_quaternion(self.reference_quaternion_wxyz, q)
+        )
+
+    def sliders(self) -> list[Slider]:
+        items = [
+            slider("max_angle_deg", "cone angle", *ANGLE_RANGE_DEG, 0.5, self.max_angle_deg, "°")
+        ]
+        if self.max_twist_deg is not None:
+            items.append(
+                slider("max_twist_deg", "twist", *ANGLE_RANGE_DEG, 0.5, self.max_twist_deg, "°")
+            )
+        return items

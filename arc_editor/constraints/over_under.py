@@ -13,12 +13,15 @@ d_\\perp / \\delta` (undefined on the axis itself, where 0 is used); optionally
 :math:`r_2 = h_{min} - h` (:math:`-n`) and :math:`r_3 = h - h_{max}` (:math:`+n`), with
 ``height_min``/``height_max`` measured along the axis from ``center``. The residual is their
 maximum; none depends on the orientation (:math:`\\partial r/\\partial \\omega = 0`).
+
+**Gizmo.** Shown at :math:`c` with local :math:`+z = n`; moving it to :math:`(p, R)` gives
+:math:`c' = p`, :math:`n' = R\\hat z` (heights stay measured from the centre along the axis).
 """
 
 from __future__ import annotations
 
 import dataclasses
-from typing import ClassVar
+from typing import ClassVar, Self
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -35,6 +38,21 @@ from arc_editor.constraints.base import (
     check_vector,
     fail,
 )
+from arc_editor.constraints.gizmo import (
+    Slider,
+    check_gizmo_pose,
+    gizmo_z_axis,
+    keep_axis,
+    keep_vector,
+    quaternion_z_to,
+    slider,
+)
+
+RADIUS_RANGE = (0.005, 0.5)
+"""Slider range of ``radius`` (m)."""
+HEIGHT_RANGE = (-1.0, 1.0)
+"""Slider range of ``height_min`` / ``height_max`` (m along the axis from the centre)."""
+HEIGHT_STEP = 0.005
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -95,3 +113,32 @@ class OverUnderConstraint(Constraint):
         if self.height_max is not None:
             inside &= h <= self.height_max
         return inside
+
+    # ------------------------------------------------------------------ gizmo and sliders
+
+    def gizmo_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """:math:`(c,\\; q_{\\hat z \\to n})`."""
+        return np.asarray(self.center, dtype=float), quaternion_z_to(axis_vector(self.axis))
+
+    def with_gizmo_pose(self, position: ArrayLike, quaternion_wxyz: ArrayLike) -> Self:
+        p, q = check_gizmo_pose(position, quaternion_wxyz)
+        return self.with_params(
+            center=keep_vector(self.center, p), axis=keep_axis(self.axis, gizmo_z_axis(q))
+        )
+
+    def sliders(self) -> list[Slider]:
+        """Radius, and the set height bounds; each bound stops one step short of the other so a
+        clamped slider value always keeps ``height_min < height_max``."""
+        items = [slider("radius", "radius", *RADIUS_RANGE, 0.005, self.radius, "m")]
+        low, high = HEIGHT_RANGE
+        if self.height_min is not None:
+            top = high if self.height_max is None else self.height_max - HEIGHT_STEP
+            items.append(
+                slider("height_min", "min height", low, top, HEIGHT_STEP, self.height_min, "m")
+            )
+        if self.height_max is not None:
+            bottom = low if self.height_min is None else self.height_min + HEIGHT_STEP
+            items.append(
+                slider("height_max", "max height", bottom, high, HEIGHT_STEP, self.height_max, "m")
+            )
+        return items

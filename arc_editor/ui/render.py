@@ -159,6 +159,16 @@ class ViserRenderer:
                 thickness_units="screen",
                 **common,
             )
+        elif node.kind == "arrows":
+            self._handles[node.name] = scene.add_arrows(
+                node.name,
+                points=np.asarray(p["points"], dtype=np.float32).reshape(-1, 2, 3),
+                colors=node.color,
+                shaft_radius=float(p.get("shaft_radius", 0.005)),
+                head_radius=float(p.get("head_radius", 0.012)),
+                head_length=float(p.get("head_length", 0.03)),
+                **common,
+            )
         elif node.kind == "frame":
             self._handles[node.name] = scene.add_frame(
                 node.name,
