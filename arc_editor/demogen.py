@@ -54,8 +54,15 @@ class Waypoint:
 
 
 def pouring_script(receptacle_xy: tuple[float, float], rng: np.random.Generator) -> list[Waypoint]:
-    """The pouring task's waypoints with per-demonstration noise (a few centimetres, ±15 % time)."""
-    rx, ry = receptacle_xy
+    """The pouring task's waypoints, varied per demonstration.
+
+    Cruise height 0.24–0.40 m, pour point anywhere within 5 cm of the receptacle centre, pour
+    roll 110–150°, timing ±15 %, plus centimetre jitter: the spread is what lets a constraint
+    select among demonstrations (a higher clearance, a moved bowl, a required final tilt).
+    """
+    radius, angle = 0.05 * np.sqrt(rng.uniform()), rng.uniform(0.0, 2 * np.pi)
+    rx = receptacle_xy[0] + radius * np.cos(angle)
+    ry = receptacle_xy[1] + radius * np.sin(angle)
 
     def jitter(scale: float) -> NDArray[np.float64]:
         return rng.normal(0.0, scale, size=3)
@@ -65,18 +72,18 @@ def pouring_script(receptacle_xy: tuple[float, float], rng: np.random.Generator)
     arriving = frozenset({"upright", "over_receptacle"})
     pouring = frozenset({"over_receptacle"})
     start = (0.728, 0.443, -0.139)
-    cruise = 0.30 + rng.normal(0.0, 0.02)
+    cruise = rng.uniform(0.24, 0.40)
     pour_roll = -np.radians(rng.uniform(110.0, 150.0))
     key = [
         (0.0, start, 0.0, frozenset()),
         (1.0, np.add((0.745, 0.45, -0.10), jitter(0.01)), 0.0, upright),
-        (3.0, np.add((0.80, 0.42, cruise), jitter(0.02)), 0.0, carrying),
-        (6.5, (rx + rng.normal(0, 0.01), ry + rng.normal(0, 0.01), cruise), 0.0, arriving),
+        (3.0, np.add((0.80, 0.42, cruise), jitter(0.01)), 0.0, carrying),
+        (6.5, (rx + rng.normal(0, 0.004), ry + rng.normal(0, 0.004), cruise), 0.0, arriving),
         # The pour starts here: from now on the cup tilts, so "upright" is no longer applied.
-        (8.0, (rx + rng.normal(0, 0.008), ry + rng.normal(0, 0.008), cruise - 0.03), 0.0, pouring),
+        (8.0, (rx + rng.normal(0, 0.004), ry + rng.normal(0, 0.004), cruise - 0.03), 0.0, pouring),
         (
             10.5,
-            (rx + rng.normal(0, 0.01), ry + rng.normal(0, 0.01), -0.06 + rng.normal(0, 0.01)),
+            (rx + rng.normal(0, 0.004), ry + rng.normal(0, 0.004), -0.06 + rng.normal(0, 0.01)),
             pour_roll,
             pouring,
         ),

@@ -9,13 +9,17 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from arc_editor.demos import find_demo_files, load_demonstrations
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import DemonstrationError
-from arc_editor.paths import SCENES_DIR
+from arc_editor.paths import CONSTRAINTS_DIR, SCENES_DIR
 from arc_editor.robot import Sawyer
 from arc_editor.scene import Scene, load_scene
+
+if TYPE_CHECKING:
+    from arc_editor.lfd.editing import SkillEditor
 
 DEFAULT_SCENE = "pouring"
 
@@ -25,12 +29,57 @@ def builtin_demo_dir(scene_name: str) -> Path:
     return SCENES_DIR / f"{scene_name}_demos"
 
 
+def builtin_constraints(scene_name: str) -> Path:
+    """The constraint set that goes with a built-in scene's own demonstrations."""
+    return CONSTRAINTS_DIR / f"{scene_name}_builtin.json"
+
+
 @dataclass
 class Workspace:
     robot: Sawyer
     scene: Scene
     demos: list[Demonstration]
     load_errors: list[DemonstrationError] = field(default_factory=list)
+    skill_editor: SkillEditor | None = None
+    builtin_demos: bool = False
+    """Whether ``demos`` are the scene's own built-in demonstrations."""
+
+
+def open_skill_editor(
+    workspace: Workspace,
+    *,
+    skill_path: str | Path | None = None,
+    constraints_path: str | Path | None = None,
+    seed: int = 0,
+) -> SkillEditor | None:
+    """The skill to edit: a saved one, or one built now from the workspace's demonstrations.
+
+    With neither a skill nor a constraint file, the scene's built-in constraint set is used when
+    the built-in demonstrations are open; otherwise there is no skill to edit (``None``).
+    """
+    from arc_editor.constraints import ConstraintSet
+    from arc_editor.lfd import build_skill, load_skill
+    from arc_editor.lfd.editing import SkillEditor
+
+    if skill_path is not None:
+        skill = load_skill(skill_path)
+    else:
+        if constraints_path is None:
+            candidate = builtin_constraints(workspace.scene.name)
+            if not (workspace.builtin_demos and candidate.exists()):
+                return None
+            constraints_path = candidate
+        if not workspace.demos:
+            return None
+        skill = build_skill(
+            workspace.demos,
+            ConstraintSet.load(constraints_path),
+            robot=workspace.robot,
+            seed=seed,
+            scene_name=workspace.scene.name,
+        )
+    workspace.skill_editor = SkillEditor(skill, workspace.robot, workspace.scene)
+    return workspace.skill_editor
 
 
 def open_workspace(
@@ -44,8 +93,9 @@ def open_workspace(
     Raises :class:`~arc_editor.errors.SceneError` if the scene itself is bad.
     """
     loaded_scene = load_scene(scene)
+    builtin = demo_paths is None
     if demo_paths is None:
         directory = builtin_demo_dir(loaded_scene.name)
         demo_paths = find_demo_files(directory) if directory.is_dir() else []
     demos, errors = load_demonstrations(list(demo_paths))
-    return Workspace(robot or Sawyer(), loaded_scene, demos, errors)
+    return Workspace(robot or Sawyer(), loaded_scene, demos, errors, builtin_demos=builtin)

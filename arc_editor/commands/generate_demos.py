@@ -19,7 +19,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "arc-editor demonstration format. Deterministic given --seed.",
     )
     parser.add_argument("--scene", default="pouring", help="scene with a 'receptacle' point")
-    parser.add_argument("--count", type=int, default=5, help="number of demonstrations")
+    parser.add_argument("--count", type=int, default=8, help="number of demonstrations")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
         "--out", help="output directory (default: the scene's built-in scenes/<scene>_demos/)"

@@ -6,7 +6,7 @@ import argparse
 import sys
 import time
 
-from arc_editor.workspace import DEFAULT_SCENE, open_workspace
+from arc_editor.workspace import DEFAULT_SCENE, open_skill_editor, open_workspace
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -19,6 +19,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     )
     parser.add_argument("--scene", default=DEFAULT_SCENE, help="built-in scene name or path")
     parser.add_argument("--demos", nargs="+", metavar="FILE", help="demonstration files to open")
+    parser.add_argument("--skill", metavar="SKILL", help="a skill.json to edit")
+    parser.add_argument(
+        "--constraints", metavar="FILE", help="build a skill from --demos with this constraint set"
+    )
+    parser.add_argument(
+        "--session", metavar="FILE", help="session file: every edit is autosaved there"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the skill's reconstruction")
     parser.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     parser.add_argument("--port", type=int, default=8080, help="port to try first (default 8080)")
     return parser
@@ -31,7 +39,16 @@ def run(args: argparse.Namespace) -> int:
     workspace = open_workspace(args.scene, args.demos)
     for error in workspace.load_errors:
         print(f"arc-editor: skipped demonstration: {error}", file=sys.stderr)
-    controller = EditorController(workspace.robot, workspace.scene, workspace.demos)
+    editor = open_skill_editor(
+        workspace, skill_path=args.skill, constraints_path=args.constraints, seed=args.seed
+    )
+    controller = EditorController(
+        workspace.robot,
+        workspace.scene,
+        workspace.demos,
+        skill_editor=editor,
+        session_path=args.session,
+    )
     app = EditorApp(controller, host=args.host, port=args.port)
     print(f"ARC Editor serving at {app.url}", flush=True)
     try:

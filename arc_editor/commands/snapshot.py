@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from arc_editor.workspace import DEFAULT_SCENE, open_workspace
+from arc_editor.workspace import DEFAULT_SCENE, open_skill_editor, open_workspace
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -17,6 +17,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     )
     parser.add_argument("--scene", default=DEFAULT_SCENE, help="built-in scene name or path")
     parser.add_argument("--demos", nargs="+", metavar="FILE", help="demonstration files to open")
+    parser.add_argument("--skill", metavar="SKILL", help="a skill.json to show")
+    parser.add_argument("--constraints", metavar="FILE", help="build a skill with this set")
+    parser.add_argument("--keyframe", type=int, help="select this keyframe (shows holograms)")
     parser.add_argument("--demo", type=int, default=1, help="demonstration to play (1-based)")
     parser.add_argument("--frame", type=int, default=0, help="playback frame to show")
     parser.add_argument("--decimals", type=int, default=6, help="rounding of floats")
@@ -30,10 +33,17 @@ def run(args: argparse.Namespace) -> int:
     workspace = open_workspace(args.scene, args.demos)
     for error in workspace.load_errors:
         print(f"arc-editor: skipped demonstration: {error}", file=sys.stderr)
-    controller = EditorController(workspace.robot, workspace.scene, workspace.demos)
+    editor = open_skill_editor(workspace, skill_path=args.skill, constraints_path=args.constraints)
+    controller = EditorController(
+        workspace.robot, workspace.scene, workspace.demos, skill_editor=editor
+    )
+    if controller.skill is not None and args.keyframe is not None:
+        controller.skill.select_keyframe(args.keyframe)
     if workspace.demos:
         controller.select_demo(args.demo - 1)
         controller.seek(args.frame)
     path = controller.state.save(args.out, decimals=args.decimals)
+    if editor is not None:
+        editor.close()
     print(f"wrote {len(controller.state.nodes)} nodes to {path}")
     return 0

@@ -39,3 +39,31 @@ def decimate_scene(scene: trimesh.Scene, max_faces: int = DISPLAY_FACE_BUDGET) -
         scene.geometry[name] = light
         simplified += 1
     return simplified
+
+
+GRIPPER_LINKS = frozenset({"gripper_base", "l_finger", "r_finger"})
+
+
+def gripper_mesh(urdf: object, *, max_faces: int = 2500) -> trimesh.Trimesh:
+    """The electric gripper as one mesh in the ``right_hand`` frame, for keyframe ghosts.
+
+    Taken from the drawing model itself (base, connector plate, both fingers at the model's
+    current finger position), so a ghost is exactly the gripper the robot carries; decimated to
+    ``max_faces`` so a hundred ghosts stay fluid in one batched draw call.
+    """
+    scene: trimesh.Scene = urdf.scene  # type: ignore[attr-defined]
+    graph = scene.graph
+    parts = []
+    for node in graph.nodes_geometry:
+        if graph.transforms.parents.get(node) not in GRIPPER_LINKS:
+            continue
+        transform, geometry_name = graph.get(frame_to=node, frame_from="right_hand")
+        part = scene.geometry[geometry_name].copy()
+        part.apply_transform(transform)
+        parts.append(part)
+    if not parts:
+        raise ValueError("the drawing model has no gripper links")
+    mesh = trimesh.util.concatenate(parts)
+    if len(mesh.faces) > max_faces:
+        mesh = mesh.simplify_quadric_decimation(face_count=max_faces)
+    return mesh

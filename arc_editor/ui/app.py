@@ -16,6 +16,7 @@ import viser
 from arc_editor import __version__
 from arc_editor.ui.controller import EditorController
 from arc_editor.ui.render import ViserRenderer
+from arc_editor.ui.skill_gui import SkillPanels
 
 FRAME_PERIOD_S = 1.0 / 30.0
 CAMERA_POSITION = (2.1, 1.5, 1.1)
@@ -44,7 +45,14 @@ class EditorApp:
         self.renderer = ViserRenderer(self.server, controller.robot)
         self._stop = threading.Event()
         self._syncing_gui = False
+        self._sync_lock = threading.RLock()
+        self.panels: SkillPanels | None = None
         self._build_gui()
+        if controller.skill is not None:
+            self.panels = SkillPanels(self.server, controller.skill, self._action)
+            self.renderer.pick_handlers["/skill/picker"] = self._picked
+            controller.skill.on_change.append(self.sync)
+        controller.notify_hooks.append(self._broadcast_notification)
         self.sync()
         self._thread = threading.Thread(target=self._loop, name="arc-editor-loop", daemon=True)
         self._thread.start()
@@ -54,13 +62,28 @@ class EditorApp:
         host = self.server.get_host()
         return f"http://{host}:{self.server.get_port()}"
 
+    def _picked(self, instance: int) -> None:
+        if self.panels is not None:
+            self._action(lambda _: self.panels.pick(instance))(None)  # type: ignore[union-attr]
+
+    def _broadcast_notification(self, title: str, body: str) -> None:
+        color = "red" if "fail" in title.lower() else "yellow"
+        for client in self.server.get_clients().values():
+            client.add_notification(title=title, body=body, color=color, auto_close_seconds=8.0)
+
     def sync(self) -> None:
         """Draw the controller's scene state and mirror its GUI state into the widgets."""
+        with self._sync_lock:
+            self._sync()
+
+    def _sync(self) -> None:
         with self.controller.lock:
             self.renderer.sync(self.controller.state)
             playback = dict(self.controller.state.gui.get("playback", {}))
         self._syncing_gui = True
         try:
+            if self.panels is not None:
+                self.panels.sync()
             if self.frame_slider is not None and playback:
                 self.frame_slider.max = max(int(playback["frames"]) - 1, 1)
                 self.frame_slider.value = int(playback["frame"])
@@ -85,10 +108,12 @@ class EditorApp:
                 call(event)
             except Exception as exc:  # a GUI event must never kill the server
                 client = getattr(event, "client", None)
-                target = client if client is not None else self.server
-                target.add_notification(
-                    title="Action failed", body=str(exc), color="red", auto_close_seconds=8.0
-                )
+                if client is not None:
+                    client.add_notification(
+                        title="Action failed", body=str(exc), color="red", auto_close_seconds=8.0
+                    )
+                else:
+                    self._broadcast_notification("Action failed", str(exc))
             self.sync()
 
         return handler
@@ -110,7 +135,8 @@ class EditorApp:
                     )
                 )
 
-        with gui.add_folder("Demonstrations"):
+        folded = ctl.skill is None  # with a skill to edit, its folders come first in attention
+        with gui.add_folder("Demonstrations", expand_by_default=folded):
             if not ctl.demos:
                 gui.add_markdown("*No demonstrations loaded.*")
             for index, name in enumerate(ctl.demo_names()):
@@ -121,7 +147,7 @@ class EditorApp:
                     self._action(lambda event, i=index: ctl.set_demo_visible(i, event.target.value))
                 )
 
-        with gui.add_folder("Playback"):
+        with gui.add_folder("Playback", expand_by_default=folded):
             if not ctl.demos:
                 self.status = gui.add_markdown("*Nothing to play.*")
                 self.play_button = gui.add_button("Play", disabled=True)

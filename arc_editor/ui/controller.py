@@ -7,7 +7,9 @@ here imports viser. After each call the scene state describes what the browser m
 from __future__ import annotations
 
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -18,11 +20,23 @@ from arc_editor.ui.playback import Playback
 from arc_editor.ui.scene_nodes import ROBOT_NODE, demo_path_node, robot_node, scene_nodes
 from arc_editor.ui.state import SceneState
 
+if TYPE_CHECKING:
+    from arc_editor.lfd.editing import SkillEditor
+    from arc_editor.ui.skill_controller import SkillController
+
 
 class EditorController:
     """State of one editing session shared by every browser tab."""
 
-    def __init__(self, robot: Sawyer, scene: Scene, demos: Sequence[Demonstration]) -> None:
+    def __init__(
+        self,
+        robot: Sawyer,
+        scene: Scene,
+        demos: Sequence[Demonstration],
+        *,
+        skill_editor: SkillEditor | None = None,
+        session_path: str | Path | None = None,
+    ) -> None:
         self.robot = robot
         self.scene = scene
         self.demos = list(demos)
@@ -37,6 +51,21 @@ class EditorController:
         q, gripper = start if start is not None else (np.zeros(7), 0.0)
         self.state.put(robot_node(q, gripper))
         self._publish_playback()
+        self.notifications: list[tuple[str, str]] = []
+        self.notify_hooks: list[Callable[[str, str], None]] = []
+        self.skill: SkillController | None = None
+        if skill_editor is not None:
+            from arc_editor.ui.skill_controller import SkillController
+
+            self.skill = SkillController(
+                skill_editor, self.state, self.lock, session_path=session_path, notify=self.notify
+            )
+
+    def notify(self, title: str, body: str) -> None:
+        """Tell the user something (every open tab, through the app's hooks)."""
+        self.notifications.append((title, body))
+        for hook in list(self.notify_hooks):
+            hook(title, body)
 
     # -- demonstrations -------------------------------------------------------------------
     def demo_names(self) -> list[str]:
@@ -84,12 +113,14 @@ class EditorController:
             self._publish_playback()
 
     def tick(self, dt: float) -> bool:
-        """Advance playback by ``dt`` seconds; returns whether the robot moved."""
+        """Advance playback (and the skill preview) by ``dt`` seconds; True if the robot moved."""
         with self.lock:
             was_playing = self.playback.playing
             moved = self.playback.advance(dt)
             if moved or was_playing != self.playback.playing:
                 self._show_frame()
+            if self.skill is not None:
+                moved = self.skill.tick(dt) or moved
             return moved
 
     def _show_frame(self) -> None:

@@ -8,6 +8,7 @@ shape or colour replaces the handle.
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -21,6 +22,14 @@ if TYPE_CHECKING:
     from arc_editor.robot import Sawyer
 
 
+POSE_PARAMS: dict[str, tuple[str, ...]] = {
+    "robot": ("q", "gripper"),
+    "ghosts": ("positions", "wxyzs", "colors", "scales", "keyframes", "red"),
+    "picker": ("positions", "wxyzs", "keyframes"),
+}
+"""Per kind, the params a redraw applies to the existing handle instead of replacing it."""
+
+
 class ViserRenderer:
     """Keeps a viser server's scene equal to a scene state."""
 
@@ -32,6 +41,9 @@ class ViserRenderer:
         self._urdfs: dict[str, ViserUrdf] = {}
         self._lock = threading.Lock()
         self.draw_count = 0
+        self.pick_handlers: dict[str, Callable[[int], None]] = {}
+        """Node name → called with the instance index when that batched node is clicked."""
+        self._gripper: tuple[np.ndarray, np.ndarray] | None = None
 
     def sync(self, state: SceneState) -> int:
         """Bring the viser scene in line with ``state``; returns the number of nodes touched."""
@@ -58,14 +70,15 @@ class ViserRenderer:
 
     @staticmethod
     def _same_shape(old: Node, new: Node) -> bool:
-        ignore = ("q", "gripper") if new.kind == "robot" else ()
-        return old.same_look(new, ignore=ignore)
+        return old.same_look(new, ignore=POSE_PARAMS.get(new.kind, ()))
 
     def _move(self, node: Node) -> None:
         if node.kind == "robot":
             self._pose_robot(node)
             return
         handle = self._handles[node.name]
+        if node.kind in ("ghosts", "picker"):
+            self._update_batch(handle, node)
         handle.position = node.position
         handle.wxyz = node.quaternion_wxyz
         handle.visible = node.visible
@@ -88,6 +101,28 @@ class ViserRenderer:
         root.position = node.position
         root.wxyz = node.quaternion_wxyz
         root.visible = node.visible
+
+    def gripper_mesh(self) -> tuple[np.ndarray, np.ndarray]:
+        """Vertices and faces of the ghost gripper (built once from the drawing model)."""
+        if self._gripper is None:
+            from arc_editor.robot.display import gripper_mesh
+
+            mesh = gripper_mesh(self.robot.urdf)
+            self._gripper = (
+                np.asarray(mesh.vertices, dtype=np.float32),
+                np.asarray(mesh.faces, dtype=np.uint32),
+            )
+        return self._gripper
+
+    @staticmethod
+    def _update_batch(handle: Any, node: Node) -> None:
+        p = node.params
+        handle.batched_positions = np.asarray(p["positions"], dtype=np.float32).reshape(-1, 3)
+        handle.batched_wxyzs = np.asarray(p["wxyzs"], dtype=np.float32).reshape(-1, 4)
+        if node.kind == "ghosts":
+            handle.batched_colors = np.asarray(p["colors"], dtype=np.uint8).reshape(-1, 3)
+            handle.batched_scales = np.asarray(p["scales"], dtype=np.float32)
+        handle.visible = node.visible
 
     def _create(self, node: Node) -> None:
         scene = self.server.scene
@@ -169,6 +204,36 @@ class ViserRenderer:
                 head_length=float(p.get("head_length", 0.03)),
                 **common,
             )
+        elif node.kind == "ghosts":
+            vertices, faces = self.gripper_mesh()
+            self._handles[node.name] = scene.add_batched_meshes_simple(
+                node.name,
+                vertices=vertices,
+                faces=faces,
+                batched_wxyzs=np.asarray(p["wxyzs"], dtype=np.float32).reshape(-1, 4),
+                batched_positions=np.asarray(p["positions"], dtype=np.float32).reshape(-1, 3),
+                batched_scales=np.asarray(p["scales"], dtype=np.float32),
+                batched_colors=np.asarray(p["colors"], dtype=np.uint8).reshape(-1, 3),
+                opacity=opacity,
+                visible=node.visible,
+            )
+        elif node.kind == "picker":
+            handle = scene.add_batched_axes(
+                node.name,
+                batched_wxyzs=np.asarray(p["wxyzs"], dtype=np.float32).reshape(-1, 4),
+                batched_positions=np.asarray(p["positions"], dtype=np.float32).reshape(-1, 3),
+                axes_length=0.02,
+                axes_radius=0.003,
+                visible=node.visible,
+            )
+            callback = self.pick_handlers.get(node.name)
+            if callback is not None:
+                handle.on_click(
+                    lambda event, cb=callback: (
+                        cb(int(event.instance_index)) if event.instance_index is not None else None
+                    )
+                )
+            self._handles[node.name] = handle
         elif node.kind == "frame":
             self._handles[node.name] = scene.add_frame(
                 node.name,

@@ -18,7 +18,18 @@ import numpy as np
 from arc_editor.fileio import atomic_write_json
 
 NodeKind = Literal[
-    "robot", "box", "cylinder", "sphere", "mesh", "polyline", "arrows", "frame", "label", "grid"
+    "robot",
+    "box",
+    "cylinder",
+    "sphere",
+    "mesh",
+    "polyline",
+    "arrows",
+    "frame",
+    "label",
+    "grid",
+    "ghosts",
+    "picker",
 ]
 Rgb = tuple[int, int, int]
 

@@ -1,0 +1,351 @@
+"""The skill-editing half of the editor: selection, constraint edits, rebuilds, preview, sessions.
+
+Every GUI event of the Keyframes, Constraints, Preview and Session folders is one method here;
+headless scripts and tests call the same methods. After each call the scene state holds the
+ghosts, the selected keyframe's holograms, the preview path and the GUI's status.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from concurrent.futures import Future
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from arc_editor.demos.model import Demonstration
+from arc_editor.errors import ArcEditorError, InputFileError, LfdError
+from arc_editor.fileio import atomic_write_json, read_json
+from arc_editor.lfd.editing import Draft, SkillEditor
+from arc_editor.lfd.skill_file import load_skill, save_skill
+from arc_editor.ui.holograms import hologram_nodes
+from arc_editor.ui.playback import Playback
+from arc_editor.ui.scene_nodes import ROBOT_NODE
+from arc_editor.ui.skill_nodes import (
+    SELECTION_NODE,
+    Ghost,
+    ghost_nodes,
+    ghosts,
+    path_node,
+)
+from arc_editor.ui.state import SceneState
+
+if TYPE_CHECKING:
+    import threading
+
+SESSION_SCHEMA = "arc-editor/session"
+SESSION_VERSION = 1
+HOLOGRAM_ROOT = "/holograms"
+PREVIEW_RATE_HZ = 60.0
+
+
+class SessionFileError(InputFileError):
+    """A session file is malformed or from another schema version."""
+
+
+def path_demonstration(editor: SkillEditor) -> Demonstration | None:
+    """The reconstructed path as a demonstration, so the playback machinery can animate it."""
+    reconstruction = editor.reconstruction
+    if reconstruction is None or reconstruction.path is None:
+        return None
+    path = reconstruction.path
+    n = len(path.q)
+    return Demonstration(
+        times=np.arange(n) / PREVIEW_RATE_HZ,
+        q=path.q,
+        positions=path.position,
+        quaternions_wxyz=path.quaternion_wxyz,
+        gripper=np.full(n, 0.03),
+        applied=[frozenset()] * n,
+        metadata={"name": "preview"},
+    )
+
+
+class SkillController:
+    """Skill editing on top of a shared scene state (see :class:`EditorController`)."""
+
+    def __init__(
+        self,
+        editor: SkillEditor,
+        state: SceneState,
+        lock: threading.RLock,
+        *,
+        session_path: str | Path | None = None,
+        notify: Callable[[str, str], None] | None = None,
+    ) -> None:
+        self.editor = editor
+        self.state = state
+        self.lock = lock
+        self.session_path = Path(session_path) if session_path else None
+        self.notify = notify or (lambda title, body: None)
+        self.selected: int | None = None
+        self.editing: str | None = None
+        self.preview = Playback([])
+        self.warnings: list[str] = []
+        self._table: list[Ghost] = []
+        self.on_change: list[Callable[[], None]] = []
+        editor.listeners.append(self._on_editor_event)
+        self._reload_preview()
+        self.refresh()
+
+    # ------------------------------------------------------------------ events from the core
+    def _on_editor_event(self, event: str) -> None:
+        if event == "error":
+            self.notify("Rebuild failed", self.editor.status.last_error)
+        if event in ("model", "draft", "error"):
+            if event == "model":
+                self._reload_preview()
+            self.refresh()
+            if event in ("model", "draft"):
+                self.autosave()
+        else:
+            self._publish()
+        for callback in list(self.on_change):
+            callback()
+
+    # ------------------------------------------------------------------ keyframes
+    def ghost_table(self) -> list[Ghost]:
+        return list(self._table)
+
+    def select_keyframe(self, index: int | None) -> None:
+        with self.lock:
+            if index is not None and index not in self.editor.keyframe_indices():
+                raise LfdError(f"no keyframe {index}")
+            self.selected = index
+            self.refresh()
+
+    def drawn_keyframes(self) -> list[int]:
+        return [g.keyframe for g in self._table]
+
+    # ------------------------------------------------------------------ constraints
+    def add_constraint(self, template: str) -> str:
+        with self.lock:
+            constraint_id = self.editor.add_constraint(template, near=self.selected)
+            self.editing = constraint_id
+            self.refresh()
+            return constraint_id
+
+    def edit_constraint(self, constraint_id: str | None) -> None:
+        """Choose the constraint whose hologram and sliders the Constraints folder shows."""
+        with self.lock:
+            if constraint_id is not None and constraint_id not in self.editor.draft.constraints:
+                raise LfdError(f"no constraint {constraint_id!r}")
+            self.editing = constraint_id
+            self.refresh()
+
+    def set_slider(self, constraint_id: str, param: str, value: float) -> float:
+        """Set a numeric parameter (clamped into its slider range); returns the value used."""
+        with self.lock:
+            constraint = self.editor.draft.constraints[constraint_id]
+            if not math.isfinite(float(value)):
+                self._warn(f"ignored non-finite {param} = {value} for {constraint_id}")
+                return float(constraint.params()[param])
+            updated, used = constraint.with_slider(param, float(value))
+            self.editor.replace_constraint(updated)
+            return used
+
+    def set_choice(self, constraint_id: str, param: str, value: str) -> None:
+        with self.lock:
+            constraint = self.editor.draft.constraints[constraint_id]
+            self.editor.replace_constraint(constraint.with_params(**{param: value}))
+
+    def move_constraint(
+        self, constraint_id: str, position: ArrayLike, quaternion_wxyz: ArrayLike
+    ) -> bool:
+        """Apply a transform-gizmo pose; NaN or degenerate poses are ignored with a warning."""
+        with self.lock:
+            constraint = self.editor.draft.constraints[constraint_id]
+            try:
+                moved = constraint.with_gizmo_pose(position, quaternion_wxyz)
+            except ArcEditorError as exc:
+                self._warn(f"ignored gizmo pose for {constraint_id}: {exc}")
+                return False
+            self.editor.replace_constraint(moved)
+            return True
+
+    def apply_constraint(self, constraint_id: str, first: int, last: int | None = None) -> None:
+        self.editor.apply_constraint(constraint_id, first, last)
+
+    def remove_constraint(self, constraint_id: str, first: int, last: int | None = None) -> None:
+        self.editor.remove_constraint(constraint_id, first, last)
+
+    def delete_constraint(self, constraint_id: str) -> None:
+        with self.lock:
+            self.editor.delete_constraint(constraint_id)
+            if self.editing == constraint_id:
+                self.editing = None
+                self.refresh()
+
+    def _warn(self, message: str) -> None:
+        self.warnings.append(message)
+        self.notify("Ignored", message)
+
+    # ------------------------------------------------------------------ rebuild, undo
+    def send_to_robot(self) -> Future[bool]:
+        return self.editor.send_to_robot()
+
+    def undo(self) -> bool:
+        return self.editor.undo()
+
+    def redo(self) -> bool:
+        return self.editor.redo()
+
+    # ------------------------------------------------------------------ preview
+    def _reload_preview(self) -> None:
+        demo = path_demonstration(self.editor)
+        self.preview = Playback([demo] if demo is not None else [])
+
+    def preview_play(self) -> None:
+        with self.lock:
+            self.preview.play()
+            self._show_preview()
+
+    def preview_pause(self) -> None:
+        with self.lock:
+            self.preview.pause()
+            self._publish()
+
+    def preview_seek(self, frame: int) -> None:
+        with self.lock:
+            self.preview.seek(frame)
+            self._show_preview()
+
+    def tick(self, dt: float) -> bool:
+        with self.lock:
+            was = self.preview.playing
+            moved = self.preview.advance(dt)
+            if moved or was != self.preview.playing:
+                self._show_preview()
+            return moved
+
+    def _show_preview(self) -> None:
+        config = self.preview.configuration()
+        if config is not None and ROBOT_NODE in self.state:
+            self.state.update(ROBOT_NODE, params={"q": config[0], "gripper": config[1]})
+        self._publish()
+
+    # ------------------------------------------------------------------ sessions
+    def save(self, path: str | Path | None = None) -> Path:
+        """Write the session (model skill files + draft) atomically; returns the session file."""
+        target = Path(path) if path else self.session_path
+        if target is None:
+            raise ArcEditorError("no session file: give a path to save to")
+        with self.lock:
+            skill_file = target.with_name(target.name.removesuffix(".json") + ".skill.json")
+            save_skill(self.editor.model, skill_file)
+            payload = {
+                "schema": SESSION_SCHEMA,
+                "version": SESSION_VERSION,
+                "skill": skill_file.name,
+                "draft": self.editor.draft.to_json(),
+            }
+            return atomic_write_json(target, payload)
+
+    def load(self, path: str | Path) -> None:
+        """Open a saved session; a bad file raises and leaves the current session untouched."""
+        target = Path(path)
+        payload = read_json(target, error=SessionFileError)
+        if not isinstance(payload, dict) or payload.get("schema") != SESSION_SCHEMA:
+            raise SessionFileError(target, "schema", f'"{SESSION_SCHEMA}"')
+        if payload.get("version") != SESSION_VERSION:
+            raise SessionFileError(
+                target, "version", f"{SESSION_VERSION} (the file has {payload.get('version')!r})"
+            )
+        try:
+            skill = load_skill(target.with_name(str(payload["skill"])))
+            draft = Draft.from_json(payload["draft"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise SessionFileError(target, "", f"is not a valid session ({exc})") from exc
+        with self.lock:
+            editor = self.editor
+            editor.model = skill
+            editor.reconstruction = skill.reconstruct(editor.robot, scene=editor.scene)
+            editor.load_draft(draft)
+            self.selected = None
+            self._reload_preview()
+            self.refresh()
+
+    def autosave(self) -> None:
+        if self.session_path is None:
+            return
+        try:
+            self.save(self.session_path)
+        except (OSError, ArcEditorError) as exc:
+            self.notify("Autosave failed", str(exc))
+
+    # ------------------------------------------------------------------ scene state
+    def refresh(self) -> None:
+        """Recompute ghosts, holograms and the path from the editor into the scene state."""
+        with self.lock:
+            self._table = ghosts(self.editor)
+            if self.selected is not None and self.selected not in self.drawn_keyframes():
+                self.selected = None
+            if SELECTION_NODE in self.state:
+                self.state.remove(SELECTION_NODE)
+            for node in ghost_nodes(self._table, self.selected):
+                self.state.put(node)
+            self.state.put(path_node(self.editor.reconstruction))
+            self._refresh_holograms()
+            self._publish()
+
+    def _hologram_ids(self) -> list[str]:
+        draft = self.editor.draft
+        ids: list[str] = []
+        if self.selected is not None:
+            ids += sorted(
+                draft.assignments.get(self.selected, frozenset()) & set(draft.constraints)
+            )
+        if (
+            self.editing is not None
+            and self.editing in draft.constraints
+            and self.editing not in ids
+        ):
+            ids.append(self.editing)
+        return ids
+
+    def _refresh_holograms(self) -> None:
+        self.state.remove(HOLOGRAM_ROOT)
+        selected = next((g for g in self._table if g.keyframe == self.selected), None)
+        tool = selected.position if selected is not None else None
+        if tool is None and self._table:
+            tool = self._table[0].position
+        for constraint_id in self._hologram_ids():
+            constraint = self.editor.draft.constraints[constraint_id]
+            for node in hologram_nodes(
+                constraint, prefix=f"{HOLOGRAM_ROOT}/{constraint_id}", tool_position=tool
+            ):
+                self.state.put(node)
+
+    def gui_state(self) -> dict[str, Any]:
+        editor = self.editor
+        selected = next((g for g in self._table if g.keyframe == self.selected), None)
+        status = editor.status
+        return {
+            "selected": self.selected,
+            "selected_info": selected.describe() if selected is not None else "",
+            "editing": self.editing,
+            "constraints": list(editor.draft.constraints),
+            "keyframes": self.drawn_keyframes(),
+            "red": [g.keyframe for g in self._table if g.red],
+            "dirty": editor.dirty,
+            "can_undo": editor.can_undo,
+            "can_redo": editor.can_redo,
+            "rebuild": {
+                "running": status.running,
+                "progress": status.progress,
+                "message": status.message,
+                "error": status.last_error,
+            },
+            "preview": {
+                "frame": self.preview.frame,
+                "frames": self.preview.n_frames,
+                "playing": self.preview.playing,
+                "compliance": editor.reconstruction.compliance if editor.reconstruction else 0.0,
+            },
+        }
+
+    def _publish(self) -> None:
+        self.state.set_gui(skill=self.gui_state())

@@ -1,0 +1,251 @@
+"""The skill-editing GUI: folders Keyframes, Constraints, Preview and Session.
+
+Widgets only forward events to :class:`~arc_editor.ui.skill_controller.SkillController` and mirror
+its GUI state back (viser's GUI is shared, so every tab sees the same widgets). Labels are stable:
+tests and docs use them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import viser
+
+from arc_editor.constraints.registry import TEMPLATES
+from arc_editor.ui.skill_controller import SkillController
+
+GIZMO_NODE = "/gizmo"
+NO_SELECTION = "(none)"
+
+
+class SkillPanels:
+    """Builds the four folders and keeps them in step with the controller."""
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        skill: SkillController,
+        action: Callable[[Callable[[Any], None]], Callable[[Any], None]],
+    ) -> None:
+        self.server = server
+        self.skill = skill
+        self.action = action
+        self._editing_built: str | None = None
+        self._param_handles: dict[str, Any] = {}
+        self._gizmo: viser.TransformControlsHandle | None = None
+        gui = server.gui
+
+        with gui.add_folder("Keyframes"):
+            self.keyframe = gui.add_dropdown("Keyframe", [NO_SELECTION])
+            self.keyframe.on_update(action(self._on_keyframe))
+            self.keyframe_info = gui.add_markdown("Click a ghost or choose a keyframe.")
+            self.range_from = gui.add_number("From", 0, step=1)
+            self.range_to = gui.add_number("To", 0, step=1)
+
+        with gui.add_folder("Constraints"):
+            self.template = gui.add_dropdown("Template", sorted(TEMPLATES))
+            self.add_button = gui.add_button("Add constraint", icon=viser.Icon.PLUS)
+            self.add_button.on_click(action(lambda _: skill.add_constraint(self.template.value)))
+            self.constraint = gui.add_dropdown("Constraint", [NO_SELECTION])
+            self.constraint.on_update(action(self._on_constraint))
+            self.params_folder = gui.add_folder("Parameters")
+            self.apply_button = gui.add_button("Apply to keyframes")
+            self.apply_button.on_click(action(lambda _: self._apply(add=True)))
+            self.remove_button = gui.add_button("Remove from keyframes")
+            self.remove_button.on_click(action(lambda _: self._apply(add=False)))
+            self.delete_button = gui.add_button("Delete constraint", color="red")
+            self.delete_button.on_click(action(self._delete))
+            self.send_button = gui.add_button("Send to Robot", color="green", icon=viser.Icon.ROBOT)
+            self.send_button.on_click(action(lambda _: skill.send_to_robot()))
+            self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
+            self.rebuild_info = gui.add_markdown("")
+
+        with gui.add_folder("Preview"):
+            self.preview_button = gui.add_button("Preview", icon=viser.Icon.PLAYER_PLAY)
+            self.preview_button.on_click(action(lambda _: self._toggle_preview()))
+            self.preview_slider = gui.add_slider("Path step", min=0, max=1, step=1, initial_value=0)
+            self.preview_slider.on_update(
+                action(lambda event: skill.preview_seek(int(event.target.value)))
+            )
+            self.preview_info = gui.add_markdown("")
+
+        with gui.add_folder("Session"):
+            self.undo_button = gui.add_button("Undo", icon=viser.Icon.ARROW_BACK_UP)
+            self.undo_button.on_click(action(lambda _: skill.undo()))
+            self.redo_button = gui.add_button("Redo", icon=viser.Icon.ARROW_FORWARD_UP)
+            self.redo_button.on_click(action(lambda _: skill.redo()))
+            default = str(skill.session_path) if skill.session_path else "session.json"
+            self.session_file = gui.add_text("Session file", default)
+            self.save_button = gui.add_button("Save", icon=viser.Icon.DEVICE_FLOPPY)
+            self.save_button.on_click(action(self._save))
+            self.load_button = gui.add_button("Load", icon=viser.Icon.FOLDER_OPEN)
+            self.load_button.on_click(action(lambda _: skill.load(self.session_file.value)))
+            self.session_info = gui.add_markdown("")
+
+    # ------------------------------------------------------------------ events
+    def _on_keyframe(self, event: Any) -> None:
+        value = event.target.value
+        self.skill.select_keyframe(None if value == NO_SELECTION else int(value.split(" ")[0]))
+        if self.skill.selected is not None:
+            self.range_from.value = self.skill.selected
+            self.range_to.value = self.skill.selected
+
+    def _on_constraint(self, event: Any) -> None:
+        value = event.target.value
+        self.skill.edit_constraint(None if value == NO_SELECTION else value)
+
+    def _apply(self, *, add: bool) -> None:
+        constraint_id = self.skill.editing
+        if constraint_id is None:
+            raise ValueError("choose a constraint first")
+        first, last = int(self.range_from.value), int(self.range_to.value)
+        if add:
+            self.skill.apply_constraint(constraint_id, first, last)
+        else:
+            self.skill.remove_constraint(constraint_id, first, last)
+
+    def _delete(self, _: Any) -> None:
+        if self.skill.editing is None:
+            raise ValueError("choose a constraint first")
+        self.skill.delete_constraint(self.skill.editing)
+
+    def _save(self, event: Any) -> None:
+        path = self.skill.save(self.session_file.value)
+        target = getattr(event, "client", None) or self.server
+        target.add_notification(title="Saved", body=str(path), auto_close_seconds=3.0)
+
+    def _toggle_preview(self) -> None:
+        if self.skill.preview.playing:
+            self.skill.preview_pause()
+        else:
+            self.skill.preview_play()
+
+    def pick(self, instance: int) -> None:
+        """A click on ghost number ``instance`` of the batched picker."""
+        keyframes = self.skill.drawn_keyframes()
+        if 0 <= instance < len(keyframes):
+            self.skill.select_keyframe(keyframes[instance])
+
+    # ------------------------------------------------------------------ parameters
+    def _build_params(self) -> None:
+        for handle in self._param_handles.values():
+            handle.remove()
+        self._param_handles.clear()
+        if self._gizmo is not None:
+            self._gizmo.remove()
+            self._gizmo = None
+        constraint_id = self.skill.editing
+        self._editing_built = constraint_id
+        if constraint_id is None:
+            return
+        constraint = self.skill.editor.draft.constraints[constraint_id]
+        with self.params_folder:
+            for slider in constraint.sliders():
+                handle = self.server.gui.add_slider(
+                    f"{slider.label} ({slider.unit})" if slider.unit else slider.label,
+                    min=slider.min,
+                    max=slider.max,
+                    step=slider.step,
+                    initial_value=float(np.clip(slider.value, slider.min, slider.max)),
+                )
+                handle.on_update(self.action(self._slider_callback(constraint_id, slider.param)))
+                self._param_handles[slider.param] = handle
+            for param, options in constraint.choices().items():
+                handle = self.server.gui.add_dropdown(
+                    param, list(options), initial_value=str(constraint.params()[param])
+                )
+                handle.on_update(
+                    self.action(
+                        lambda event, p=param: self.skill.set_choice(
+                            constraint_id, p, event.target.value
+                        )
+                    )
+                )
+                self._param_handles[param] = handle
+        position, wxyz = constraint.gizmo_pose()
+        self._gizmo = self.server.scene.add_transform_controls(
+            f"{GIZMO_NODE}/{constraint_id}",
+            scale=0.25,
+            position=tuple(position),
+            wxyz=tuple(wxyz),
+        )
+        self._gizmo.on_update(self.action(self._gizmo_callback(constraint_id)))
+
+    def _slider_callback(self, constraint_id: str, param: str) -> Callable[[Any], None]:
+        def callback(event: Any) -> None:
+            used = self.skill.set_slider(constraint_id, param, float(event.target.value))
+            if abs(used - float(event.target.value)) > 1e-12:
+                event.target.value = used  # show the clamped value
+
+        return callback
+
+    def _gizmo_callback(self, constraint_id: str) -> Callable[[Any], None]:
+        def callback(event: Any) -> None:
+            self.skill.move_constraint(constraint_id, event.target.position, event.target.wxyz)
+
+        return callback
+
+    # ------------------------------------------------------------------ mirror state
+    def sync(self) -> None:
+        """Mirror the controller's GUI state into the widgets.
+
+        The caller (:meth:`EditorApp.sync`) mutes GUI callbacks meanwhile, since viser fires
+        ``on_update`` for values set from the server too.
+        """
+        state = self.skill.gui_state()
+        if True:
+            table = {g.keyframe: g for g in self.skill.ghost_table()}
+            options = [NO_SELECTION] + [
+                f"{k} {table[k].kind}{' (red)' if table[k].red else ''}" for k in state["keyframes"]
+            ]
+            if tuple(self.keyframe.options) != tuple(options):
+                self.keyframe.options = options
+            chosen = next(
+                (o for o in options[1:] if o.split(" ")[0] == str(state["selected"])), NO_SELECTION
+            )
+            if self.keyframe.value != chosen:
+                self.keyframe.value = chosen
+            self.keyframe_info.content = state["selected_info"] or "Click a ghost or choose one."
+            constraint_options = [NO_SELECTION, *state["constraints"]]
+            if tuple(self.constraint.options) != tuple(constraint_options):
+                self.constraint.options = constraint_options
+            editing = state["editing"] or NO_SELECTION
+            if self.constraint.value != editing:
+                self.constraint.value = editing
+            if state["editing"] != self._editing_built:
+                self._build_params()
+            elif state["editing"] is not None:
+                self._update_params(state["editing"])
+            rebuild = state["rebuild"]
+            self.progress.visible = rebuild["running"]
+            self.progress.value = 100.0 * rebuild["progress"]
+            problem = f" — **{rebuild['error']}**" if rebuild["error"] else ""
+            dirty = " · unsent edits" if state["dirty"] else ""
+            self.rebuild_info.content = f"{rebuild['message']}{problem}{dirty}"
+            preview = state["preview"]
+            self.preview_slider.max = max(preview["frames"] - 1, 1)
+            self.preview_slider.value = min(preview["frame"], self.preview_slider.max)
+            self.preview_button.label = "Pause" if preview["playing"] else "Preview"
+            self.preview_info.content = (
+                f"path compliance {preview['compliance']:.0%}, {preview['frames']} steps"
+            )
+            self.undo_button.disabled = not state["can_undo"]
+            self.redo_button.disabled = not state["can_redo"]
+            red = len(state["red"])
+            self.session_info.content = f"{len(state['keyframes'])} keyframes, {red} red"
+
+    def _update_params(self, constraint_id: str) -> None:
+        constraint = self.skill.editor.draft.constraints.get(constraint_id)
+        if constraint is None:
+            return
+        params = constraint.params()
+        for param, handle in self._param_handles.items():
+            value = params.get(param)
+            if value is not None and handle.value != value:
+                handle.value = value
+        if self._gizmo is not None:
+            position, wxyz = constraint.gizmo_pose()
+            self._gizmo.position = tuple(position)
+            self._gizmo.wxyz = tuple(wxyz)
