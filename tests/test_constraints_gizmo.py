@@ -241,3 +241,26 @@ def test_with_slider_rejects_bad_input(param: str, value: object) -> None:
 def test_twist_slider_only_when_twist_is_bounded() -> None:
     with pytest.raises(ConstraintError, match="max_twist_deg"):
         CONSTRAINTS[4].with_slider("max_twist_deg", 20.0)
+
+
+@pytest.mark.parametrize(
+    "constraint",
+    [
+        HeightConstraint(id="h", reference_height=0.3),
+        HeightConstraint(id="h2", reference_height=0.1, axis=(0.0, 0.6, 0.8), direction="below"),
+        OrientationConstraint(
+            id="o", reference_quaternion_wxyz=(0.5, 0.5, 0.5, 0.5), max_angle_deg=10.0
+        ),
+        OverUnderConstraint(id="u", center=(0.7, -0.3, 0.0), radius=0.05),
+    ],
+)
+def test_gizmo_near_an_anchor_moves_only_what_the_constraint_ignores(constraint) -> None:
+    anchor = np.array([0.8, 0.2, 0.5])
+    position, quaternion = constraint.gizmo_pose_near(anchor)
+    assert constraint.with_gizmo_pose(position, quaternion) == constraint
+    if constraint.template == "height":
+        normal = np.asarray(constraint.axis if not isinstance(constraint.axis, str) else (0, 0, 1))
+        offset = anchor - position
+        np.testing.assert_allclose(offset - (offset @ normal) * normal, 0.0, atol=1e-12)
+    if constraint.template == "orientation":
+        np.testing.assert_allclose(position, anchor)

@@ -255,6 +255,17 @@ class Constraint(ABC):
     def gizmo_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Position (3,) and quaternion (4,) (w, x, y, z) the editor's transform gizmo shows."""
 
+    def gizmo_pose_near(
+        self, anchor: ArrayLike | None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """A gizmo pose placed as close to ``anchor`` (the selected tool position) as possible.
+
+        Only the degrees of freedom the constraint ignores move: :meth:`with_gizmo_pose` of the
+        result gives back this same constraint. By default the pose is :meth:`gizmo_pose`.
+        """
+        del anchor
+        return self.gizmo_pose()
+
     @abstractmethod
     def with_gizmo_pose(self, position: ArrayLike, quaternion_wxyz: ArrayLike) -> Self:
         """The constraint moved to a gizmo pose; inverse of :meth:`gizmo_pose`.

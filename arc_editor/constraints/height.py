@@ -91,6 +91,17 @@ class HeightConstraint(Constraint):
         normal = axis_vector(self.axis)
         return normal * self.reference_height, quaternion_z_to(normal)
 
+    def gizmo_pose_near(
+        self, anchor: ArrayLike | None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The plane's point nearest ``anchor``: :math:`a - (a \\cdot n - h)\\,n`."""
+        position, quaternion = self.gizmo_pose()
+        if anchor is None:
+            return position, quaternion
+        normal = axis_vector(self.axis)
+        point = np.asarray(anchor, dtype=float)
+        return point - (point @ normal - self.reference_height) * normal, quaternion
+
     def with_gizmo_pose(self, position: ArrayLike, quaternion_wxyz: ArrayLike) -> Self:
         p, q = check_gizmo_pose(position, quaternion_wxyz)
         axis = keep_axis(self.axis, gizmo_z_axis(q))

@@ -180,6 +180,13 @@ class OrientationConstraint(Constraint):
     def gizmo_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         return np.zeros(3), np.asarray(self.reference_quaternion_wxyz, dtype=float)
 
+    def gizmo_pose_near(
+        self, anchor: ArrayLike | None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The cone is drawn on the end-effector, so its gizmo sits at ``anchor``."""
+        position, quaternion = self.gizmo_pose()
+        return (position if anchor is None else np.asarray(anchor, dtype=float)), quaternion
+
     def with_gizmo_pose(self, position: ArrayLike, quaternion_wxyz: ArrayLike) -> Self:
         _, q = check_gizmo_pose(position, quaternion_wxyz)
         return self.with_params(

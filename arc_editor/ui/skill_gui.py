@@ -164,7 +164,7 @@ class SkillPanels:
                     )
                 )
                 self._param_handles[param] = handle
-        position, wxyz = constraint.gizmo_pose()
+        position, wxyz = constraint.gizmo_pose_near(self._anchor())
         self._gizmo = self.server.scene.add_transform_controls(
             f"{GIZMO_NODE}/{constraint_id}",
             scale=0.25,
@@ -246,6 +246,14 @@ class SkillPanels:
             if value is not None and handle.value != value:
                 handle.value = value
         if self._gizmo is not None:
-            position, wxyz = constraint.gizmo_pose()
+            position, wxyz = constraint.gizmo_pose_near(self._anchor())
             self._gizmo.position = tuple(position)
             self._gizmo.wxyz = tuple(wxyz)
+
+    def _anchor(self) -> np.ndarray | None:
+        """Where gizmos sit: the selected keyframe's ghost (else the first ghost)."""
+        table = self.skill.ghost_table()
+        chosen = next((g for g in table if g.keyframe == self.skill.selected), None)
+        if chosen is None and table:
+            chosen = table[0]
+        return None if chosen is None else chosen.position

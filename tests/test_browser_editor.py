@@ -1,0 +1,92 @@
+"""End to end in headless Chromium: select a keyframe, add a Height constraint, set its slider,
+apply it, Send to Robot, and see the ghosts change (scene state and screenshot)."""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from browser import browser_page, free_port, require_chromium, wait_until
+from PIL import Image
+
+from arc_editor.ui.app import EditorApp
+from arc_editor.ui.controller import EditorController
+from arc_editor.workspace import open_skill_editor, open_workspace
+
+pytestmark = [pytest.mark.slow, pytest.mark.browser]
+
+
+@pytest.fixture
+def app() -> Iterator[EditorApp]:
+    require_chromium()
+    workspace = open_workspace()
+    editor = open_skill_editor(workspace)
+    controller = EditorController(
+        workspace.robot, workspace.scene, workspace.demos, skill_editor=editor
+    )
+    editor_app = EditorApp(controller, port=free_port())
+    yield editor_app
+    editor_app.stop()
+    editor.close()
+
+
+def canvas_pixels(png: bytes) -> np.ndarray:
+    image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+    return image[:, : image.shape[1] * 2 // 3]  # the 3D view, left of the control panel
+
+
+def test_height_constraint_through_the_gui_lifts_the_ghosts(app: EditorApp, tmp_path: Path) -> None:
+    skill = app.controller.skill
+    with browser_page(1400, 1000) as page:
+        page.goto(app.url)
+        page.wait_for_selector("canvas", timeout=30_000)
+        page.get_by_role("combobox", name="Keyframe").click()
+        page.get_by_role("option", name="6 intermediate").click()
+        assert wait_until(lambda: skill.selected == 6, 15)
+
+        page.get_by_role("button", name="Add constraint").click()
+        assert wait_until(lambda: skill.editing == "height_1", 15)
+        assert wait_until(lambda: "/holograms/height_1/plane" in app.controller.state, 15)
+
+        slider_box = page.get_by_text("height (m)", exact=True).locator(
+            "xpath=following::input[@type='text' or not(@type)][1]"
+        )
+        slider_box.fill("0.3")
+        slider_box.press("Enter")
+
+        def height() -> float:
+            return skill.editor.draft.constraints["height_1"].params()["reference_height"]
+
+        assert wait_until(lambda: abs(height() - 0.3) < 1e-9, 15), height()
+        to_box = page.get_by_role("textbox", name="To")
+        to_box.fill("7")
+        to_box.press("Enter")
+        page.wait_for_timeout(500)
+        page.get_by_role("button", name="Apply to keyframes").click()
+        assert wait_until(lambda: "height_1" in skill.editor.draft.assignments[7], 15)
+        before_ghosts = {g.keyframe: g for g in skill.ghost_table()}
+        before_png = page.screenshot()
+
+        page.get_by_role("button", name="Send to Robot").click()
+        assert wait_until(lambda: not skill.editor.dirty and not skill.editor.status.running, 30), (
+            skill.editor.status
+        )
+        page.wait_for_timeout(2500)
+        after_png = page.screenshot()
+        (tmp_path / "after.png").write_bytes(after_png)
+
+    after_ghosts = {g.keyframe: g for g in skill.ghost_table()}
+    for keyframe in (6, 7):
+        assert after_ghosts[keyframe].position[2] >= 0.3
+        assert not after_ghosts[keyframe].red
+    moved = [
+        k for k in (6, 7) if not np.allclose(before_ghosts[k].position, after_ghosts[k].position)
+    ]
+    assert moved, "no ghost moved"
+    node = app.controller.state["/skill/ghosts"]
+    assert 6 in node.params["keyframes"]
+    difference = np.abs(canvas_pixels(after_png) - canvas_pixels(before_png)).sum(axis=2)
+    assert np.count_nonzero(difference > 30) > 200, "the 3D view did not change"
