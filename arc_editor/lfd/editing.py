@@ -68,6 +68,8 @@ class RebuildStatus:
     message: str = ""
     generation: int = 0
     last_error: str = ""
+    duration_s: float = 0.0
+    """Wall time of the last installed rebuild (kept out of snapshots: it varies run to run)."""
 
 
 Listener = Callable[[str], None]

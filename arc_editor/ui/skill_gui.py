@@ -223,7 +223,9 @@ class SkillPanels:
             self.progress.value = 100.0 * rebuild["progress"]
             problem = f" — **{rebuild['error']}**" if rebuild["error"] else ""
             dirty = " · unsent edits" if state["dirty"] else ""
-            self.rebuild_info.content = f"{rebuild['message']}{problem}{dirty}"
+            took = self.skill.editor.status.duration_s
+            timing = f" in {took:.2f} s" if rebuild["message"].startswith("rebuilt") else ""
+            self.rebuild_info.content = f"{rebuild['message']}{timing}{problem}{dirty}"
             preview = state["preview"]
             self.preview_slider.max = max(preview["frames"] - 1, 1)
             self.preview_slider.value = min(preview["frame"], self.preview_slider.max)
