@@ -309,7 +309,10 @@ class SkillEditor:
                 self.model = model  # type: ignore[assignment]
                 self.reconstruction = reconstruction
                 self.status.last_error = ""
-                self.status.message = f"rebuilt in {model.timings.get('rebuild_s', 0.0):.2f} s"  # type: ignore[union-attr]
+                timings = model.timings  # type: ignore[union-attr]
+                self.status.duration_s = float(timings.get("rebuild_s", 0.0))
+                relearnt = timings.get("relearnt_keyframes", 0)
+                self.status.message = f"rebuilt ({relearnt} keyframes relearnt)"
         self._emit("error" if error else "model")
         return not error
 
