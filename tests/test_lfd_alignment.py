@@ -287,6 +287,16 @@ def test_merge_rejects_reversed_transitions() -> None:
     assert run_lengths(merged) == [((), 10), (("a",), 37), (("a", "b"), 3), (("b",), 50), ((), 20)]
 
 
+def test_merge_accepts_an_order_some_demonstration_has() -> None:
+    """Like the real IPD pouring demos: one ends "a" before "b" starts, the other overlaps them."""
+    ends_first = [A if 10 <= i < 50 else B if 60 <= i < 100 else E for i in range(120)]
+    overlaps = [
+        E if i < 10 else A if i < 55 else AB if i < 65 else B if i < 100 else E for i in range(120)
+    ]
+    merged = merge_applied([ends_first, overlaps])
+    assert run_lengths(merged) == [((), 10), (("a",), 45), (("a", "b"), 10), (("b",), 35), ((), 20)]
+
+
 def test_merge_rejects_bad_input() -> None:
     with pytest.raises(LfdError, match="different lengths"):
         merge_applied([[E, E], [E]])

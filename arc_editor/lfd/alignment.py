@@ -227,16 +227,22 @@ def _check_transition_order(
     merged: dict[str, NDArray[np.bool_]],
     tolerance: int,
 ) -> None:
-    """Raise if the merge reverses the order of two transitions of one demonstration.
+    """Raise if the merge orders two transitions in a way no demonstration does.
 
     Each demonstration's transitions are the starts and stops of its on-runs per constraint id.
     Each run lies inside one merged run; the merged run's start is where the first run it holds
     turns on, its stop where the last one turns off (the others were absorbed by the union or
     the debounce). Two transitions at demo steps :math:`s_a < s_b` with merged steps
-    :math:`m_a, m_b` are reversed when :math:`m_a - m_b > \\text{tolerance}`.
+    :math:`m_a, m_b` are reversed when :math:`m_a - m_b > \\text{tolerance}`. Demonstrations may
+    disagree (one stops "clearance" before "over" starts, another lets them overlap): a
+    reversal is an error only when no demonstration has the merged order itself.
     """
+    reversals: list[tuple[int, tuple[int, int, str], tuple[int, int, str]]] = []
+    orders: list[dict[str, int]] = []
     for k, sequence in enumerate(per_demo):
         ids = sorted(set().union(*sequence))
+        order: dict[str, int] = {}
+        orders.append(order)
         if not ids:
             continue
         events: list[tuple[int, int, str]] = []  # (demo step, merged step, description)
@@ -248,6 +254,8 @@ def _check_transition_order(
                     events.append((int(inside[0, 0]), int(start), f"{cid} on"))
                     events.append((int(inside[-1, 1]), int(stop), f"{cid} off"))
         events.sort()
+        for step, _, description in events:
+            order.setdefault(description, step)
         earlier: tuple[int, int, str] | None = None  # latest merged step among earlier steps
         group: list[tuple[int, int, str]] = []
         for event in [*events, (len(sequence) + 1, -1, "")]:
@@ -257,13 +265,20 @@ def _check_transition_order(
                         earlier = done
                 group = []
             if event[2] and earlier is not None and earlier[1] - event[1] > tolerance:
-                raise LfdError(
-                    f"merging constraint annotations reverses the order of transitions of "
-                    f"demonstration {k}: it has '{earlier[2]}' at aligned step {earlier[0]} "
-                    f"before '{event[2]}' at step {event[0]}, the merged sequence has them at "
-                    f"steps {earlier[1]} and {event[1]} (the demonstrations disagree on the order)"
-                )
+                reversals.append((k, earlier, event))
             group.append(event)
+    for k, earlier, event in reversals:
+        supported = any(
+            earlier[2] in order and event[2] in order and order[event[2]] < order[earlier[2]]
+            for order in orders
+        )
+        if not supported:
+            raise LfdError(
+                f"merging constraint annotations reverses the order of transitions of "
+                f"demonstration {k}: it has '{earlier[2]}' at aligned step {earlier[0]} "
+                f"before '{event[2]}' at step {event[0]}, the merged sequence has them at "
+                f"steps {earlier[1]} and {event[1]}, and no demonstration has that order"
+            )
 
 
 def merge_applied(
