@@ -44,7 +44,7 @@ def decimate_scene(scene: trimesh.Scene, max_faces: int = DISPLAY_FACE_BUDGET) -
 GRIPPER_LINKS = frozenset({"gripper_base", "l_finger", "r_finger"})
 
 
-def gripper_mesh(urdf: object, *, max_faces: int = 2500) -> trimesh.Trimesh:
+def gripper_mesh(urdf: object, *, max_faces: int = 1200) -> trimesh.Trimesh:
     """The electric gripper as one mesh in the ``right_hand`` frame, for keyframe ghosts.
 
     Taken from the drawing model itself (base, connector plate, both fingers at the model's

@@ -215,6 +215,8 @@ class ViserRenderer:
                 batched_scales=np.asarray(p["scales"], dtype=np.float32),
                 batched_colors=np.asarray(p["colors"], dtype=np.uint8).reshape(-1, 3),
                 opacity=opacity,
+                cast_shadow=False,  # ghosts are holograms: no shadow pass for 100+ instances
+                receive_shadow=False,
                 visible=node.visible,
             )
         elif node.kind == "picker":
