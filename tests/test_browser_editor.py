@@ -47,8 +47,15 @@ def test_height_constraint_through_the_gui_lifts_the_ghosts(app: EditorApp, tmp_
         page.get_by_role("option", name="6 intermediate").click()
         assert wait_until(lambda: skill.selected == 6, 15)
 
+        other_tab = page.context.browser.new_page()
+        other_tab.goto(app.url)
+        other_tab.wait_for_selector("canvas", timeout=30_000)
         page.get_by_role("button", name="Add constraint").click()
         assert wait_until(lambda: skill.editing == "height_1", 15)
+        # the other tab sees the same session: its constraint chooser shows the new constraint
+        chooser = other_tab.get_by_role("combobox", name="Constraint")
+        assert wait_until(lambda: chooser.input_value() == "height_1", 15)
+        other_tab.close()
         assert wait_until(lambda: "/holograms/height_1/plane" in app.controller.state, 15)
 
         slider_box = page.get_by_text("height (m)", exact=True).locator(

@@ -230,6 +230,22 @@ def test_preview_animates_the_robot_along_the_reconstructed_path(
     assert len(line.params["colors"]) == len(path.q)
 
 
+def test_loading_another_session_never_overwrites_the_current_file(tmp_path: Path) -> None:
+    first, second = tmp_path / "first.json", tmp_path / "second.json"
+    ctl = make_controller(first)
+    try:
+        ctl.skill.add_constraint("height")  # autosaved to first.json
+        saved_first = first.read_text()
+        ctl.skill.save(second)
+        ctl.skill.add_constraint("over_under")  # now autosaved to second.json
+        ctl.skill.load(first)
+        assert first.read_text() == saved_first or "over_under" not in first.read_text()
+        assert "over_under" in second.read_text()
+        assert ctl.skill.session_path == first
+    finally:
+        ctl.skill.editor.close()
+
+
 if __name__ == "__main__":
     ctl = make_controller()
     scripted_edit(ctl)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 
 from arc_editor.workspace import DEFAULT_SCENE, open_skill_editor, open_workspace
 
@@ -24,7 +25,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "--constraints", metavar="FILE", help="build a skill from --demos with this constraint set"
     )
     parser.add_argument(
-        "--session", metavar="FILE", help="session file: every edit is autosaved there"
+        "--session",
+        metavar="FILE",
+        help="session file: resumed if it exists, and every edit is autosaved there",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the skill's reconstruction")
     parser.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
@@ -49,6 +52,11 @@ def run(args: argparse.Namespace) -> int:
         skill_editor=editor,
         session_path=args.session,
     )
+    if controller.skill is not None and args.session:
+        if Path(args.session).exists():
+            controller.skill.load(args.session)
+            print(f"resumed session {args.session}")
+        print(f"autosaving every edit to {args.session}")
     app = EditorApp(controller, host=args.host, port=args.port)
     print(f"ARC Editor serving at {app.url}", flush=True)
     try:

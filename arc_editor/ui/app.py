@@ -62,9 +62,10 @@ class EditorApp:
         host = self.server.get_host()
         return f"http://{host}:{self.server.get_port()}"
 
-    def _picked(self, instance: int) -> None:
+    def _picked(self, instance: int, extend: bool) -> None:
         if self.panels is not None:
-            self._action(lambda _: self.panels.pick(instance))(None)  # type: ignore[union-attr]
+            panels = self.panels
+            self._action(lambda _: panels.pick(instance, extend=extend))(None)
 
     def _broadcast_notification(self, title: str, body: str) -> None:
         color = "red" if "fail" in title.lower() else "yellow"

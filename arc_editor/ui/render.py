@@ -41,8 +41,9 @@ class ViserRenderer:
         self._urdfs: dict[str, ViserUrdf] = {}
         self._lock = threading.Lock()
         self.draw_count = 0
-        self.pick_handlers: dict[str, Callable[[int], None]] = {}
-        """Node name → called with the instance index when that batched node is clicked."""
+        self.pick_handlers: dict[str, Callable[[int, bool], None]] = {}
+        """Node name → called with (instance index, shift held) when that batched node is
+        clicked."""
         self._gripper: tuple[np.ndarray, np.ndarray] | None = None
 
     def sync(self, state: SceneState) -> int:

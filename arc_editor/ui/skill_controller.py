@@ -229,7 +229,10 @@ class SkillController:
 
     # ------------------------------------------------------------------ sessions
     def save(self, path: str | Path | None = None) -> Path:
-        """Write the session (model skill files + draft) atomically; returns the session file."""
+        """Write the session (model skill files + draft) atomically; returns the session file.
+
+        The file saved to becomes the autosave target: every later edit is written there too.
+        """
         target = Path(path) if path else self.session_path
         if target is None:
             raise ArcEditorError("no session file: give a path to save to")
@@ -242,7 +245,9 @@ class SkillController:
                 "skill": skill_file.name,
                 "draft": self.editor.draft.to_json(),
             }
-            return atomic_write_json(target, payload)
+            written = atomic_write_json(target, payload)
+            self.session_path = target
+            return written
 
     def load(self, path: str | Path) -> None:
         """Open a saved session; a bad file raises and leaves the current session untouched."""
@@ -261,6 +266,8 @@ class SkillController:
             raise SessionFileError(target, "", f"is not a valid session ({exc})") from exc
         with self.lock:
             editor = self.editor
+            # Autosaves from here on go to the loaded file, never over the previous session.
+            self.session_path = target
             editor.model = skill
             editor.reconstruction = skill.reconstruct(editor.robot, scene=editor.scene)
             editor.load_draft(draft)

@@ -18,6 +18,7 @@ from arc_editor.ui.skill_controller import SkillController
 
 GIZMO_NODE = "/gizmo"
 NO_SELECTION = "(none)"
+HINT = "Click a ghost or choose a keyframe; shift-click a ghost to extend From–To."
 
 
 class SkillPanels:
@@ -40,7 +41,7 @@ class SkillPanels:
         with gui.add_folder("Keyframes"):
             self.keyframe = gui.add_dropdown("Keyframe", [NO_SELECTION])
             self.keyframe.on_update(action(self._on_keyframe))
-            self.keyframe_info = gui.add_markdown("Click a ghost or choose a keyframe.")
+            self.keyframe_info = gui.add_markdown(HINT)
             self.range_from = gui.add_number("From", 0, step=1)
             self.range_to = gui.add_number("To", 0, step=1)
 
@@ -122,11 +123,18 @@ class SkillPanels:
         else:
             self.skill.preview_play()
 
-    def pick(self, instance: int) -> None:
-        """A click on ghost number ``instance`` of the batched picker."""
+    def pick(self, instance: int, *, extend: bool = False) -> None:
+        """A click on ghost number ``instance``; with shift, extend the From–To range to it."""
         keyframes = self.skill.drawn_keyframes()
-        if 0 <= instance < len(keyframes):
-            self.skill.select_keyframe(keyframes[instance])
+        if not 0 <= instance < len(keyframes):
+            return
+        clicked = keyframes[instance]
+        if extend and self.skill.selected is not None:
+            first, last = sorted((self.skill.selected, clicked))
+            self.range_from.value, self.range_to.value = first, last
+            return
+        self.skill.select_keyframe(clicked)
+        self.range_from.value = self.range_to.value = clicked
 
     # ------------------------------------------------------------------ parameters
     def _build_params(self) -> None:
@@ -207,7 +215,7 @@ class SkillPanels:
             )
             if self.keyframe.value != chosen:
                 self.keyframe.value = chosen
-            self.keyframe_info.content = state["selected_info"] or "Click a ghost or choose one."
+            self.keyframe_info.content = state["selected_info"] or HINT
             constraint_options = [NO_SELECTION, *state["constraints"]]
             if tuple(self.constraint.options) != tuple(constraint_options):
                 self.constraint.options = constraint_options
