@@ -1,0 +1,32 @@
+"""ARPOC-LfD teleoperation: a live mink IK loop that makes the Sawyer follow a virtual tong.
+
+:mod:`~arc_editor.teleop.solver` (one IK step with limits, collisions and constraint assist),
+:mod:`~arc_editor.teleop.assist` (constraints as mink limits and tasks),
+:mod:`~arc_editor.teleop.loop` (the fixed-rate thread). No viser here.
+"""
+
+from arc_editor.teleop.assist import (
+    ConstraintLimit,
+    ConstraintTask,
+    TermJacobians,
+    residual_jacobian,
+    term_jacobians,
+    world_site_jacobian,
+)
+from arc_editor.teleop.loop import LoopStats, TeleopLoop
+from arc_editor.teleop.solver import StepResult, TeleopSolver, check_target, solve_until
+
+__all__ = [
+    "ConstraintLimit",
+    "ConstraintTask",
+    "LoopStats",
+    "StepResult",
+    "TeleopLoop",
+    "TeleopSolver",
+    "TermJacobians",
+    "check_target",
+    "residual_jacobian",
+    "solve_until",
+    "term_jacobians",
+    "world_site_jacobian",
+]

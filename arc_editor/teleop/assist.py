@@ -1,0 +1,199 @@
+"""Constraint assist: a task constraint as a term of the teleoperation IK (mink).
+
+Every constraint template (:mod:`arc_editor.constraints`) reduces to ``k`` scalar terms
+:math:`r_j(p, R)` of the tool pose with gradients :math:`\\partial r_j/\\partial p` and
+:math:`\\partial r_j/\\partial \\omega` (base frame; ``Constraint.terms``). Through the
+**world-aligned** Jacobian of the tool site, :math:`J = [J_v; J_\\omega]` from
+``mujoco.mj_jacSite`` (not mink's body-frame ``get_frame_jacobian``), each term's joint-space
+gradient is
+
+.. math::
+
+    \\frac{\\partial r_j}{\\partial q} = \\frac{\\partial r_j}{\\partial p} J_v
+        + \\frac{\\partial r_j}{\\partial \\omega} J_\\omega \\in \\mathbb{R}^{1 \\times n_v}.
+
+Two IK forms come from the same object:
+
+* :class:`ConstraintLimit` (hard, a ``mink.Limit``): every term is linearised,
+  :math:`r_j(q \\oplus \\Delta q) \\approx r_j(q) + \\partial_q r_j\\, \\Delta q \\le m`, and
+  only a fraction (the gain) of the remaining slack may be used per step, like mink's own limits.
+* :class:`ConstraintTask` (soft, a ``mink.Task``): the violation :math:`\\max(r - m, 0)` is
+  driven to zero with a cost.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import mink
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from arc_editor.constraints.base import Constraint
+
+TOOL_FRAME = "right_hand"
+
+
+class TermJacobians(NamedTuple):
+    """The terms of a constraint at a configuration: values (k,) and joint gradients (k, nv)."""
+
+    value: NDArray[np.float64]
+    jacobian: NDArray[np.float64]
+
+    @property
+    def active(self) -> int:
+        """Index of the largest term (the one the residual :math:`\\max_j r_j` equals)."""
+        return int(np.argmax(self.value))
+
+
+def site_pose(
+    configuration: mink.Configuration, frame: str = TOOL_FRAME
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Position (3,) and unit quaternion (4,) (w, x, y, z; w ≥ 0) of site ``frame``."""
+    site = configuration.model.site(frame).id
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, configuration.data.site_xmat[site])
+    if quat[0] < 0.0:
+        quat = -quat
+    return configuration.data.site_xpos[site].copy(), quat
+
+
+def world_site_jacobian(
+    configuration: mink.Configuration, frame: str = TOOL_FRAME
+) -> NDArray[np.float64]:
+    """World-aligned Jacobian (6, nv) of site ``frame``: rows :math:`(v, \\omega)` in the base
+    frame, from ``mujoco.mj_jacSite`` on the configuration's own model and data.
+
+    The data is current after :meth:`mink.Configuration.update` (``mj_kinematics`` +
+    ``mj_comPos``), which is all ``mj_jacSite`` needs.
+    """
+    model, data = configuration.model, configuration.data
+    jac = np.zeros((6, model.nv))
+    mujoco.mj_jacSite(model, data, jac[:3], jac[3:], model.site(frame).id)
+    return jac
+
+
+def term_jacobians(
+    configuration: mink.Configuration, constraint: Constraint, frame: str = TOOL_FRAME
+) -> TermJacobians:
+    """Every term :math:`r_j` of ``constraint`` at the configuration and
+    :math:`\\partial r_j / \\partial q` (see the module docstring)."""
+    position, quat = site_pose(configuration, frame)
+    terms = constraint.terms(position[None], quat[None])
+    jac = world_site_jacobian(configuration, frame)
+    rows = terms.d_position[0] @ jac[:3] + terms.d_omega[0] @ jac[3:]
+    return TermJacobians(terms.value[0].copy(), rows)
+
+
+def residual_jacobian(
+    configuration: mink.Configuration, constraint: Constraint, frame: str = TOOL_FRAME
+) -> tuple[float, NDArray[np.float64]]:
+    """Residual :math:`r = \\max_j r_j` (≤ 0 satisfied) and its gradient
+    :math:`\\partial r/\\partial q` (nv,), that of the active term."""
+    terms = term_jacobians(configuration, constraint, frame)
+    active = terms.active
+    return float(terms.value[active]), terms.jacobian[active].copy()
+
+
+class ConstraintLimit(mink.Limit):
+    """Hard inequality that keeps a constraint satisfied (mink ``Limit``).
+
+    For each term :math:`r_j` of the constraint, with margin :math:`m`, gain :math:`\\alpha`
+    and a bounded recovery :math:`\\rho` (residual units per second):
+
+    .. math::
+
+        \\partial_q r_j(q)\\, \\Delta q \\le
+            \\max\\big(\\alpha\\,(m - r_j(q)),\\; -\\rho\\, \\Delta t\\big).
+
+    Inside the set (:math:`r_j < m`) a term may approach its bound by a fraction
+    :math:`\\alpha` of the slack per step; outside it (:math:`r_j > m`, e.g. assist switched
+    on while the tool violates the constraint) the step must *reduce* :math:`r_j`, by
+    :math:`\\alpha` of the violation but never more than :math:`\\rho\\,\\Delta t`, so the
+    requirement stays reachable under the joint velocity limits. One row per term (not only
+    the active one), so that a step cannot fix one term while breaking another.
+
+    Attributes:
+        constraint: the task constraint (any template).
+        frame: the MuJoCo site of the tool.
+        gain: :math:`\\alpha \\in (0, 1]`.
+        margin: :math:`m`, in the constraint's units (metres or radians); negative keeps the
+            tool strictly inside.
+        recovery_rate: :math:`\\rho`, the fastest required return into the set.
+    """
+
+    def __init__(
+        self,
+        constraint: Constraint,
+        *,
+        frame: str = TOOL_FRAME,
+        gain: float = 0.5,
+        margin: float = 0.0,
+        recovery_rate: float = 0.2,
+    ) -> None:
+        if not 0.0 < gain <= 1.0:
+            raise mink.LimitDefinitionError(f"{type(self).__name__} gain must be in (0, 1]")
+        if recovery_rate <= 0.0:
+            raise mink.LimitDefinitionError(f"{type(self).__name__} recovery_rate must be > 0")
+        self.constraint = constraint
+        self.frame = frame
+        self.gain = gain
+        self.margin = margin
+        self.recovery_rate = recovery_rate
+
+    def compute_qp_inequalities(
+        self, configuration: mink.Configuration, dt: float
+    ) -> mink.Constraint:
+        r"""Rows :math:`G = \partial_q r_j` and bounds :math:`h` as in the class docstring.
+
+        Args:
+            configuration: Robot configuration :math:`q`.
+            dt: Integration timestep in [s] (bounds the recovery per step).
+
+        Returns:
+            Pair :math:`(G, h)`, G of shape (k, nv) and h of shape (k,).
+        """
+        terms = term_jacobians(configuration, self.constraint, self.frame)
+        h = np.maximum(self.gain * (self.margin - terms.value), -self.recovery_rate * dt)
+        return mink.Constraint(G=terms.jacobian, h=h)
+
+
+class ConstraintTask(mink.Task):
+    """Soft form of a constraint: penalise the violation beyond the margin (mink ``Task``).
+
+    .. math::
+
+        e(q) = \\max\\big(r(q) - m,\\; 0\\big),\\qquad
+        J(q) = \\begin{cases} \\partial_q r & e > 0 \\\\ 0 & \\text{otherwise} \\end{cases}
+
+    so the task contributes :math:`c^2 \\lVert J \\Delta q + \\alpha e \\rVert^2` only while the
+    constraint is violated: it pulls the tool back without fighting the tong inside the set.
+    """
+
+    def __init__(
+        self,
+        constraint: Constraint,
+        *,
+        cost: float = 1.0,
+        frame: str = TOOL_FRAME,
+        margin: float = 0.0,
+        gain: float = 1.0,
+        lm_damping: float = 0.0,
+    ) -> None:
+        super().__init__(cost=np.array([float(cost)]), gain=gain, lm_damping=lm_damping)
+        self.constraint = constraint
+        self.frame = frame
+        self.margin = margin
+
+    def compute_error(self, configuration: mink.Configuration) -> np.ndarray:
+        """Violation :math:`e(q)` (1,)."""
+        residual, _ = residual_jacobian(configuration, self.constraint, self.frame)
+        return np.array([max(residual - self.margin, 0.0)])
+
+    def compute_jacobian(self, configuration: mink.Configuration) -> np.ndarray:
+        """Jacobian :math:`J(q)` (1, nv): the residual gradient while violated, else zero."""
+        residual, gradient = residual_jacobian(configuration, self.constraint, self.frame)
+        if residual - self.margin <= 0.0:
+            return np.zeros((1, configuration.model.nv))
+        return gradient[None]

@@ -1,0 +1,317 @@
+"""One differential-IK step of the Sawyer toward the tong pose (mink + daqp).
+
+Each :meth:`TeleopSolver.step` solves one quadratic program in the joint displacement
+:math:`\\Delta q` and integrates it, :math:`q \\leftarrow q + \\Delta q`:
+
+.. math::
+
+    \\min_{\\Delta q}\\; \\lVert J_F \\Delta q + e_F \\rVert^2_{W_F}
+        + c_P^2 \\lVert \\Delta q + (q - q_P) \\rVert^2 + \\lambda \\lVert \\Delta q \\rVert^2
+    \\quad \\text{s.t.}\\quad
+    \\begin{cases}
+        q_{min} - q \\le \\Delta q \\le q_{max} - q & \\text{(ConfigurationLimit, gain 0.95)}\\\\
+        |\\Delta q_i| \\le \\dot q_{i,max}\\, \\Delta t & \\text{(VelocityLimit, URDF)}\\\\
+        -n_c^\\top J_c \\Delta q \\le \\beta\\,(d_c - d_{min}) & \\text{(collision pairs)}\\\\
+        \\partial_q r_j \\Delta q \\le \\max(\\alpha (m - r_j), -\\rho \\Delta t)
+            & \\text{(ConstraintLimit, assist on)}
+    \\end{cases}
+
+with :math:`e_F` the ``FrameTask`` error of site ``right_hand`` toward the tong pose and
+:math:`q_P` the posture of the last :meth:`~TeleopSolver.reset`. It is **one** step, not
+iterated to convergence: the loop (:mod:`arc_editor.teleop.loop`) calls it at 200 Hz, so the
+arm converges over successive steps at most as fast as the joint velocity limits allow.
+
+Collision pairs are every moving robot geom against every scene geom (table, task items,
+enabled obstacles), on the model of :class:`arc_editor.robot.collision.CollisionWorld` (the same
+one the collision checks use). mink 1.3's collision bound is :math:`\\text{gain}\\,(d - d_{min})
+/ \\Delta t` although the QP variable is a displacement, so its ``gain`` is passed as
+:math:`\\beta\\,\\Delta t`: then a pair may close at most a fraction :math:`\\beta` of its
+remaining clearance per step (a velocity damper), whatever the rate.
+
+Degradation: if the QP with assist is infeasible, the step is retried with the assist as soft
+:class:`~arc_editor.teleop.assist.ConstraintTask` terms (status ``"relaxed"``); if that fails too,
+the last command is kept (``"held"``). A NaN, infinite or non-unit target is ``"held"`` without
+touching the state. Both are logged (rate-limited, a teleoperation loop runs at 200 Hz).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, NamedTuple
+
+import mink
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from arc_editor.constraints.base import Constraint
+from arc_editor.robot.sawyer import JOINT_NAMES, TOOL_FRAME, Sawyer
+from arc_editor.teleop.assist import ConstraintLimit, ConstraintTask, site_pose
+
+if TYPE_CHECKING:
+    from arc_editor.scene import Scene
+
+logger = logging.getLogger(__name__)
+
+UNIT_QUATERNION_TOLERANCE = 1e-3
+"""How far from norm 1 a target quaternion may be before it is refused (then normalised)."""
+COLLISION_DETECTION_BAND = 0.05
+"""m beyond ``collision_distance`` at which a robot–scene pair starts to be constrained."""
+COLLISION_STEP_GAIN = 0.5
+""":math:`\\beta`: fraction of the remaining clearance a pair may close per step."""
+FRAME_LM_DAMPING = 10.0
+"""Levenberg–Marquardt scale of the frame task, :math:`\\mu = 10\\,\\lVert W_F e_F \\rVert^2` on the
+Hessian diagonal. While the tong stays unreachable (held off by an assist limit, an obstacle, a
+joint limit) a dead-beat frame task with mink's default 1e-3 falls into a two-step limit cycle at
+the joint velocity limits (measured: ~2 cm/step chatter and 2 mm overshoot of a 3 cm over-under
+cylinder); 10 removes it and leaves the convergence to a reachable 10 cm step unchanged (32 vs 31
+steps)."""
+LOG_INTERVAL_S = 1.0
+
+
+class StepResult(NamedTuple):
+    """The outcome of one IK step."""
+
+    q: NDArray[np.float64]
+    """Joint configuration (7,) after the step (the commanded one)."""
+    position: NDArray[np.float64]
+    """Tool position (3,) at ``q``, base frame."""
+    quaternion_wxyz: NDArray[np.float64]
+    """Tool orientation (4,) at ``q``, w ≥ 0."""
+    position_error: float
+    """Distance (m) between the tong and the tool."""
+    orientation_error: float
+    """Geodesic angle (rad) between the tong and the tool orientation."""
+    status: str
+    """``"ok"``; ``"relaxed"``: the hard assist was infeasible and was applied softly;
+    ``"held"``: QP infeasible or bad target, the last command is kept."""
+    solve_time_s: float
+    """Wall-clock time of the step."""
+
+
+def _quat_angle(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
+    """Geodesic angle (rad) between unit quaternions: :math:`2\\,\\mathrm{atan2}(\\lVert v
+    \\rVert, |w|)` of :math:`\\bar a \\otimes b`."""
+    w = a[0] * b[0] + a[1:] @ b[1:]
+    v = a[0] * b[1:] - b[0] * a[1:] - np.cross(a[1:], b[1:])
+    return 2.0 * math.atan2(float(np.linalg.norm(v)), abs(float(w)))
+
+
+def check_target(
+    position: ArrayLike, quaternion_wxyz: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """The target as a position (3,) and a unit quaternion (4,), or ``None`` when it has
+    NaN/inf values, the wrong shape or a quaternion whose norm is not 1 (± 1e-3)."""
+    try:
+        p = np.asarray(position, dtype=float).reshape(3)
+        quat = np.asarray(quaternion_wxyz, dtype=float).reshape(4)
+    except (TypeError, ValueError):
+        return None
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(quat))):
+        return None
+    norm = float(np.linalg.norm(quat))
+    if abs(norm - 1.0) > UNIT_QUATERNION_TOLERANCE:
+        return None
+    return p, quat / norm
+
+
+class TeleopSolver:
+    """Differential IK of the Sawyer tool toward a tong pose, with limits, collisions and
+    optional constraint assist (see the module docstring). Thread-safe."""
+
+    def __init__(
+        self,
+        robot: Sawyer,
+        scene: Scene | None = None,
+        *,
+        constraints: Sequence[Constraint] = (),
+        assist: bool = False,
+        dt: float = 1 / 200,
+        collision_distance: float = 0.02,
+        q0: ArrayLike | None = None,
+        posture_cost: float = 1e-3,
+        damping: float = 1e-6,
+        solver: str = "daqp",
+    ) -> None:
+        if dt <= 0.0:
+            raise ValueError(f"dt must be > 0 (got {dt})")
+        self.robot = robot
+        self.scene = scene
+        self.dt = float(dt)
+        self.damping = damping
+        self.solver = solver
+        self._lock = threading.RLock()
+        self._last_log = 0.0
+
+        self.world = robot.collision_world(scene.collision_shapes() if scene is not None else [])
+        model = self.world.model
+        self.configuration = mink.Configuration(model)
+        self.frame_task = mink.FrameTask(
+            TOOL_FRAME, "site", position_cost=1.0, orientation_cost=0.5, lm_damping=FRAME_LM_DAMPING
+        )
+        self.posture_task = mink.PostureTask(model, cost=posture_cost)
+        velocities = dict(zip(JOINT_NAMES, robot.joint_limits.velocity.tolist(), strict=True))
+        self.base_limits: list[mink.Limit] = [
+            mink.ConfigurationLimit(model),
+            mink.VelocityLimit(model, velocities),
+        ]
+        scene_geoms = self.world.scene_geom_ids.tolist()
+        if scene_geoms:
+            self.collision_limit: mink.CollisionAvoidanceLimit | None = (
+                mink.CollisionAvoidanceLimit(
+                    model,
+                    [(self.world.robot_geom_ids.tolist(), scene_geoms)],
+                    gain=COLLISION_STEP_GAIN * self.dt,
+                    minimum_distance_from_collisions=collision_distance,
+                    collision_detection_distance=collision_distance + COLLISION_DETECTION_BAND,
+                )
+            )
+            self.base_limits.append(self.collision_limit)
+        else:
+            self.collision_limit = None
+
+        self._assist = bool(assist)
+        self._constraints: list[Constraint] = []
+        self._assist_limits: list[ConstraintLimit] = []
+        self._assist_tasks: list[ConstraintTask] = []
+        self.constraints = list(constraints)
+        self._target: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        self.reset(robot.joint_limits.clip(np.zeros(7)) if q0 is None else q0)
+
+    # ------------------------------------------------------------------ state
+
+    @property
+    def q(self) -> NDArray[np.float64]:
+        """The current (last commanded) configuration (7,), a copy."""
+        with self._lock:
+            return self.configuration.q[: self.robot.dof].copy()
+
+    @property
+    def assist(self) -> bool:
+        """Whether the constraints are hard limits of the IK."""
+        return self._assist
+
+    @assist.setter
+    def assist(self, on: bool) -> None:
+        with self._lock:
+            self._assist = bool(on)
+
+    @property
+    def constraints(self) -> list[Constraint]:
+        """The constraints the assist holds (a copy; assign a new list to change them)."""
+        return list(self._constraints)
+
+    @constraints.setter
+    def constraints(self, constraints: Sequence[Constraint]) -> None:
+        items = list(constraints)
+        for item in items:
+            if not isinstance(item, Constraint):
+                raise TypeError(f"constraints must be Constraint objects, got {item!r}")
+        with self._lock:
+            self._constraints = items
+            self._assist_limits = [ConstraintLimit(c) for c in items]
+            self._assist_tasks = [ConstraintTask(c, cost=10.0) for c in items]
+
+    def reset(self, q: ArrayLike) -> None:
+        """Jump to configuration ``q`` (7,) (clipped into the joint limits); it becomes the
+        posture the redundancy is drawn toward."""
+        array = np.asarray(q, dtype=float)
+        if array.shape != (self.robot.dof,) or not np.all(np.isfinite(array)):
+            raise ValueError(f"q must be 7 finite joint values, got {array!r}")
+        q_clipped = self.robot.joint_limits.clip(array)
+        with self._lock:
+            self.configuration.update(q_clipped)
+            self.posture_task.set_target(q_clipped)
+
+    # ------------------------------------------------------------------ the step
+
+    def step(self, position: ArrayLike, quaternion_wxyz: ArrayLike) -> StepResult:
+        """One differential-IK step toward the tong pose (see the module docstring)."""
+        start = time.perf_counter()
+        target = check_target(position, quaternion_wxyz)
+        with self._lock:
+            if target is None:
+                self._log("refused a NaN, infinite or non-unit tong target; holding")
+                return self._result("held", start)
+            self._target = target
+            self.frame_task.set_target(
+                mink.SE3.from_rotation_and_translation(mink.SO3(target[1]), target[0])
+            )
+            tasks: list[mink.Task] = [self.frame_task, self.posture_task]
+            attempts: list[tuple[str, list[mink.Task], list[mink.Limit]]] = []
+            if self._assist and self._assist_limits:
+                attempts.append(("ok", tasks, [*self.base_limits, *self._assist_limits]))
+                attempts.append(("relaxed", [*tasks, *self._assist_tasks], self.base_limits))
+            else:
+                attempts.append(("ok", tasks, self.base_limits))
+            for status, attempt_tasks, limits in attempts:
+                velocity = self._solve(attempt_tasks, limits)
+                if velocity is not None:
+                    if status != "ok":
+                        self._log("assist infeasible with the limits: applied softly (relaxed)")
+                    self._integrate(velocity)
+                    return self._result(status, start)
+            self._log("IK step infeasible: keeping the last command (held)")
+            return self._result("held", start)
+
+    def _solve(self, tasks: list[mink.Task], limits: list[mink.Limit]) -> np.ndarray | None:
+        try:
+            velocity = mink.solve_ik(
+                self.configuration, tasks, self.dt, self.solver, self.damping, limits=limits
+            )
+        except (mink.MinkError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            logger.debug("QP failed: %s", exc)
+            return None
+        if not np.all(np.isfinite(velocity)):
+            return None
+        return velocity
+
+    def _integrate(self, velocity: np.ndarray) -> None:
+        q = self.configuration.integrate(velocity, self.dt)
+        self.configuration.update(self.robot.joint_limits.clip(q[: self.robot.dof]))
+
+    def _result(self, status: str, start: float) -> StepResult:
+        q = self.configuration.q[: self.robot.dof].copy()
+        position, quat = site_pose(self.configuration, TOOL_FRAME)
+        if self._target is None:
+            position_error = orientation_error = 0.0
+        else:
+            position_error = float(np.linalg.norm(self._target[0] - position))
+            orientation_error = _quat_angle(self._target[1], quat)
+        elapsed = time.perf_counter() - start
+        return StepResult(q, position, quat, position_error, orientation_error, status, elapsed)
+
+    def _log(self, message: str) -> None:
+        now = time.monotonic()
+        if now - self._last_log >= LOG_INTERVAL_S:
+            self._last_log = now
+            logger.warning(message)
+        else:
+            logger.debug(message)
+
+
+def solve_until(
+    solver: TeleopSolver,
+    position: ArrayLike,
+    quaternion_wxyz: ArrayLike,
+    *,
+    max_steps: int = 2000,
+    position_tolerance: float = 1e-3,
+    orientation_tolerance: float = 1e-2,
+) -> tuple[StepResult, int]:
+    """Step toward a static target until within tolerance (or ``max_steps``), as the loop would.
+
+    Returns the last result and the number of steps taken.
+    """
+    result = solver.step(position, quaternion_wxyz)
+    steps = 1
+    while steps < max_steps and not (
+        result.position_error < position_tolerance
+        and result.orientation_error < orientation_tolerance
+    ):
+        result = solver.step(position, quaternion_wxyz)
+        steps += 1
+    return result, steps
