@@ -18,6 +18,7 @@ COMMANDS: tuple[str, ...] = (
     "build",
     "reconstruct",
     "bench",
+    "teleop",
 )
 """Modules of :mod:`arc_editor.commands`, each with ``add_parser(subparsers)`` and ``run(args)``."""
 

@@ -36,6 +36,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
+    from arc_editor.constraints import ConstraintSet
+    from arc_editor.paths import CONSTRAINTS_DIR
     from arc_editor.ui.app import EditorApp
     from arc_editor.ui.controller import EditorController
 
@@ -45,12 +47,20 @@ def run(args: argparse.Namespace) -> int:
     editor = open_skill_editor(
         workspace, skill_path=args.skill, constraints_path=args.constraints, seed=args.seed
     )
+    task_constraints = CONSTRAINTS_DIR / f"{workspace.scene.name}.json"
+    demo_dir = (
+        Path(args.session).parent / "demos" if args.session else Path.cwd() / "arc-editor-demos"
+    )
     controller = EditorController(
         workspace.robot,
         workspace.scene,
         workspace.demos,
         skill_editor=editor,
         session_path=args.session,
+        teleop_constraints=(
+            ConstraintSet.load(task_constraints) if task_constraints.exists() else ConstraintSet()
+        ),
+        demo_dir=demo_dir,
     )
     if controller.skill is not None and args.session:
         if Path(args.session).exists():

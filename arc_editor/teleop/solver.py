@@ -72,6 +72,11 @@ steps)."""
 LOG_INTERVAL_S = 1.0
 
 
+ASSIST_MARGIN = 1e-3
+"""How far inside its bound the assist holds a constraint (1 mm or 0.057°), so that a held
+constraint passes its own Boolean test rather than sitting on the boundary within solver noise."""
+
+
 class StepResult(NamedTuple):
     """The outcome of one IK step."""
 
@@ -212,8 +217,10 @@ class TeleopSolver:
                 raise TypeError(f"constraints must be Constraint objects, got {item!r}")
         with self._lock:
             self._constraints = items
-            self._assist_limits = [ConstraintLimit(c) for c in items]
-            self._assist_tasks = [ConstraintTask(c, cost=10.0) for c in items]
+            self._assist_limits = [ConstraintLimit(c, margin=-ASSIST_MARGIN) for c in items]
+            self._assist_tasks = [
+                ConstraintTask(c, cost=10.0, margin=-ASSIST_MARGIN) for c in items
+            ]
 
     def reset(self, q: ArrayLike) -> None:
         """Jump to configuration ``q`` (7,) (clipped into the joint limits); it becomes the

@@ -2,7 +2,7 @@
 
 A tong path is what a person holding the instrumented tong would have produced: the pose of the
 tong (the target of the ``right_hand`` tool frame, robot base frame), the gripper button and the
-constraint-assist toggles, sampled at a fixed rate. File format (``scenes/<task>_tong.json``)::
+constraint-assist toggles, sampled at a fixed rate. File format (``scenes/tong/<task>.json``)::
 
     {"schema": "arc-editor/tong-path", "version": 1, "scene": "mailbox", "rate_hz": 50.0,
      "metadata": {...},                       # optional: task, seed, noise, description
@@ -519,8 +519,8 @@ def scripted_tong_path(
 
 
 def tong_path_file(task: str) -> Path:
-    """The shipped tong path of ``task``: ``scenes/<task>_tong.json``."""
-    return SCENES_DIR / f"{task}_tong.json"
+    """The shipped tong path of ``task``: ``scenes/tong/<task>.json``."""
+    return SCENES_DIR / "tong" / f"{task}.json"
 
 
 def write_builtin_tong_paths(tasks: Sequence[str] = tuple(TASKS)) -> list[Path]:

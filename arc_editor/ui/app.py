@@ -9,7 +9,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import viser
 
@@ -17,6 +17,9 @@ from arc_editor import __version__
 from arc_editor.ui.controller import EditorController
 from arc_editor.ui.render import ViserRenderer
 from arc_editor.ui.skill_gui import SkillPanels
+
+if TYPE_CHECKING:
+    from arc_editor.ui.teleop_gui import TeleopPanel
 
 FRAME_PERIOD_S = 1.0 / 30.0
 CAMERA_POSITION = (2.1, 1.5, 1.1)
@@ -48,6 +51,11 @@ class EditorApp:
         self._sync_lock = threading.RLock()
         self.panels: SkillPanels | None = None
         self._build_gui()
+        self.teleop_panel: TeleopPanel | None = None
+        if controller.teleop is not None:
+            from arc_editor.ui.teleop_gui import TeleopPanel
+
+            self.teleop_panel = TeleopPanel(self.server, controller.teleop, self._action)
         if controller.skill is not None:
             self.panels = SkillPanels(self.server, controller.skill, self._action)
             self.renderer.pick_handlers["/skill/picker"] = self._picked
@@ -85,6 +93,8 @@ class EditorApp:
         try:
             if self.panels is not None:
                 self.panels.sync()
+            if self.teleop_panel is not None:
+                self.teleop_panel.sync()
             if self.frame_slider is not None and playback:
                 self.frame_slider.max = max(int(playback["frames"]) - 1, 1)
                 self.frame_slider.value = int(playback["frame"])
@@ -186,6 +196,8 @@ class EditorApp:
                 self.sync()
 
     def stop(self) -> None:
+        if self.controller.teleop is not None:
+            self.controller.teleop.close()
         self._stop.set()
         self._thread.join(timeout=2.0)
         self.server.stop()

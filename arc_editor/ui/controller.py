@@ -21,8 +21,10 @@ from arc_editor.ui.scene_nodes import ROBOT_NODE, demo_path_node, robot_node, sc
 from arc_editor.ui.state import SceneState
 
 if TYPE_CHECKING:
+    from arc_editor.constraints import ConstraintSet
     from arc_editor.lfd.editing import SkillEditor
     from arc_editor.ui.skill_controller import SkillController
+    from arc_editor.ui.teleop_controller import TeleopController
 
 
 class EditorController:
@@ -36,6 +38,8 @@ class EditorController:
         *,
         skill_editor: SkillEditor | None = None,
         session_path: str | Path | None = None,
+        teleop_constraints: ConstraintSet | None = None,
+        demo_dir: str | Path | None = None,
     ) -> None:
         self.robot = robot
         self.scene = scene
@@ -60,6 +64,29 @@ class EditorController:
             self.skill = SkillController(
                 skill_editor, self.state, self.lock, session_path=session_path, notify=self.notify
             )
+        self.teleop: TeleopController | None = None
+        if teleop_constraints is not None:
+            from arc_editor.ui.teleop_controller import TeleopController
+
+            self.teleop = TeleopController(
+                robot,
+                scene,
+                self.state,
+                self.lock,
+                teleop_constraints,
+                demo_dir=demo_dir or Path.cwd() / "arc-editor-demos",
+                q_start=q,
+                on_kept=self._kept,
+                notify=self.notify,
+            )
+
+    def _kept(self, demo: Demonstration, path: Path) -> None:
+        """A kept teleoperated demonstration joins the session's demonstrations."""
+        with self.lock:
+            demo.metadata["file"] = str(path)
+            self.demos.append(demo)
+            self.state.put(demo_path_node(demo, len(self.demos) - 1))
+        self.notify("Kept", f"{demo.name}: {demo.n_frames} frames saved to {path}")
 
     def notify(self, title: str, body: str) -> None:
         """Tell the user something (every open tab, through the app's hooks)."""
@@ -121,6 +148,8 @@ class EditorController:
                 self._show_frame()
             if self.skill is not None:
                 moved = self.skill.tick(dt) or moved
+            if self.teleop is not None:
+                moved = self.teleop.tick(dt) or moved
             return moved
 
     def _show_frame(self) -> None:

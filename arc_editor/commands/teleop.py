@@ -1,0 +1,94 @@
+"""``arc-editor teleop``: drive the teleoperation IK from a scripted tong path, headless."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from tqdm import tqdm
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    parser = subparsers.add_parser(
+        "teleop",
+        help="follow a tong path file with the live IK loop (no browser) and record a demo",
+        description="Run the editor's teleoperation IK (mink, joint/velocity limits, collision "
+        "avoidance, optional constraint assist) along a timed tong path at the loop rate, "
+        "record the result as a demonstration and report tracking error and constraint "
+        "compliance.",
+    )
+    parser.add_argument("--scene", required=True, help="built-in scene name or path")
+    parser.add_argument("--tong", required=True, metavar="PATH", help="tong path file (JSON)")
+    parser.add_argument(
+        "--constraints", metavar="FILE", help="task constraints (default: constraints/<scene>.json)"
+    )
+    parser.add_argument("--assist", action="store_true", help="turn constraint assist on")
+    parser.add_argument("--rate", type=float, default=200.0, help="IK loop rate, Hz")
+    parser.add_argument("-o", "--output", metavar="DEMO", help="save the recorded demonstration")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    from arc_editor.constraints import ConstraintSet
+    from arc_editor.demos import save_demonstration
+    from arc_editor.paths import CONSTRAINTS_DIR
+    from arc_editor.robot import Sawyer
+    from arc_editor.scene import load_scene
+    from arc_editor.teleop.headless import run_tong_path
+    from arc_editor.teleop.solver import TeleopSolver
+    from arc_editor.teleop.tong_path import load_tong_path
+
+    scene = load_scene(args.scene)
+    constraints = ConstraintSet.load(args.constraints or CONSTRAINTS_DIR / f"{scene.name}.json")
+    path = load_tong_path(args.tong)
+    robot = Sawyer()
+    solver = TeleopSolver(
+        robot,
+        scene,
+        constraints=list(constraints.values()),
+        assist=args.assist,
+        dt=1.0 / args.rate,
+    )
+    with tqdm(
+        total=100, desc="teleop", unit="%", disable=args.json or not sys.stderr.isatty()
+    ) as bar:
+        run_result = run_tong_path(
+            solver,
+            path,
+            constraints,
+            rate_hz=args.rate,
+            scene_name=scene.name,
+            progress=lambda fraction: bar.update(int(fraction * 100) - bar.n),
+        )
+    summary = {
+        "scene": scene.name,
+        "tong": args.tong,
+        "assist": args.assist,
+        **run_result.summary(),
+    }
+    if args.output:
+        save_demonstration(run_result.demo, args.output)
+        summary["output"] = args.output
+    if args.json:
+        print(json.dumps(summary, indent=1))
+        return 0
+    errors = summary["tracking_error_mm"]
+    print(
+        f"{scene.name}: {summary['steps']} IK steps, {summary['frames']} recorded frames, "
+        f"assist {'on' if args.assist else 'off'}"
+    )
+    print(
+        f"tracking error: mean {errors['mean']:.1f} mm, p95 {errors['p95']:.1f} mm, "
+        f"max {errors['max']:.1f} mm"
+    )
+    for cid, percent in summary["compliance_percent"].items():
+        print(f"constraint {cid}: satisfied on {percent:.1f} % of steps")
+    print(
+        f"steps: {summary['statuses']}, IK step p50 {summary['step_ms']['p50']:.2f} ms, "
+        f"p99 {summary['step_ms']['p99']:.2f} ms"
+    )
+    if args.output:
+        print(f"wrote {args.output}")
+    return 0

@@ -1,0 +1,255 @@
+"""The Teleop half of the editor: a virtual tong the live IK follows, recording demonstrations.
+
+No viser here: the Teleop folder and the tong gizmo (:mod:`arc_editor.ui.teleop_gui`) call these
+methods, and the app's frame timer calls :meth:`TeleopController.refresh` to show the latest IK
+result — the robot tinted green / amber / red by tracking error, with the error in mm.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from arc_editor.constraints import ConstraintSet
+from arc_editor.demos import save_demonstration
+from arc_editor.demos.model import Demonstration
+from arc_editor.errors import ArcEditorError
+from arc_editor.robot import Sawyer
+from arc_editor.teleop.loop import TeleopLoop
+from arc_editor.teleop.recorder import Recorder
+from arc_editor.teleop.solver import StepResult, TeleopSolver
+from arc_editor.ui.playback import Playback
+from arc_editor.ui.scene_nodes import ROBOT_NODE
+from arc_editor.ui.state import Node, Rgb, SceneState
+
+TONG_NODE = "/teleop/tong"
+ERROR_LABEL = "/teleop/error"
+TINTS: tuple[tuple[float, Rgb], ...] = ((0.01, (60, 200, 90)), (0.03, (245, 170, 40)))
+"""Tracking-error thresholds (m) and colours: below 10 mm green, below 30 mm amber, else red."""
+RED: Rgb = (230, 40, 40)
+HYSTERESIS_M = 0.002
+GRIPPER_OPEN_M = 0.0417
+
+
+def tint_for(error: float, previous: Rgb | None = None) -> Rgb:
+    """The tint of a tracking error, sticking to ``previous`` within ±2 mm of a threshold."""
+
+    def classify(value: float) -> Rgb:
+        for threshold, color in TINTS:
+            if value < threshold:
+                return color
+        return RED
+
+    current = classify(error)
+    near_previous = previous is not None and previous in (
+        classify(error + HYSTERESIS_M),
+        classify(error - HYSTERESIS_M),
+    )
+    if current != previous and near_previous:
+        return previous  # type: ignore[return-value]
+    return current
+
+
+class TeleopController:
+    """Tong, IK loop, recording and the recorded demonstration waiting to be kept or dropped."""
+
+    def __init__(
+        self,
+        robot: Sawyer,
+        scene: Any,
+        state: SceneState,
+        lock: threading.RLock,
+        constraints: ConstraintSet,
+        *,
+        demo_dir: str | Path,
+        q_start: ArrayLike,
+        on_kept: Callable[[Demonstration, Path], None] | None = None,
+        notify: Callable[[str, str], None] | None = None,
+    ) -> None:
+        self.robot = robot
+        self.scene = scene
+        self.state = state
+        self.lock = lock
+        self.constraints = constraints
+        self.demo_dir = Path(demo_dir)
+        self.on_kept = on_kept
+        self.notify = notify or (lambda title, body: None)
+        self.solver = TeleopSolver(
+            robot,
+            scene,
+            constraints=list(constraints.values()),
+            q0=np.asarray(q_start, dtype=float),
+        )
+        self.loop = TeleopLoop(self.solver)
+        self.loop.on_step.append(self._on_step)
+        self.recorder = Recorder()
+        self.active = False
+        self.gripper_open = True
+        self.pending: Demonstration | None = None
+        self.replay = Playback([])
+        self.kept = 0
+        position, quaternion = robot.fk_pose(np.asarray(q_start, dtype=float))
+        self.tong = (np.asarray(position), np.asarray(quaternion))
+        self._tint: Rgb | None = None
+        self._last: StepResult | None = None
+        self.loop.set_target(*self.tong)
+
+    # ------------------------------------------------------------------ loop thread
+    def _on_step(self, result: StepResult) -> None:
+        self.recorder.capture(
+            time.monotonic(),
+            result.q,
+            result.position,
+            result.quaternion_wxyz,
+            gripper_open=self.gripper_open,
+        )
+
+    # ------------------------------------------------------------------ user intents
+    def enable(self, on: bool) -> None:
+        """Start or stop following the tong with the live IK loop."""
+        with self.lock:
+            if on and not self.active:
+                self.loop.start()
+            elif not on and self.active:
+                self.loop.stop()
+            self.active = on
+            self.refresh()
+
+    def set_tong(self, position: ArrayLike, quaternion_wxyz: ArrayLike) -> bool:
+        """Move the tong; NaN or degenerate poses are ignored with a warning."""
+        p = np.asarray(position, dtype=float)
+        q = np.asarray(quaternion_wxyz, dtype=float)
+        norm = float(np.linalg.norm(q)) if q.shape == (4,) else 0.0
+        if p.shape != (3,) or not np.all(np.isfinite(p)) or not math.isfinite(norm) or norm < 1e-6:
+            self.notify("Ignored", f"tong pose {p.tolist()} {q.tolist()} is not a valid pose")
+            return False
+        self.tong = (p, q / norm)
+        return self.loop.set_target(p, q / norm)
+
+    def set_gripper(self, open_: bool) -> None:
+        self.gripper_open = bool(open_)
+
+    def set_assist(self, on: bool) -> None:
+        self.solver.assist = bool(on)
+
+    def toggle_constraint(self, constraint_id: str) -> bool:
+        if constraint_id not in self.constraints:
+            raise ArcEditorError(f"no constraint {constraint_id!r} in this task")
+        return self.recorder.toggle(constraint_id)
+
+    def record(self) -> None:
+        if not self.active:
+            raise ArcEditorError("turn Teleop on before recording")
+        self.recorder.start(time.monotonic(), applied=set(self.recorder.active))
+        self.pending = None
+
+    def stop(self) -> Demonstration:
+        demo = self.recorder.stop(name=f"teleop_{self.kept + 1:02d}", scene=_scene_name(self.scene))
+        self.pending = demo
+        self.replay = Playback([demo])
+        return demo
+
+    def start_replay(self) -> None:
+        if self.pending is None:
+            raise ArcEditorError("nothing recorded to replay")
+        self.enable(False)
+        self.replay.play()
+
+    def discard(self) -> None:
+        self.pending = None
+        self.replay = Playback([])
+
+    def keep(self) -> Path:
+        """Save the recorded demonstration (atomically) and hand it to the session."""
+        if self.pending is None:
+            raise ArcEditorError("nothing recorded to keep")
+        self.kept += 1
+        path = save_demonstration(self.pending, self.demo_dir / f"{self.pending.name}.json")
+        demo = self.pending
+        self.discard()
+        if self.on_kept is not None:
+            self.on_kept(demo, path)
+        return path
+
+    # ------------------------------------------------------------------ scene state
+    def tick(self, dt: float) -> bool:
+        with self.lock:
+            if self.replay.playing:
+                self.replay.advance(dt)
+                config = self.replay.configuration()
+                if config is not None:
+                    self.state.update(
+                        ROBOT_NODE,
+                        params={"q": config[0], "gripper": config[1], "tint": False},
+                        color=(200, 200, 200),
+                    )
+                return True
+            return self.refresh()
+
+    def refresh(self) -> bool:
+        """Show the latest IK result; returns whether anything changed."""
+        with self.lock:
+            result = self.loop.latest() if self.active else None
+            tong_position, tong_quat = self.tong
+            self.state.put(
+                Node(
+                    TONG_NODE,
+                    "frame",
+                    position=tuple(tong_position),  # type: ignore[arg-type]
+                    quaternion_wxyz=tuple(tong_quat),  # type: ignore[arg-type]
+                    visible=self.active,
+                    params={"axes_length": 0.12, "axes_radius": 0.006},
+                )
+            )
+            if result is None or result is self._last:
+                return False
+            self._last = result
+            self._tint = tint_for(result.position_error, self._tint)
+            gripper = GRIPPER_OPEN_M if self.gripper_open else 0.0
+            self.state.update(
+                ROBOT_NODE,
+                params={"q": result.q, "gripper": gripper, "tint": True},
+                color=self._tint,
+            )
+            label = f"{result.position_error * 1e3:.0f} mm" + (
+                f" ({result.status})" if result.status != "ok" else ""
+            )
+            self.state.put(
+                Node(
+                    ERROR_LABEL,
+                    "label",
+                    position=tuple(result.position),  # type: ignore[arg-type]
+                    color=self._tint,
+                    params={"text": label},
+                )
+            )
+            return True
+
+    def gui_state(self) -> dict[str, Any]:
+        latest = self.loop.latest()
+        return {
+            "active": self.active,
+            "assist": self.solver.assist,
+            "gripper_open": self.gripper_open,
+            "recording": self.recorder.recording,
+            "recorded_frames": self.recorder.n_frames,
+            "applied": sorted(self.recorder.active),
+            "pending": self.pending.name if self.pending is not None else None,
+            "error_mm": None if latest is None else latest.position_error * 1e3,
+            "kept": self.kept,
+        }
+
+    def close(self) -> None:
+        if self.active:
+            self.loop.stop()
+
+
+def _scene_name(scene: Any) -> str | None:
+    return getattr(scene, "name", None)
