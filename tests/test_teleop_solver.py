@@ -21,6 +21,7 @@ from arc_editor.demogen import POURING_START_Q
 from arc_editor.robot import Sawyer
 from arc_editor.scene import Obstacle, Pose, Scene, load_scene
 from arc_editor.teleop import StepResult, TeleopLoop, TeleopSolver, solve_until
+from arc_editor.teleop.solver import ASSIST_RECOVERY_RATE
 
 DT = 1 / 200
 
@@ -219,8 +220,8 @@ def test_assist_off_follows_the_tong_across_the_constraint(
         result = solver.step(p0 + np.array([0, 0, -0.08]), quat0)
         assert result.status == "ok"
         residual = height.residual_q(robot, result.q)
-        assert residual <= previous + 1e-9  # never worse
-        assert previous - residual <= 0.2 * DT + 1e-4  # at most the recovery rate, no jump
+        assert residual <= previous + 1e-6  # never worse (up to solver noise at the bound)
+        assert previous - residual <= ASSIST_RECOVERY_RATE * DT + 1e-4  # bounded recovery
         previous = residual
     assert previous <= 1e-3
     assert result.position_error == pytest.approx(0.06, abs=2e-3)

@@ -72,6 +72,12 @@ steps)."""
 LOG_INTERVAL_S = 1.0
 
 
+ASSIST_RECOVERY_RATE = 2.0
+"""Fastest return into a violated constraint (m/s or rad/s). The assist is a linearisation:
+when the tong drags the arm fast, second-order drift can exceed a slow recovery bound and the
+violation creeps up while every QP is feasible (seen at ~1 mrad per step on the glue path with
+0.2/s); 2/s out-recovers that drift and still stays far below the joint speed limits."""
+
 ASSIST_MARGIN = 1e-3
 """How far inside its bound the assist holds a constraint (1 mm or 0.057°), so that a held
 constraint passes its own Boolean test rather than sitting on the boundary within solver noise."""
@@ -217,7 +223,10 @@ class TeleopSolver:
                 raise TypeError(f"constraints must be Constraint objects, got {item!r}")
         with self._lock:
             self._constraints = items
-            self._assist_limits = [ConstraintLimit(c, margin=-ASSIST_MARGIN) for c in items]
+            self._assist_limits = [
+                ConstraintLimit(c, margin=-ASSIST_MARGIN, recovery_rate=ASSIST_RECOVERY_RATE)
+                for c in items
+            ]
             self._assist_tasks = [
                 ConstraintTask(c, cost=10.0, margin=-ASSIST_MARGIN) for c in items
             ]
