@@ -86,9 +86,8 @@ class ViserRenderer:
 
     def _remove(self, name: str) -> None:
         self._drawn.pop(name, None)
-        urdf = self._urdfs.pop(name, None)
-        if urdf is not None:
-            urdf.remove()
+        # A robot's meshes live below its root frame: removing the root removes them all.
+        self._urdfs.pop(name, None)
         handle = self._handles.pop(name, None)
         if handle is not None:
             handle.remove()
