@@ -27,7 +27,7 @@ from arc_editor.demos._checks import (
     number_column,
     vector_column,
 )
-from arc_editor.demos.model import Demonstration
+from arc_editor.demos.model import Demonstration, TimedFrames
 from arc_editor.errors import DemonstrationError
 from arc_editor.fileio import read_json
 
@@ -171,7 +171,7 @@ def load_cairo_demonstration(path: str | Path) -> Demonstration:
 
 
 @dataclass(eq=False)
-class Demo2D:
+class Demo2D(TimedFrames):
     """A cairo_2d_sim demonstration of the planar holonomic agent (thesis Domain II).
 
     Not a Sawyer demonstration: ``xy`` (N, 2) is in pixels of the 1800×1000 world (y grows
@@ -193,21 +193,7 @@ class Demo2D:
             "theta": (self.theta.shape, (n,)),
             "applied": ((len(self.applied),), (n,)),
         }
-        for name, (got, expected) in shapes.items():
-            if got != expected:
-                raise ValueError(f"Demo2D.{name} has shape {got}, expected {expected}")
-
-    @property
-    def name(self) -> str:
-        return str(self.metadata.get("name", "demo"))
-
-    @property
-    def n_frames(self) -> int:
-        return len(self.times)
-
-    @property
-    def duration(self) -> float:
-        return float(self.times[-1] - self.times[0]) if self.n_frames else 0.0
+        self._check_shapes(shapes)
 
 
 def demo2d_from_frames(payload: Any, path: str | Path) -> Demo2D:

@@ -11,8 +11,37 @@ from numpy.typing import NDArray
 ConstraintIds = frozenset[str]
 
 
+class TimedFrames:
+    """What every timed recording offers: a name, a frame count, a duration, shape checks.
+
+    Shared by the Sawyer :class:`Demonstration` and the 2D agent's demonstrations.
+    """
+
+    times: NDArray[np.float64]
+    metadata: dict[str, Any]
+
+    def _check_shapes(self, shapes: dict[str, tuple[tuple[int, ...], tuple[int, ...]]]) -> None:
+        for name, (got, expected) in shapes.items():
+            if got != expected:
+                raise ValueError(
+                    f"{type(self).__name__}.{name} has shape {got}, expected {expected}"
+                )
+
+    @property
+    def name(self) -> str:
+        return str(self.metadata.get("name", "demo"))
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.times)
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1] - self.times[0]) if self.n_frames else 0.0
+
+
 @dataclass(eq=False)
-class Demonstration:
+class Demonstration(TimedFrames):
     """One demonstration of a skill.
 
     Arrays are per frame (N frames): ``times`` (N,) seconds, strictly increasing or equal
@@ -47,21 +76,7 @@ class Demonstration:
             "applied": ((len(self.applied),), (n,)),
             "triggered": ((len(self.triggered),), (n,)),
         }
-        for name, (got, expected) in shapes.items():
-            if got != expected:
-                raise ValueError(f"Demonstration.{name} has shape {got}, expected {expected}")
-
-    @property
-    def name(self) -> str:
-        return str(self.metadata.get("name", "demo"))
-
-    @property
-    def n_frames(self) -> int:
-        return len(self.times)
-
-    @property
-    def duration(self) -> float:
-        return float(self.times[-1] - self.times[0]) if self.n_frames else 0.0
+        self._check_shapes(shapes)
 
     @property
     def constraint_ids(self) -> list[str]:
