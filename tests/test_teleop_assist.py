@@ -81,8 +81,14 @@ def configuration_at(robot: Sawyer, q: np.ndarray) -> mink.Configuration:
     return mink.Configuration(robot.model, q)
 
 
+def ik_values(robot: Sawyer, constraint, q: np.ndarray) -> np.ndarray:
+    """The constraint's IK-form terms (what the assist linearises) at configuration q."""
+    position, quat = robot.fk_pose(q)
+    return constraint.ik_terms(position[None], quat[None]).value[0]
+
+
 @pytest.mark.parametrize("name", sorted(TEMPLATES))
-def test_limit_rows_match_central_differences_of_the_residual(robot: Sawyer, name: str) -> None:
+def test_limit_rows_match_central_differences_of_the_ik_terms(robot: Sawyer, name: str) -> None:
     constraint = TEMPLATES[name]
     limit = ConstraintLimit(constraint, gain=1.0, recovery_rate=1e9)
     for q in smooth_configs(robot, constraint, 6, seed=sorted(TEMPLATES).index(name)):
@@ -90,36 +96,29 @@ def test_limit_rows_match_central_differences_of_the_residual(robot: Sawyer, nam
         g, h = limit.compute_qp_inequalities(configuration, 1 / 200)
         terms = term_jacobians(configuration, constraint)
         assert g.shape == (terms.value.size, 7)
-        numeric = np.array(
+        numeric = np.stack(
             [
-                (
-                    constraint.residual_q(robot, q + FD_STEP * e)
-                    - constraint.residual_q(robot, q - FD_STEP * e)
-                )
-                / (2 * FD_STEP)
+                (ik_values(robot, constraint, q + FD_STEP * e)
+                 - ik_values(robot, constraint, q - FD_STEP * e)) / (2 * FD_STEP)
                 for e in np.eye(7)
-            ]
+            ],
+            axis=1,
         )
-        np.testing.assert_allclose(g[terms.active], numeric, atol=2e-6, rtol=1e-4)
+        np.testing.assert_allclose(g, numeric, atol=2e-6, rtol=1e-4)
         residual, gradient = residual_jacobian(configuration, constraint)
-        assert residual == pytest.approx(constraint.residual_q(robot, q), abs=1e-9)
-        np.testing.assert_allclose(gradient, numeric, atol=2e-6, rtol=1e-4)
+        # same sign as the geodesic residual: the IK form has the same zero set
+        assert np.sign(residual) == np.sign(constraint.residual_q(robot, q))
+        np.testing.assert_allclose(gradient, numeric[terms.active], atol=2e-6, rtol=1e-4)
         np.testing.assert_allclose(h, -terms.value)  # gain 1, margin 0, unbounded recovery
-        # and the template's own jacobian_q agrees with the mink-side world Jacobian
-        np.testing.assert_allclose(gradient, constraint.jacobian_q(robot, q), atol=1e-9)
 
 
 def test_every_term_row_matches_its_own_finite_difference(robot: Sawyer) -> None:
     constraint = TEMPLATES["over_under_heights"]
     q = smooth_configs(robot, constraint, 1, seed=3)[0]
     rows = term_jacobians(configuration_at(robot, q), constraint).jacobian
-
-    def values(qq: np.ndarray) -> np.ndarray:
-        position, quat = robot.fk_pose(qq)
-        return constraint.terms(position[None], quat[None]).value[0]
-
     numeric = np.stack(
-        [(values(q + FD_STEP * e) - values(q - FD_STEP * e)) / (2 * FD_STEP) for e in np.eye(7)],
+        [(ik_values(robot, constraint, q + FD_STEP * e)
+          - ik_values(robot, constraint, q - FD_STEP * e)) / (2 * FD_STEP) for e in np.eye(7)],
         axis=1,
     )
     np.testing.assert_allclose(rows, numeric, atol=2e-6, rtol=1e-4)

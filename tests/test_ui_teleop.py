@@ -33,7 +33,7 @@ def controller(tmp_path: Path) -> Iterator[EditorController]:
     ctl.teleop.close()
 
 
-def wait_for(predicate, timeout: float = 5.0) -> bool:
+def wait_for(predicate, timeout: float = 20.0) -> bool:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if predicate():

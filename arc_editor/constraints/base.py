@@ -211,6 +211,19 @@ class Constraint(ABC):
     def terms(self, positions: NDArray[np.float64], quaternions_wxyz: NDArray[np.float64]) -> Terms:
         """The residual terms and gradients for positions (N, 3) and unit quaternions (N, 4)."""
 
+    def ik_terms(
+        self, positions: NDArray[np.float64], quaternions_wxyz: NDArray[np.float64]
+    ) -> Terms:
+        """The terms in the form a linearising IK or planner should use (same zero sets).
+
+        Each IK term is ≤ 0 exactly where the corresponding :meth:`terms` entry is, with the
+        same units and slope at the boundary, but smooth where the geodesic form has a kink
+        (a norm or an angle measured from an axis): a QP step that moves tangentially around
+        such a cone would otherwise drift outward by second-order terms at every step.
+        By default the terms themselves.
+        """
+        return self.terms(positions, quaternions_wxyz)
+
     @abstractmethod
     def test(self, positions: ArrayLike, quaternions_wxyz: ArrayLike) -> NDArray[np.bool_]:
         """Whether each pose satisfies the constraint, (N,) — computed without the residual."""

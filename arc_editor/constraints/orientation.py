@@ -165,6 +165,26 @@ class OrientationConstraint(Constraint):
         d_omega = np.stack(grads, axis=1)
         return Terms(np.stack(values, axis=1), np.zeros_like(d_omega), d_omega)
 
+    def ik_terms(
+        self, positions: NDArray[np.float64], quaternions_wxyz: NDArray[np.float64]
+    ) -> Terms:
+        """Cone term in cosine form: :math:`(\\cos\\theta_{max} - u\\cdot r)/\\sin\\theta_{max}`.
+
+        Zero exactly on the cone, slope 1 in θ there, and :math:`u \\cdot r` is linear in the
+        tool axis, so a linearised step that swings the axis around the reference does not
+        drift outward (:math:`\\partial/\\partial\\omega = -(u \\times r)/\\sin\\theta_{max}`).
+        The twist term is kept.
+        """
+        terms = self.terms(positions, quaternions_wxyz)
+        tool_axis = quat_to_matrix(quaternions_wxyz) @ axis_vector(self.axis)
+        ref = self.reference_axis
+        scale = math.sin(self.max_angle)
+        values = terms.value.copy()
+        d_omega = terms.d_omega.copy()
+        values[:, 0] = (math.cos(self.max_angle) - tool_axis @ ref) / scale
+        d_omega[:, 0] = -np.cross(tool_axis, ref) / scale
+        return Terms(values, terms.d_position, d_omega)
+
     def test(self, positions: ArrayLike, quaternions_wxyz: ArrayLike) -> NDArray[np.bool_]:
         """cos θ ≥ cos θ_max and |s| ≤ tan(φ_max / 2)·w — the same sets as the residual ≤ 0."""
         _, quats = as_poses(positions, quaternions_wxyz)

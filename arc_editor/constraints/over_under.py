@@ -104,6 +104,22 @@ class OverUnderConstraint(Constraint):
         d_position = np.stack(grads, axis=1)
         return Terms(np.stack(values, axis=1), d_position, np.zeros_like(d_position))
 
+    def ik_terms(
+        self, positions: NDArray[np.float64], quaternions_wxyz: NDArray[np.float64]
+    ) -> Terms:
+        """Radial term in squared form :math:`(|p_\\perp|^2 - \\rho^2) / (2\\rho)`.
+
+        Zero on the cylinder with slope 1 there, smooth everywhere (gradient
+        :math:`p_\\perp/\\rho`), so tangential steps along the cylinder do not drift outward.
+        """
+        terms = self.terms(positions, quaternions_wxyz)
+        _, perp, _ = self._offsets(positions)
+        values = terms.value.copy()
+        d_position = terms.d_position.copy()
+        values[:, 0] = (np.einsum("ij,ij->i", perp, perp) - self.radius**2) / (2 * self.radius)
+        d_position[:, 0] = perp / self.radius
+        return Terms(values, d_position, terms.d_omega)
+
     def test(self, positions: ArrayLike, quaternions_wxyz: ArrayLike) -> NDArray[np.bool_]:
         p, _ = as_poses(positions, quaternions_wxyz)
         _, perp, h = self._offsets(p)

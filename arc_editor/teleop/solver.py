@@ -49,7 +49,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.constraints.base import Constraint
 from arc_editor.robot.sawyer import JOINT_NAMES, TOOL_FRAME, Sawyer
-from arc_editor.teleop.assist import ConstraintLimit, ConstraintTask, site_pose
+from arc_editor.teleop.assist import ConstraintLimit, ConstraintTask, site_pose, term_jacobians
 
 if TYPE_CHECKING:
     from arc_editor.scene import Scene
@@ -77,6 +77,10 @@ ASSIST_RECOVERY_RATE = 2.0
 when the tong drags the arm fast, second-order drift can exceed a slow recovery bound and the
 violation creeps up while every QP is feasible (seen at ~1 mrad per step on the glue path with
 0.2/s); 2/s out-recovers that drift and still stays far below the joint speed limits."""
+
+CORRECTION_ITERATIONS = 3
+"""Gauss–Newton corrections onto the assisted constraints after each step (see
+:meth:`TeleopSolver._correct_onto_assist`)."""
 
 ASSIST_MARGIN = 1e-3
 """How far inside its bound the assist holds a constraint (1 mm or 0.057°), so that a held
@@ -263,12 +267,22 @@ class TeleopSolver:
                 attempts.append(("relaxed", [*tasks, *self._assist_tasks], self.base_limits))
             else:
                 attempts.append(("ok", tasks, self.base_limits))
+            held_before = (
+                [
+                    term_jacobians(self.configuration, lim.constraint).value <= 0.0
+                    for lim in self._assist_limits
+                ]
+                if self._assist
+                else []
+            )
             for status, attempt_tasks, limits in attempts:
                 velocity = self._solve(attempt_tasks, limits)
                 if velocity is not None:
                     if status != "ok":
                         self._log("assist infeasible with the limits: applied softly (relaxed)")
                     self._integrate(velocity)
+                    if status == "ok" and self._assist and self._assist_limits:
+                        self._correct_onto_assist(held_before)
                     return self._result(status, start)
             self._log("IK step infeasible: keeping the last command (held)")
             return self._result("held", start)
@@ -284,6 +298,36 @@ class TeleopSolver:
         if not np.all(np.isfinite(velocity)):
             return None
         return velocity
+
+    def _correct_onto_assist(self, held_before: list[NDArray[np.bool_]]) -> None:
+        """Pull the arm back onto the assisted constraints after the linearised step.
+
+        The QP bounds each term to first order only; with a tight cone (5°) and a fast tong,
+        the second-order change of a step can exceed the bound and a violation creeps up
+        while every QP is feasible. A few Gauss–Newton steps on the violated terms,
+        :math:`\\Delta q = -J^+ (r + \\text{margin})` (minimum norm, per-step joint change
+        capped by the velocity limits), remove it; the joint limits are kept by clipping.
+        Only terms that held before the step are corrected: a constraint switched on while
+        violated still returns at the bounded recovery rate, without a jump.
+        """
+        dof = self.robot.dof
+        cap = self.robot.joint_limits.velocity * self.dt
+        for _ in range(CORRECTION_ITERATIONS):
+            rows, values = [], []
+            for limit, held in zip(self._assist_limits, held_before, strict=True):
+                terms = term_jacobians(self.configuration, limit.constraint)
+                violated = (terms.value > -ASSIST_MARGIN / 2) & held
+                rows.append(terms.jacobian[violated, :dof])
+                values.append(terms.value[violated] + ASSIST_MARGIN)
+            jacobian = np.vstack(rows) if rows else np.zeros((0, dof))
+            if jacobian.shape[0] == 0:
+                return
+            residual = np.concatenate(values)
+            step = -np.linalg.lstsq(jacobian, residual, rcond=None)[0]
+            step = np.clip(step, -cap, cap)
+            q = self.configuration.q.copy()
+            q[:dof] = self.robot.joint_limits.clip(q[:dof] + step)
+            self.configuration.update(q)
 
     def _integrate(self, velocity: np.ndarray) -> None:
         q = self.configuration.integrate(velocity, self.dt)
