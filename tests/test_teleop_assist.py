@@ -98,8 +98,11 @@ def test_limit_rows_match_central_differences_of_the_ik_terms(robot: Sawyer, nam
         assert g.shape == (terms.value.size, 7)
         numeric = np.stack(
             [
-                (ik_values(robot, constraint, q + FD_STEP * e)
-                 - ik_values(robot, constraint, q - FD_STEP * e)) / (2 * FD_STEP)
+                (
+                    ik_values(robot, constraint, q + FD_STEP * e)
+                    - ik_values(robot, constraint, q - FD_STEP * e)
+                )
+                / (2 * FD_STEP)
                 for e in np.eye(7)
             ],
             axis=1,
@@ -117,8 +120,14 @@ def test_every_term_row_matches_its_own_finite_difference(robot: Sawyer) -> None
     q = smooth_configs(robot, constraint, 1, seed=3)[0]
     rows = term_jacobians(configuration_at(robot, q), constraint).jacobian
     numeric = np.stack(
-        [(ik_values(robot, constraint, q + FD_STEP * e)
-          - ik_values(robot, constraint, q - FD_STEP * e)) / (2 * FD_STEP) for e in np.eye(7)],
+        [
+            (
+                ik_values(robot, constraint, q + FD_STEP * e)
+                - ik_values(robot, constraint, q - FD_STEP * e)
+            )
+            / (2 * FD_STEP)
+            for e in np.eye(7)
+        ],
         axis=1,
     )
     np.testing.assert_allclose(rows, numeric, atol=2e-6, rtol=1e-4)

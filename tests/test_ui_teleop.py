@@ -105,3 +105,37 @@ def test_record_replay_discard_keep(controller: EditorController, tmp_path: Path
     assert controller.demos and controller.demos[-1].name == kept.name
     assert any(n.startswith("/demos/") for n in controller.state.nodes)
     assert controller.notifications[-1][0] == "Kept"
+
+
+def test_a_kept_demo_is_learnt_from(tmp_path: Path) -> None:
+    from arc_editor.workspace import open_skill_editor, open_workspace
+
+    workspace = open_workspace()
+    editor = open_skill_editor(workspace)
+    ctl = EditorController(
+        workspace.robot,
+        workspace.scene,
+        workspace.demos,
+        skill_editor=editor,
+        teleop_constraints=editor.draft.constraints,
+        demo_dir=tmp_path,
+    )
+    try:
+        before = editor.model
+        teleop = ctl.teleop
+        teleop.enable(True)
+        teleop.record()
+        position, quaternion = teleop.tong
+        for step in range(8):
+            teleop.set_tong(position + np.array([0.0, -0.01 * step, 0.01 * step]), quaternion)
+            time.sleep(0.05)
+        teleop.stop()
+        teleop.keep()
+        editor.wait()
+        assert editor.model is not before
+        assert len(editor.model.demos) == len(workspace.demos) + 1 == len(ctl.demos)
+        assert editor.model.demos[-1].name.startswith("teleop_")
+        assert not editor.can_undo
+    finally:
+        ctl.teleop.close()
+        editor.close()

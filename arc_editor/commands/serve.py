@@ -57,8 +57,14 @@ def run(args: argparse.Namespace) -> int:
         workspace.demos,
         skill_editor=editor,
         session_path=args.session,
+        # Teleop annotates with the skill's own constraints when there is a skill, so a kept
+        # demonstration can be learnt from at once; otherwise with the task's constraint set.
         teleop_constraints=(
-            ConstraintSet.load(task_constraints) if task_constraints.exists() else ConstraintSet()
+            editor.draft.constraints
+            if editor is not None
+            else ConstraintSet.load(task_constraints)
+            if task_constraints.exists()
+            else ConstraintSet()
         ),
         demo_dir=demo_dir,
     )

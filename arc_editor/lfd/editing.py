@@ -316,6 +316,48 @@ class SkillEditor:
         self._emit("error" if error else "model")
         return not error
 
+    def relearn(self, demos: list[Any]) -> Future[bool]:
+        """Learn the skill again from ``demos`` (e.g. with a kept teleoperated one) in the
+        background, with the draft's constraints and the model's parameters and seed.
+
+        The keyframes change, so the draft restarts from the new model and the undo history is
+        cleared; a failure leaves everything as it was and reports why.
+        """
+        with self._lock:
+            self._requested += 1
+            generation = self._requested
+            constraints = self.draft.constraints
+            self.status.running = True
+            self.status.message = f"learning from {len(demos)} demonstrations…"
+        self._emit("rebuild")
+
+        def job() -> bool:
+            from arc_editor.lfd.skill import build_skill
+
+            try:
+                skill = build_skill(
+                    demos,
+                    constraints,
+                    robot=self.robot,
+                    params=self.model.params,
+                    seed=self.model.seed,
+                    scene_name=self.model.scene_name,
+                )
+                reconstruction = skill.reconstruct(self.robot, scene=self.scene)
+                if not reconstruction.success:
+                    raise LfdError(
+                        f"the relearnt skill cannot be reconstructed: {reconstruction.reason}"
+                    )
+            except ArcEditorError as exc:
+                return self._finish(generation, error=str(exc))
+            with self._lock:
+                self._undo.clear()
+                self._redo.clear()
+                self.draft = Draft.of(skill)
+            return self._finish(generation, model=skill, reconstruction=reconstruction)
+
+        return self._worker.submit(job)
+
     def wait(self, timeout: float = 60.0) -> None:
         """Block until every submitted rebuild has finished (for scripts and tests)."""
         self._worker.submit(lambda: None).result(timeout)

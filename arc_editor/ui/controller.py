@@ -87,6 +87,8 @@ class EditorController:
             self.demos.append(demo)
             self.state.put(demo_path_node(demo, len(self.demos) - 1))
         self.notify("Kept", f"{demo.name}: {demo.n_frames} frames saved to {path}")
+        if self.skill is not None:  # CC-LfD learns again with the new demonstration
+            self.skill.editor.relearn(list(self.demos))
 
     def notify(self, title: str, body: str) -> None:
         """Tell the user something (every open tab, through the app's hooks)."""
