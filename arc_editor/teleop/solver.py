@@ -78,7 +78,7 @@ when the tong drags the arm fast, second-order drift can exceed a slow recovery 
 violation creeps up while every QP is feasible (seen at ~1 mrad per step on the glue path with
 0.2/s); 2/s out-recovers that drift and still stays far below the joint speed limits."""
 
-CORRECTION_ITERATIONS = 3
+CORRECTION_ITERATIONS = 2
 """Gauss–Newton corrections onto the assisted constraints after each step (see
 :meth:`TeleopSolver._correct_onto_assist`)."""
 
