@@ -1,0 +1,64 @@
+"""Constrained planning on OMPL: real segments succeed and are re-checked; bad input says why."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from arc_editor.constraints import ConstraintSet, HeightConstraint
+from arc_editor.demos import find_demo_files, load_demonstration
+from arc_editor.paths import CONSTRAINTS_DIR
+from arc_editor.planning.constrained import path_compliance, plan_segment
+from arc_editor.robot import Sawyer
+from arc_editor.scene import load_scene
+from arc_editor.workspace import builtin_demo_dir
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def robot() -> Sawyer:
+    return Sawyer()
+
+
+def upright_segment():
+    demo = load_demonstration(find_demo_files(builtin_demo_dir("pouring"))[0])
+    frames = [i for i, ids in enumerate(demo.applied) if "upright" in ids]
+    return demo.q[frames[0]], demo.q[frames[-1]]
+
+
+def test_upright_segment_is_planned_and_rechecked(robot: Sawyer) -> None:
+    upright = ConstraintSet.load(CONSTRAINTS_DIR / "pouring_builtin.json")["upright"]
+    scene = load_scene("pouring")
+    start, goal = upright_segment()
+    result = plan_segment(robot, [upright], start, goal, scene=scene, time_limit=20.0, seed=1)
+    assert result.success, result.reason
+    assert result.compliance == 1.0
+    np.testing.assert_allclose(result.q[0], start, atol=1e-6)
+    np.testing.assert_allclose(result.q[-1], goal, atol=1e-6)
+    compliance, hits = path_compliance(robot, [upright], result.q, scene)
+    assert compliance == 1.0 and hits == 0
+    assert np.abs(np.diff(result.q, axis=0)).max() < 0.2  # densely interpolated
+
+
+def test_start_violating_the_segment_is_refused(robot: Sawyer) -> None:
+    start, goal = upright_segment()
+    above = HeightConstraint(id="sky", reference_height=1.5)
+    result = plan_segment(robot, [above], start, goal, time_limit=1.0)
+    assert not result.success and "start state violates" in result.reason
+    assert len(result.q) == 0
+
+
+def test_goal_in_collision_is_refused(robot: Sawyer) -> None:
+    from arc_editor.robot import CollisionShape
+
+    start, goal = upright_segment()
+    upright = ConstraintSet.load(CONSTRAINTS_DIR / "pouring_builtin.json")["upright"]
+    tool = robot.fk(goal)[:3, 3]
+
+    class Blocked:
+        def collision_shapes(self):
+            return [CollisionShape("block", "sphere", tuple(tool), size=(0.05,))]
+
+    result = plan_segment(robot, [upright], start, goal, scene=Blocked(), time_limit=1.0)
+    assert not result.success and "goal state is in collision" in result.reason
