@@ -74,3 +74,20 @@ def read_json(path: str | Path, *, error: type[InputFileError] = InputFileError)
         raise error(
             target, "", f"is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
         ) from exc
+
+
+def check_header(
+    payload: Any,
+    path: str | Path,
+    *,
+    schema: str,
+    version: int,
+    error: type[InputFileError],
+    what: str,
+) -> dict[str, Any]:
+    """The payload of a versioned JSON file, or ``error`` naming the schema/version field."""
+    if not isinstance(payload, dict) or payload.get("schema") != schema:
+        raise error(path, "schema", f'"{schema}" (this is not {what})')
+    if payload.get("version") != version:
+        raise error(path, "version", f"{version} (the file has {payload.get('version')!r})")
+    return payload

@@ -87,6 +87,19 @@ def ik_values(robot: Sawyer, constraint, q: np.ndarray) -> np.ndarray:
     return constraint.ik_terms(position[None], quat[None]).value[0]
 
 
+def numeric_rows(robot: Sawyer, constraint, q: np.ndarray) -> np.ndarray:
+    """Central differences of every IK term with respect to each joint, (k, 7)."""
+    columns = [
+        (
+            ik_values(robot, constraint, q + FD_STEP * e)
+            - ik_values(robot, constraint, q - FD_STEP * e)
+        )
+        / (2 * FD_STEP)
+        for e in np.eye(7)
+    ]
+    return np.stack(columns, axis=1)
+
+
 @pytest.mark.parametrize("name", sorted(TEMPLATES))
 def test_limit_rows_match_central_differences_of_the_ik_terms(robot: Sawyer, name: str) -> None:
     constraint = TEMPLATES[name]
@@ -96,17 +109,7 @@ def test_limit_rows_match_central_differences_of_the_ik_terms(robot: Sawyer, nam
         g, h = limit.compute_qp_inequalities(configuration, 1 / 200)
         terms = term_jacobians(configuration, constraint)
         assert g.shape == (terms.value.size, 7)
-        numeric = np.stack(
-            [
-                (
-                    ik_values(robot, constraint, q + FD_STEP * e)
-                    - ik_values(robot, constraint, q - FD_STEP * e)
-                )
-                / (2 * FD_STEP)
-                for e in np.eye(7)
-            ],
-            axis=1,
-        )
+        numeric = numeric_rows(robot, constraint, q)
         np.testing.assert_allclose(g, numeric, atol=2e-6, rtol=1e-4)
         residual, gradient = residual_jacobian(configuration, constraint)
         # same sign as the geodesic residual: the IK form has the same zero set
@@ -119,17 +122,7 @@ def test_every_term_row_matches_its_own_finite_difference(robot: Sawyer) -> None
     constraint = TEMPLATES["over_under_heights"]
     q = smooth_configs(robot, constraint, 1, seed=3)[0]
     rows = term_jacobians(configuration_at(robot, q), constraint).jacobian
-    numeric = np.stack(
-        [
-            (
-                ik_values(robot, constraint, q + FD_STEP * e)
-                - ik_values(robot, constraint, q - FD_STEP * e)
-            )
-            / (2 * FD_STEP)
-            for e in np.eye(7)
-        ],
-        axis=1,
-    )
+    numeric = numeric_rows(robot, constraint, q)
     np.testing.assert_allclose(rows, numeric, atol=2e-6, rtol=1e-4)
 
 

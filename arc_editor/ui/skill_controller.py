@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike
 
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError, InputFileError, LfdError
-from arc_editor.fileio import atomic_write_json, read_json
+from arc_editor.fileio import atomic_write_json, check_header, read_json
 from arc_editor.lfd.editing import Draft, SkillEditor
 from arc_editor.lfd.skill_file import load_skill, save_skill
 from arc_editor.ui.holograms import hologram_nodes
@@ -252,13 +252,14 @@ class SkillController:
     def load(self, path: str | Path) -> None:
         """Open a saved session; a bad file raises and leaves the current session untouched."""
         target = Path(path)
-        payload = read_json(target, error=SessionFileError)
-        if not isinstance(payload, dict) or payload.get("schema") != SESSION_SCHEMA:
-            raise SessionFileError(target, "schema", f'"{SESSION_SCHEMA}"')
-        if payload.get("version") != SESSION_VERSION:
-            raise SessionFileError(
-                target, "version", f"{SESSION_VERSION} (the file has {payload.get('version')!r})"
-            )
+        payload = check_header(
+            read_json(target, error=SessionFileError),
+            target,
+            schema=SESSION_SCHEMA,
+            version=SESSION_VERSION,
+            error=SessionFileError,
+            what="a session file",
+        )
         try:
             skill = load_skill(target.with_name(str(payload["skill"])))
             draft = Draft.from_json(payload["draft"])
