@@ -50,3 +50,7 @@ class ConstraintError(InputFileError):
 
 class LfdError(ArcEditorError):
     """Learning or reconstructing a skill failed (the message says which keyframe and why)."""
+
+
+class PlanningError(ArcEditorError):
+    """A planning request that cannot be carried out as asked (unknown constraint, bad input)."""

@@ -9,6 +9,7 @@ from arc_editor.constraints import ConstraintSet, HeightConstraint
 from arc_editor.demos import find_demo_files, load_demonstration
 from arc_editor.paths import CONSTRAINTS_DIR
 from arc_editor.planning.constrained import path_compliance, plan_segment
+from arc_editor.planning.space import SawyerSpace
 from arc_editor.robot import Sawyer
 from arc_editor.scene import load_scene
 from arc_editor.workspace import builtin_demo_dir
@@ -31,7 +32,8 @@ def test_upright_segment_is_planned_and_rechecked(robot: Sawyer) -> None:
     upright = ConstraintSet.load(CONSTRAINTS_DIR / "pouring_builtin.json")["upright"]
     scene = load_scene("pouring")
     start, goal = upright_segment()
-    result = plan_segment(robot, [upright], start, goal, scene=scene, time_limit=20.0, seed=1)
+    space = SawyerSpace(robot, {"upright": upright}, scene)
+    result = plan_segment(space, {"upright"}, start, goal, time_limit=20.0, seed=1)
     assert result.success, result.reason
     assert result.compliance == 1.0
     np.testing.assert_allclose(result.q[0], start, atol=1e-6)
@@ -44,7 +46,7 @@ def test_upright_segment_is_planned_and_rechecked(robot: Sawyer) -> None:
 def test_start_violating_the_segment_is_refused(robot: Sawyer) -> None:
     start, goal = upright_segment()
     above = HeightConstraint(id="sky", reference_height=1.5)
-    result = plan_segment(robot, [above], start, goal, time_limit=1.0)
+    result = plan_segment(SawyerSpace(robot, {"sky": above}), {"sky"}, start, goal, time_limit=1.0)
     assert not result.success and "start state violates" in result.reason
     assert len(result.q) == 0
 
@@ -60,5 +62,32 @@ def test_goal_in_collision_is_refused(robot: Sawyer) -> None:
         def collision_shapes(self):
             return [CollisionShape("block", "sphere", tuple(tool), size=(0.05,))]
 
-    result = plan_segment(robot, [upright], start, goal, scene=Blocked(), time_limit=1.0)
+    space = SawyerSpace(robot, {"upright": upright}, Blocked())
+    result = plan_segment(space, {"upright"}, start, goal, time_limit=1.0)
     assert not result.success and "goal state is in collision" in result.reason
+
+
+def test_ompl_backend_plans_the_same_segment(robot: Sawyer) -> None:
+    upright = ConstraintSet.load(CONSTRAINTS_DIR / "pouring_builtin.json")["upright"]
+    space = SawyerSpace(robot, {"upright": upright}, load_scene("pouring"))
+    start, goal = upright_segment()
+    result = plan_segment(space, {"upright"}, start, goal, planner="ompl", time_limit=20.0)
+    assert result.success, result.reason
+    assert result.compliance == 1.0
+
+
+def test_off_manifold_end_is_bridged_only_within_the_relaxed_tolerance(robot: Sawyer) -> None:
+    upright = ConstraintSet.load(CONSTRAINTS_DIR / "pouring_builtin.json")["upright"]
+    space = SawyerSpace(robot, {"upright": upright}, load_scene("pouring"))
+    start, goal = upright_segment()
+    tilted = goal.copy()
+    tilted[5] += 0.6  # wrist pitch: tips the cup well past the cone
+    assert not space.holds({"upright"}, tilted)[0]
+    strict = plan_segment(space, {"upright"}, start, tilted, time_limit=2.0)
+    assert not strict.success and "goal state violates" in strict.reason
+    relaxed = plan_segment(space, {"upright"}, start, tilted, time_limit=20.0, relaxed_distance=1.0)
+    assert relaxed.success, relaxed.reason
+    assert relaxed.relaxed_states > 0 and relaxed.compliance < 1.0
+    np.testing.assert_allclose(relaxed.q[-1], tilted)
+    too_far = plan_segment(space, {"upright"}, start, tilted, time_limit=2.0, relaxed_distance=1e-3)
+    assert not too_far.success and "beyond the relaxed tolerance" in too_far.reason

@@ -1,30 +1,44 @@
-"""Plan one segment on its constraint manifold with OMPL (projected state space + RRTConnect).
+"""Plan one segment on its constraint manifold, re-check it, and say why when there is none.
 
-The constraint set becomes one ``ob.Constraint``: OMPL's constraints are equalities, so each
-inequality term contributes its excess beyond its bound, :math:`\\max(r_j + m, 0)`, with a small
-margin :math:`m` so projected states satisfy the constraints strictly rather than within OMPL's
-tolerance. Residuals and Jacobians come from the constraint objects' IK forms
-(:func:`arc_editor.planning.projection.constraint_rows`). Validity = no collision with the
-scene. Every returned path is re-checked independently — densely interpolated, each state
-against the constraints' own Boolean tests and the collision world — before it is called a
-success.
+Two planners grow the path between two states on the segment's constraints: ``"cbirrt"``
+(:mod:`arc_editor.planning.cbirrt`, whose samples may come from the demonstrations) and
+``"ompl"`` — OMPL's RRTConnect on a ``ProjectedStateSpace`` + ``ConstrainedSpaceInformation``,
+the constraint set as one ``ob.Constraint`` whose inequality terms contribute their excess
+beyond the bound plus a small margin, :math:`\\max(r_j + m, 0)`, so projected states satisfy
+the constraints strictly rather than within OMPL's tolerance. OMPL samples uniformly only (its
+Python bindings cannot install a state sampler on a state space).
+
+End states off the constraints (intersection points taken straight from a keyframe
+distribution, thesis §4.3.4) are admitted with a *relaxed tolerance*: when their projection onto
+the segment's constraints lies within ``relaxed_distance`` (∞-norm in configuration space), the
+planner runs from the projection and the straight bridge to the original state is kept in the
+path — off the manifold, and counted as such by the compliance (A2F).
+
+Every returned path is re-checked independently — densely interpolated at the space's
+resolution, each state against the constraints' own Boolean tests and the collision world —
+before it is called a success; only the declared bridges may be off the constraints.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.constraints.base import Constraint
-from arc_editor.planning.projection import constraint_rows
+from arc_editor.errors import PlanningError
+from arc_editor.planning.cbirrt import Sampler, TreePath, plan_tree, shortcut, uniform_sampler
+from arc_editor.planning.projection import project_onto
+from arc_editor.planning.space import PlanningSpace, SawyerSpace, densify
 from arc_editor.robot import Sawyer
 
 PLAN_MARGIN = 2e-3
-"""How far inside their bounds projected states are pushed (rad or m)."""
+"""How far inside their bounds projected states are pushed (in the terms' units: rad, m, px)."""
+
+PLANNERS = ("cbirrt", "ompl")
 
 
 class PlanResult(NamedTuple):
@@ -33,10 +47,12 @@ class PlanResult(NamedTuple):
     success: bool
     reason: str
     q: NDArray[np.float64]
-    """The densely interpolated path (N, 7); empty when planning failed."""
+    """The densely interpolated path (N, dof); empty when no path was found."""
     planning_time_s: float
     compliance: float
-    """Fraction of path states satisfying every constraint (no tolerance)."""
+    """Fraction of path states satisfying every constraint of the segment (no tolerance)."""
+    relaxed_states: int = 0
+    """States on bridges to off-manifold end states (relaxed tolerance)."""
 
 
 def _ompl():  # imported lazily: OMPL prints and is heavy, and only planning needs it
@@ -53,7 +69,7 @@ _SEEDED: list[int] = []
 
 def _seed_once(ou: object, seed: int) -> None:
     """Seed OMPL's process-wide RNG before its first use (it cannot be re-seeded afterwards:
-    plans after the first one in a process are therefore not repeatable — an OMPL limit)."""
+    OMPL plans after the first one in a process are therefore not repeatable — an OMPL limit)."""
     if not _SEEDED:
         ou.RNG.setSeed(int(seed) + 1)  # type: ignore[attr-defined]  # OMPL rejects seed 0
         _SEEDED.append(seed)
@@ -63,108 +79,226 @@ def path_compliance(
     robot: Sawyer, constraints: Sequence[Constraint], qs: NDArray[np.float64], scene: object | None
 ) -> tuple[float, int]:
     """Fraction of states meeting every constraint's Boolean test, and colliding states."""
+    space = SawyerSpace(robot, {c.id: c for c in constraints}, scene)
+    return space_compliance(space, space.constraint_ids(), qs)
+
+
+def space_compliance(
+    space: PlanningSpace, ids: Iterable[str], qs: NDArray[np.float64]
+) -> tuple[float, int]:
+    """Fraction of ``qs`` satisfying the constraints ``ids``, and how many collide."""
     if len(qs) == 0:
         return 0.0, 0
-    positions, quaternions = robot.fk_pose(qs)
-    ok = np.ones(len(qs), dtype=bool)
-    for constraint in constraints:
-        ok &= constraint.test(positions, quaternions)
-    collisions = int(np.sum(robot.in_collision(qs, scene))) if scene is not None else 0
-    return float(np.mean(ok)), collisions
+    return float(np.mean(space.holds(ids, qs))), int(np.sum(space.collides(qs)))
 
 
-def plan_segment(
-    robot: Sawyer,
-    constraints: Sequence[Constraint],
-    q_start: ArrayLike,
-    q_goal: ArrayLike,
+def ompl_tree(
+    space: PlanningSpace,
+    ids: frozenset[str],
+    start: NDArray[np.float64],
+    goal: NDArray[np.float64],
     *,
-    scene: object | None = None,
-    time_limit: float = 5.0,
-    seed: int = 0,
-    margin: float = PLAN_MARGIN,
-) -> PlanResult:
-    """Plan from ``q_start`` to ``q_goal`` while every constraint holds (RRTConnect)."""
+    time_limit: float,
+    seed: int,
+    margin: float,
+) -> TreePath:
+    """OMPL RRTConnect on the projected state space of the constraints ``ids``."""
     ob, og, ou = _ompl()
-    start_q = np.asarray(q_start, dtype=float)
-    goal_q = np.asarray(q_goal, dtype=float)
-    for label, q in (("start", start_q), ("goal", goal_q)):
-        compliance, hits = path_compliance(robot, constraints, q[None, :], scene)
-        if compliance < 1.0:
-            return PlanResult(
-                False,
-                f"the {label} state violates the segment's constraints",
-                np.zeros((0, 7)),
-                0.0,
-                0.0,
-            )
-        if hits:
-            return PlanResult(
-                False, f"the {label} state is in collision", np.zeros((0, 7)), 0.0, 0.0
-            )
-    terms = constraint_rows(robot, constraints, start_q)[0].size
+    terms = space.terms(ids, start).value.size
 
     class Excess(ob.Constraint):
         def __init__(self) -> None:
-            super().__init__(robot.dof, max(terms, 1), 1e-4)
+            super().__init__(space.dof, max(terms, 1), 1e-4)
 
         def function(self, x, out) -> None:
-            values, _ = constraint_rows(robot, constraints, np.asarray(x))
+            values = space.terms(ids, np.asarray(x)).value
             out[:] = np.maximum(values + margin, 0.0) if values.size else 0.0
 
         def jacobian(self, x, out) -> None:
-            values, rows = constraint_rows(robot, constraints, np.asarray(x))
+            values, rows = space.terms(ids, np.asarray(x))
             out[:, :] = 0.0
             if values.size:
                 active = values + margin > 0.0
                 out[active, :] = rows[active]
 
-    space = ob.RealVectorStateSpace(robot.dof)
-    bounds = ob.RealVectorBounds(robot.dof)
-    for joint in range(robot.dof):
-        bounds.setLow(joint, float(robot.joint_limits.lower[joint]))
-        bounds.setHigh(joint, float(robot.joint_limits.upper[joint]))
-    space.setBounds(bounds)
-    constraint = Excess()
-    constrained = ob.ProjectedStateSpace(space, constraint)
+    ambient = ob.RealVectorStateSpace(space.dof)
+    bounds = ob.RealVectorBounds(space.dof)
+    for k in range(space.dof):
+        bounds.setLow(k, float(space.lower[k]))
+        bounds.setHigh(k, float(space.upper[k]))
+    ambient.setBounds(bounds)
+    constrained = ob.ProjectedStateSpace(ambient, Excess())
     information = ob.ConstrainedSpaceInformation(constrained)
     setup = og.SimpleSetup(information)
 
     def valid(state) -> bool:
-        q = np.array([state[i] for i in range(robot.dof)])
-        return scene is None or not robot.in_collision(q, scene)
+        q = np.array([state[i] for i in range(space.dof)])
+        return not bool(space.collides(q[None])[0])
 
     setup.setStateValidityChecker(valid)
-    start, goal = information.allocState(), information.allocState()
-    start.copy([float(v) for v in start_q])
-    goal.copy([float(v) for v in goal_q])
-    setup.setStartAndGoalStates(start, goal)
+    start_state, goal_state = information.allocState(), information.allocState()
+    start_state.copy([float(v) for v in start])
+    goal_state.copy([float(v) for v in goal])
+    setup.setStartAndGoalStates(start_state, goal_state)
     setup.setPlanner(og.RRTConnect(information))
     _seed_once(ou, seed)
-    began = time.perf_counter()
     solved = setup.solve(float(time_limit))
-    elapsed = time.perf_counter() - began
     if not solved or not setup.haveExactSolutionPath():
-        return PlanResult(
-            False, f"no path found within {time_limit:.1f} s", np.zeros((0, 7)), elapsed, 0.0
+        return TreePath(
+            False, np.zeros((0, space.dof)), 0, f"no path found within {time_limit:.1f} s"
         )
     setup.simplifySolution()
     path = setup.getSolutionPath()
     path.interpolate()
-    qs = np.array(
-        [[path.getState(k)[i] for i in range(robot.dof)] for k in range(path.getStateCount())]
+    waypoints = np.array(
+        [[path.getState(k)[i] for i in range(space.dof)] for k in range(path.getStateCount())]
     )
-    compliance, hits = path_compliance(robot, constraints, qs, scene)
+    return TreePath(True, waypoints, path.getStateCount(), "")
+
+
+def _fail(
+    reason: str, began: float, q: NDArray[np.float64] | None = None, dof: int = 7
+) -> PlanResult:
+    path = np.zeros((0, dof)) if q is None else q
+    return PlanResult(False, reason, path, time.perf_counter() - began, 0.0)
+
+
+def _settle(
+    space: PlanningSpace, ids: frozenset[str], waypoints: NDArray[np.float64], margin: float
+) -> NDArray[np.float64]:
+    """Densify between on-manifold waypoints and project the in-between states back (a straight
+    chord of a curved manifold leaves it by a little); states that do not project stay as they
+    are and the re-check reports them."""
+    dense = densify(waypoints, space.resolution)
+    settled = dense.copy()
+    for k in range(1, len(dense) - 1):
+        if bool(space.holds(ids, dense[k])[0]):
+            continue
+        projected = project_onto(space, ids, dense[k], margin=margin, max_iterations=30)
+        if projected.converged and np.max(np.abs(projected.q - dense[k])) <= space.resolution:
+            settled[k] = projected.q
+    return densify(settled, space.resolution)
+
+
+def plan_segment(
+    space: PlanningSpace,
+    ids: Iterable[str],
+    q_start: ArrayLike,
+    q_goal: ArrayLike,
+    *,
+    planner: str = "cbirrt",
+    sampler: Sampler | None = None,
+    time_limit: float = 5.0,
+    seed: int = 0,
+    margin: float = PLAN_MARGIN,
+    relaxed_distance: float = 0.0,
+    step: float | None = None,
+    shortcut_time: float = 0.5,
+) -> PlanResult:
+    """Plan from ``q_start`` to ``q_goal`` while the constraints ``ids`` hold.
+
+    Raises:
+        PlanningError: an unknown planner or constraint id, or states of the wrong size.
+    """
+    began = time.perf_counter()
+    ids = frozenset(ids)
+    if planner not in PLANNERS:
+        raise PlanningError(f"planner must be one of {PLANNERS}, got {planner!r}")
+    if planner == "ompl" and sampler is not None:
+        raise PlanningError(
+            "OMPL's Python bindings cannot take a biased state sampler; use planner 'cbirrt'"
+        )
+    ends = []
+    for label, value in (("start", q_start), ("goal", q_goal)):
+        q = np.asarray(value, dtype=float)
+        if q.shape != (space.dof,) or not np.all(np.isfinite(q)):
+            raise PlanningError(f"the {label} state must be {space.dof} finite numbers, got {q!r}")
+        ends.append(q)
+    start, goal = ends
+    space.terms(ids, start)  # unknown ids raise here, before any work
+    anchors = []
+    for label, q in (("start", start), ("goal", goal)):
+        if bool(space.collides(q[None])[0]):
+            return _fail(f"the {label} state is in collision", began, dof=space.dof)
+        if bool(space.holds(ids, q)[0]):
+            anchors.append(q)
+            continue
+        if relaxed_distance <= 0.0:
+            return _fail(
+                f"the {label} state violates the segment's constraints", began, dof=space.dof
+            )
+        projected = project_onto(space, ids, q, margin=margin)
+        if not projected.converged:
+            return _fail(
+                f"the {label} state violates the segment's constraints and does not project onto "
+                f"them ({projected.reason})",
+                began,
+                dof=space.dof,
+            )
+        gap = float(np.max(np.abs(projected.q - q)))
+        if gap > relaxed_distance:
+            return _fail(
+                f"the {label} state is {gap:.3g} from the segment's constraints, beyond the "
+                f"relaxed tolerance {relaxed_distance:.3g}",
+                began,
+                dof=space.dof,
+            )
+        if bool(space.collides(projected.q[None])[0]):
+            return _fail(f"the {label} state's projection is in collision", began, dof=space.dof)
+        anchors.append(projected.q)
+    rng = np.random.default_rng(seed)
+    step = 2.0 * space.resolution if step is None else float(step)
+    remaining = max(time_limit - (time.perf_counter() - began), 1e-3)
+    if planner == "ompl":
+        tree = ompl_tree(
+            space, ids, anchors[0], anchors[1], time_limit=remaining, seed=seed, margin=margin
+        )
+    else:
+        tree = plan_tree(
+            space,
+            ids,
+            anchors[0],
+            anchors[1],
+            sampler=sampler or uniform_sampler(space),
+            rng=rng,
+            time_limit=remaining,
+            step=step,
+            margin=margin,
+        )
+    if not tree.found:
+        return _fail(tree.reason, began, dof=space.dof)
+    waypoints = tree.waypoints
+    if shortcut_time > 0 and planner == "cbirrt":
+        waypoints = shortcut(
+            space, ids, waypoints, rng=rng, step=step, margin=margin, time_limit=shortcut_time
+        )
+    core = _settle(space, ids, waypoints, margin)
+    pieces, relaxed = [], 0
+    if not np.array_equal(anchors[0], start):
+        bridge = densify(np.vstack([start, anchors[0]]), space.resolution)[:-1]
+        pieces.append(bridge)
+        relaxed += len(bridge)
+    pieces.append(core)
+    if not np.array_equal(anchors[1], goal):
+        bridge = densify(np.vstack([anchors[1], goal]), space.resolution)[1:]
+        pieces.append(bridge)
+        relaxed += len(bridge)
+    qs = np.vstack(pieces)
+    compliance, hits = space_compliance(space, ids, qs)
+    elapsed = time.perf_counter() - began
     if hits:
         return PlanResult(
-            False, f"the re-check found {hits} colliding states", qs, elapsed, compliance
+            False, f"the re-check found {hits} colliding states", qs, elapsed, compliance, relaxed
         )
-    if compliance < 1.0:
+    core_compliance = float(np.mean(space.holds(ids, core)))
+    if core_compliance < 1.0:
         return PlanResult(
             False,
-            f"the re-check found {1 - compliance:.1%} of states off the constraints",
+            f"the re-check found {1 - core_compliance:.1%} of the planned states off the "
+            "constraints",
             qs,
             elapsed,
             compliance,
+            relaxed,
         )
-    return PlanResult(True, "", qs, elapsed, compliance)
+    return PlanResult(True, "", qs, elapsed, compliance, relaxed)

@@ -15,13 +15,14 @@ wrapped to :math:`[-\\pi, \\pi)`).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.constraints.base import Constraint
+from arc_editor.planning.space import PlanningSpace, SawyerSpace
 from arc_editor.robot import Sawyer
 
 
@@ -40,21 +41,9 @@ def constraint_rows(
     robot: Sawyer, constraints: Sequence[Constraint], q: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """All IK-form terms (k,) of ``constraints`` at ``q`` and their q-Jacobian (k, 7)."""
-    position, quaternion = robot.fk_pose(q)
-    jacobian = robot.jacobian(q)
-    values, rows = [], []
-    for constraint in constraints:
-        terms = constraint.ik_terms(position[None], quaternion[None])
-        values.append(terms.value[0])
-        rows.append(terms.d_position[0] @ jacobian[:3] + terms.d_omega[0] @ jacobian[3:])
-    if not values:
-        return np.zeros(0), np.zeros((0, robot.dof))
-    return np.concatenate(values), np.vstack(rows)
-
-
-def _all_hold(robot: Sawyer, constraints: Sequence[Constraint], q: NDArray[np.float64]) -> bool:
-    position, quaternion = robot.fk_pose(q)
-    return all(bool(c.test(position[None], quaternion[None])[0]) for c in constraints)
+    space = SawyerSpace(robot, {c.id: c for c in constraints})
+    rows = space.terms(space.constraint_ids(), q)
+    return rows.value, rows.jacobian
 
 
 def project(
@@ -68,14 +57,44 @@ def project(
     step_limit: float = 0.2,
 ) -> ProjectionResult:
     """Move ``q0`` onto the constraint set; reports failure instead of returning a bad point."""
-    limits = robot.joint_limits
-    q = limits.clip(np.asarray(q0, dtype=float))
+    space = SawyerSpace(robot, {c.id: c for c in constraints})
+    return project_onto(
+        space,
+        space.constraint_ids(),
+        q0,
+        tolerance=tolerance,
+        max_iterations=max_iterations,
+        damping=damping,
+        step_limit=step_limit,
+    )
+
+
+def project_onto(
+    space: PlanningSpace,
+    ids: Iterable[str],
+    q0: ArrayLike,
+    *,
+    tolerance: float = 1e-4,
+    max_iterations: int = 100,
+    damping: float = 1e-3,
+    step_limit: float | None = None,
+    margin: float = 0.0,
+) -> ProjectionResult:
+    """Move ``q0`` onto the constraints ``ids`` of ``space`` (terms pushed to ``≤ -margin``).
+
+    Converged means every term is ``≤ -margin``, or within ``tolerance`` of it and the
+    constraints' own Boolean tests hold (IK forms share the zero sets of the tests). The step
+    is capped per coordinate at ``step_limit`` (default four times the space's resolution).
+    """
+    cap = 4.0 * space.resolution if step_limit is None else step_limit
+    ids = frozenset(ids)
+    q = np.clip(np.asarray(q0, dtype=float), space.lower, space.upper)
     violation = float("inf")
     for iteration in range(max_iterations + 1):
-        values, jacobian = constraint_rows(robot, constraints, q)
+        values, jacobian = space.terms(ids, q)
+        values = values + margin
         violation = float(values.max()) if values.size else -np.inf
-        if violation <= 0.0 or (violation <= tolerance and _all_hold(robot, constraints, q)):
-            # IK forms share the zero sets; within tolerance, the constraints' own tests decide
+        if violation <= 0.0 or (violation <= tolerance and bool(space.holds(ids, q)[0])):
             return ProjectionResult(q, True, iteration, violation, "")
         if iteration == max_iterations:
             break
@@ -85,7 +104,7 @@ def project(
         step = -rows.T @ np.linalg.solve(gram, excess)
         if not np.all(np.isfinite(step)):
             return ProjectionResult(q, False, iteration, violation, "singular projection step")
-        q = limits.clip(q + np.clip(step, -step_limit, step_limit))
+        q = np.clip(q + np.clip(step, -cap, cap), space.lower, space.upper)
     return ProjectionResult(
         q,
         False,

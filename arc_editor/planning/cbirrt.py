@@ -1,0 +1,203 @@
+"""CBiRRT2 (Berenson et al.): a bidirectional RRT whose every extension step is projected.
+
+Why our own tree planner next to OMPL's: the issue asks for a planner whose *samples* can be
+drawn from the demonstrations' intermediate keyframe distributions, and OMPL 2.0.1's Python
+bindings expose no state-sampler allocator on state spaces (only valid-state samplers, used by
+PRM, whose worker threads cannot call back into Python). The thesis's Domain III planner is
+CBiRRT2 too. Each iteration draws :math:`q_{rand}` from the sampler, extends tree A towards it
+and tree B towards A's new end (*connect*), swapping trees every iteration; an extension walks
+in steps of ``step``, projecting each new state onto the constraints
+(:func:`arc_editor.planning.projection.project_onto`) and stopping at a collision, a failed
+projection or when it stops making progress. A path is found when the two ends meet.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from arc_editor.planning.projection import project_onto
+from arc_editor.planning.space import PlanningSpace, densify
+
+Sampler = Callable[[np.random.Generator], NDArray[np.float64]]
+"""Draws one configuration (not necessarily valid) for the planner to grow towards."""
+
+
+class TreePath(NamedTuple):
+    """Waypoints from start to goal, or why there are none."""
+
+    found: bool
+    waypoints: NDArray[np.float64]
+    nodes: int
+    reason: str
+
+
+class _Tree:
+    """Nodes in a growing array with parent links (nearest neighbour by linear scan)."""
+
+    def __init__(self, root: NDArray[np.float64]) -> None:
+        self.nodes = np.empty((256, len(root)))
+        self.nodes[0] = root
+        self.parents = [-1]
+
+    def __len__(self) -> int:
+        return len(self.parents)
+
+    def add(self, q: NDArray[np.float64], parent: int) -> int:
+        n = len(self.parents)
+        if n == len(self.nodes):
+            self.nodes = np.vstack([self.nodes, np.empty_like(self.nodes)])
+        self.nodes[n] = q
+        self.parents.append(parent)
+        return n
+
+    def nearest(self, q: NDArray[np.float64], scale: NDArray[np.float64]) -> int:
+        offsets = (self.nodes[: len(self.parents)] - q) / scale
+        return int(np.argmin(np.einsum("ij,ij->i", offsets, offsets)))
+
+    def branch(self, index: int) -> NDArray[np.float64]:
+        chain = []
+        while index >= 0:
+            chain.append(self.nodes[index])
+            index = self.parents[index]
+        return np.array(chain)
+
+
+def uniform_sampler(space: PlanningSpace) -> Sampler:
+    """Uniform within the configuration bounds."""
+
+    def sample(rng: np.random.Generator) -> NDArray[np.float64]:
+        return rng.uniform(space.lower, space.upper)
+
+    return sample
+
+
+class ConstrainedExtender:
+    """Projected straight-line steps on one segment's constraints, collision-checked densely."""
+
+    def __init__(
+        self, space: PlanningSpace, ids: frozenset[str], *, step: float, margin: float
+    ) -> None:
+        self.space = space
+        self.ids = ids
+        self.step = float(step)
+        self.margin = float(margin)
+        self.scale = np.maximum(space.upper - space.lower, 1e-9)
+
+    def _free(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> bool:
+        line = densify(np.vstack([a, b]), self.space.resolution)[1:]
+        return not bool(np.any(self.space.collides(line)))
+
+    def extend(self, tree: _Tree, index: int, target: NDArray[np.float64]) -> int:
+        """Grow ``tree`` from node ``index`` towards ``target``; the last node reached."""
+        q = tree.nodes[index]
+        for _ in range(200):
+            offset = target - q
+            distance = float(np.max(np.abs(offset)))
+            if distance < 1e-9:
+                return index
+            moved = q + offset * min(1.0, self.step / distance)
+            projected = project_onto(
+                self.space, self.ids, moved, margin=self.margin, max_iterations=30
+            )
+            if not projected.converged:
+                return index
+            new = projected.q
+            if np.max(np.abs(target - new)) >= distance - 1e-6 * self.step:
+                return index  # no progress: the manifold bends away from the target
+            if np.max(np.abs(new - q)) > 2.0 * self.step or not self._free(q, new):
+                return index
+            index = tree.add(new, index)
+            q = new
+        return index
+
+
+def plan_tree(
+    space: PlanningSpace,
+    ids: frozenset[str],
+    start: NDArray[np.float64],
+    goal: NDArray[np.float64],
+    *,
+    sampler: Sampler,
+    rng: np.random.Generator,
+    time_limit: float,
+    step: float,
+    margin: float,
+) -> TreePath:
+    """CBiRRT2 between two states already on the constraints and collision-free."""
+    extender = ConstrainedExtender(space, ids, step=step, margin=margin)
+    trees = (_Tree(np.asarray(start, float)), _Tree(np.asarray(goal, float)))
+    a, b = 0, 1
+    deadline = time.perf_counter() + time_limit
+    # try the direct connection first: segments on wide manifolds are often one straight walk
+    reached = extender.extend(trees[0], 0, trees[1].nodes[0])
+    if np.max(np.abs(trees[0].nodes[reached] - goal)) <= step:
+        path = np.vstack([trees[0].branch(reached)[::-1], goal[None]])
+        return TreePath(True, path, len(trees[0]) + 1, "")
+    while time.perf_counter() < deadline:
+        target = sampler(rng)
+        near = trees[a].nearest(target, extender.scale)
+        end_a = extender.extend(trees[a], near, target)
+        q_a = trees[a].nodes[end_a]
+        near_b = trees[b].nearest(q_a, extender.scale)
+        end_b = extender.extend(trees[b], near_b, q_a)
+        q_b = trees[b].nodes[end_b]
+        if np.max(np.abs(q_a - q_b)) <= step and extender._free(q_a, q_b):
+            branch_a = trees[a].branch(end_a)[::-1]
+            branch_b = trees[b].branch(end_b)
+            path = (
+                np.vstack([branch_a, branch_b])
+                if a == 0
+                else np.vstack([branch_b[::-1], branch_a[::-1]])
+            )
+            return TreePath(True, path, len(trees[0]) + len(trees[1]), "")
+        a, b = b, a
+    return TreePath(
+        False,
+        np.zeros((0, space.dof)),
+        len(trees[0]) + len(trees[1]),
+        f"no path found within {time_limit:.1f} s ({len(trees[0]) + len(trees[1])} tree nodes)",
+    )
+
+
+def shortcut(
+    space: PlanningSpace,
+    ids: frozenset[str],
+    waypoints: NDArray[np.float64],
+    *,
+    rng: np.random.Generator,
+    step: float,
+    margin: float,
+    attempts: int = 40,
+    time_limit: float = 1.0,
+) -> NDArray[np.float64]:
+    """Random shortcuts: replace the part between two waypoints by a projected walk if the walk
+    reaches the later one and is shorter (the thesis smooths for 5 s; we bound the effort)."""
+    extender = ConstrainedExtender(space, ids, step=step, margin=margin)
+    path = np.asarray(waypoints, dtype=float)
+    deadline = time.perf_counter() + time_limit
+    for _ in range(attempts):
+        if len(path) < 3 or time.perf_counter() > deadline:
+            break
+        i, j = sorted(rng.choice(len(path), size=2, replace=False))
+        if j - i < 2:
+            continue
+        tree = _Tree(path[i])
+        end = extender.extend(tree, 0, path[j])
+        if np.max(np.abs(tree.nodes[end] - path[j])) > 1e-6 and not (
+            np.max(np.abs(tree.nodes[end] - path[j])) <= step
+            and extender._free(tree.nodes[end], path[j])
+        ):
+            continue
+        walk = tree.branch(end)[::-1]
+        if np.max(np.abs(walk[-1] - path[j])) > 1e-9:
+            walk = np.vstack([walk, path[j][None]])
+        old = np.sum(np.linalg.norm(np.diff(path[i : j + 1], axis=0), axis=1))
+        new = np.sum(np.linalg.norm(np.diff(walk, axis=0), axis=1))
+        if new < old - 1e-9:
+            path = np.vstack([path[:i], walk, path[j + 1 :]])
+    return path
