@@ -19,6 +19,7 @@ COMMANDS: tuple[str, ...] = (
     "reconstruct",
     "bench",
     "teleop",
+    "plan",
 )
 """Modules of :mod:`arc_editor.commands`, each with ``add_parser(subparsers)`` and ``run(args)``."""
 

@@ -54,3 +54,7 @@ class LfdError(ArcEditorError):
 
 class PlanningError(ArcEditorError):
     """A planning request that cannot be carried out as asked (unknown constraint, bad input)."""
+
+
+class TrajectoryFileError(InputFileError):
+    """A planned-trajectory file is malformed or from another schema version."""

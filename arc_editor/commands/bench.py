@@ -1,4 +1,5 @@
-"""``arc-editor bench``: the thesis's benchmarks (``repair``: Table 2.2 skill repair)."""
+"""``arc-editor bench``: the thesis's benchmarks (``repair``: Table 2.2 skill repair;
+``sampling``: Domain I, Fig. 4.12 biased sampling)."""
 
 from __future__ import annotations
 
@@ -39,10 +40,124 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     repair.add_argument("--json", action="store_true", help="print the results as JSON")
     repair.add_argument("--paths-out", metavar="FILE", help="write every reconstructed path")
     add_learning_arguments(repair)
+    repair.set_defaults(_bench=run_repair)
+    add_sampling_parser(kinds)
     return parser
 
 
+def add_sampling_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    from arc_editor.planning.sampling_bench import (
+        DEFAULT_BANDWIDTH,
+        DEFAULT_FRACTIONS,
+        DEFAULT_PLOT,
+        THESIS_COUNT,
+    )
+
+    sampling = kinds.add_parser(
+        "sampling",
+        help="thesis Domain I (Fig. 4.12): time to N satisfying configurations vs biased seeds",
+        description="For an upright cone (KDE from the real ipd_pouring demonstrations, or the "
+        "built-in pouring demos when the data is absent) and the glue constraints (5° vertical "
+        "cone + on-board height band, KDE from the scripted assisted glue tracing), time how "
+        "long projecting seeds takes to give --count satisfying configurations when a fraction "
+        "of the seeds comes from the KDE and the rest is uniform in the joint limits.",
+    )
+    sampling.add_argument(
+        "--count", type=int, default=THESIS_COUNT, help=f"configurations per run ({THESIS_COUNT})"
+    )
+    sampling.add_argument("--repeats", type=int, default=3, help="runs per fraction (3)")
+    sampling.add_argument(
+        "--fractions",
+        default=",".join(f"{f:g}" for f in DEFAULT_FRACTIONS),
+        help="comma-separated biased fractions in [0, 1] (%(default)s)",
+    )
+    sampling.add_argument("--seed", type=int, default=0, help="base seed of the repeats (0)")
+    sampling.add_argument(
+        "--bandwidth",
+        type=float,
+        default=DEFAULT_BANDWIDTH,
+        help=f"KDE bandwidth in rad ({DEFAULT_BANDWIDTH}, the thesis's IPD setting)",
+    )
+    sampling.add_argument(
+        "--data", help="data directory with cairo_lfd/ipd_pouring (default: $ARC_EDITOR_DATA)"
+    )
+    sampling.add_argument(
+        "--plot",
+        nargs="?",
+        const=str(DEFAULT_PLOT),
+        metavar="FILE.png",
+        help="save the curve as a PNG (no FILE: benchmarks/results/sampling_curve.png)",
+    )
+    sampling.add_argument("--json", action="store_true", help="print the results as JSON")
+    sampling.set_defaults(_bench=run_sampling)
+    return sampling
+
+
 def run(args: argparse.Namespace) -> int:
+    return int(args._bench(args))
+
+
+def parse_fractions(text: str) -> list[float]:
+    """``"0,0.2,1"`` → ``[0.0, 0.2, 1.0]``; a bad entry is an :class:`ArcEditorError`."""
+    from arc_editor.errors import ArcEditorError
+
+    values = []
+    for item in text.split(","):
+        try:
+            values.append(float(item))
+        except ValueError:
+            raise ArcEditorError(
+                f"--fractions must be comma-separated numbers in [0, 1] (got {item.strip()!r})"
+            ) from None
+    return values
+
+
+def run_sampling(args: argparse.Namespace) -> int:
+    from arc_editor.planning import sampling_bench as bench
+    from arc_editor.robot import Sawyer
+
+    fractions = bench.check_arguments(
+        args.count, args.repeats, parse_fractions(args.fractions), args.bandwidth
+    )
+    robot = Sawyer()
+    conditions = [bench.upright_condition(args.data), bench.glue_condition(robot)]
+    total = len(conditions) * len(fractions) * args.repeats
+    with tqdm(total=total, desc="sampling", unit="run", leave=False, disable=args.json) as bar:
+        results = [
+            bench.run_condition(
+                robot,
+                condition,
+                count=args.count,
+                repeats=args.repeats,
+                fractions=fractions,
+                bandwidth=args.bandwidth,
+                seed=args.seed,
+                progress=lambda: bar.update(1),
+            )
+            for condition in conditions
+        ]
+    plot = str(bench.plot_curve(results, args.plot)) if args.plot else None
+    if args.json:
+        payload = {
+            "count": args.count,
+            "repeats": args.repeats,
+            "seed": args.seed,
+            "plot": plot,
+            "conditions": [bench.result_to_json(r) for r in results],
+        }
+        print(json.dumps(payload, indent=1))
+        return 0
+    print(
+        f"Domain I (thesis §4.4.1, Fig. 4.12): biased seeds + Jacobian projection, "
+        f"seed {args.seed}\n"
+    )
+    print(bench.format_table(results, args.repeats))
+    if plot:
+        print(f"wrote {plot}", file=sys.stderr)
+    return 0
+
+
+def run_repair(args: argparse.Namespace) -> int:
     from arc_editor.errors import ArcEditorError
     from arc_editor.fileio import atomic_write_json
     from arc_editor.lfd.repair_bench import THESIS_POURING, load_repair_data, run_repair_benchmark

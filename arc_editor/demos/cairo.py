@@ -195,6 +195,13 @@ class Demo2D(TimedFrames):
         }
         self._check_shapes(shapes)
 
+    @property
+    def q(self) -> NDArray[np.float64]:
+        """The agent's state per frame (N, 3): x px, y px, θ deg — what DTW aligns (read-only)."""
+        state = np.column_stack([self.xy, self.theta])
+        state.flags.writeable = False
+        return state
+
 
 def demo2d_from_frames(payload: Any, path: str | Path) -> Demo2D:
     """Build a :class:`Demo2D` from a parsed cairo_2d_sim file."""

@@ -164,6 +164,36 @@ def plan_tree(
     )
 
 
+def _chord_holds(
+    space: PlanningSpace, ids: frozenset[str], a: NDArray[np.float64], b: NDArray[np.float64]
+) -> bool:
+    line = densify(np.vstack([a, b]), space.resolution)
+    return bool(space.holds(ids, line).all()) and not bool(space.collides(line).any())
+
+
+def string_pull(
+    space: PlanningSpace, ids: frozenset[str], waypoints: NDArray[np.float64], tries: int = 6
+) -> NDArray[np.float64]:
+    """Greedy straight chords: from each kept waypoint jump to the farthest later one whose chord
+    stays on the constraints and free (trying the last, then ever closer ones, ``tries`` times)."""
+    if len(waypoints) < 3:
+        return waypoints
+    kept, i, n = [waypoints[0]], 0, len(waypoints)
+    while i < n - 1:
+        span, nxt = n - 1 - i, i + 1
+        for _ in range(tries):
+            j = i + span
+            if j <= i + 1:
+                break
+            if _chord_holds(space, ids, waypoints[i], waypoints[j]):
+                nxt = j
+                break
+            span //= 2
+        kept.append(waypoints[nxt])
+        i = nxt
+    return np.array(kept)
+
+
 def shortcut(
     space: PlanningSpace,
     ids: frozenset[str],
@@ -178,7 +208,7 @@ def shortcut(
     """Random shortcuts: replace the part between two waypoints by a projected walk if the walk
     reaches the later one and is shorter (the thesis smooths for 5 s; we bound the effort)."""
     extender = ConstrainedExtender(space, ids, step=step, margin=margin)
-    path = np.asarray(waypoints, dtype=float)
+    path = string_pull(space, ids, np.asarray(waypoints, dtype=float))
     deadline = time.perf_counter() + time_limit
     for _ in range(attempts):
         if len(path) < 3 or time.perf_counter() > deadline:
@@ -186,16 +216,17 @@ def shortcut(
         i, j = sorted(rng.choice(len(path), size=2, replace=False))
         if j - i < 2:
             continue
-        tree = _Tree(path[i])
-        end = extender.extend(tree, 0, path[j])
-        if np.max(np.abs(tree.nodes[end] - path[j])) > 1e-6 and not (
-            np.max(np.abs(tree.nodes[end] - path[j])) <= step
-            and extender._free(tree.nodes[end], path[j])
-        ):
-            continue
-        walk = tree.branch(end)[::-1]
-        if np.max(np.abs(walk[-1] - path[j])) > 1e-9:
-            walk = np.vstack([walk, path[j][None]])
+        if _chord_holds(space, ids, path[i], path[j]):
+            walk = path[[i, j]]  # inside an inequality's region a straight chord often holds
+        else:
+            tree = _Tree(path[i])
+            end = extender.extend(tree, 0, path[j])
+            gap = float(np.max(np.abs(tree.nodes[end] - path[j])))
+            if gap > 1e-6 and not (gap <= step and extender._free(tree.nodes[end], path[j])):
+                continue
+            walk = tree.branch(end)[::-1]
+            if gap > 1e-9:
+                walk = np.vstack([walk, path[j][None]])
         old = np.sum(np.linalg.norm(np.diff(path[i : j + 1], axis=0), axis=1))
         new = np.sum(np.linalg.norm(np.diff(walk, axis=0), axis=1))
         if new < old - 1e-9:

@@ -166,18 +166,23 @@ def _fail(
 def _settle(
     space: PlanningSpace, ids: frozenset[str], waypoints: NDArray[np.float64], margin: float
 ) -> NDArray[np.float64]:
-    """Densify between on-manifold waypoints and project the in-between states back (a straight
-    chord of a curved manifold leaves it by a little); states that do not project stay as they
-    are and the re-check reports them."""
-    dense = densify(waypoints, space.resolution)
+    """Densify between on-manifold waypoints at half the resolution and project the in-between
+    states back (a straight chord of a curved manifold leaves it by a little). A state moves by
+    at most a quarter of the resolution, so consecutive states stay within one resolution; states
+    that do not project stay as they are and the re-check reports them."""
+    dense = densify(waypoints, 0.5 * space.resolution)
     settled = dense.copy()
-    for k in range(1, len(dense) - 1):
-        if bool(space.holds(ids, dense[k])[0]):
+    off = np.flatnonzero(~space.holds(ids, dense))
+    for k in off:
+        if k == 0 or k == len(dense) - 1:
             continue
         projected = project_onto(space, ids, dense[k], margin=margin, max_iterations=30)
-        if projected.converged and np.max(np.abs(projected.q - dense[k])) <= space.resolution:
+        if (
+            projected.converged
+            and np.max(np.abs(projected.q - dense[k])) <= 0.25 * space.resolution
+        ):
             settled[k] = projected.q
-    return densify(settled, space.resolution)
+    return settled
 
 
 def plan_segment(

@@ -133,6 +133,8 @@ class SawyerSpace:
     """
 
     task_unit = "m"
+    candidate_scale = (0.05, 0.25)
+    """Omega Optimization's length scales of the candidate terms: 5 cm, ≈14°."""
 
     def __init__(
         self,

@@ -1,0 +1,141 @@
+"""``arc-editor plan``: a constraint-compliant path through a skill (IPD-Relaxation)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from arc_editor.planning.constrained import PLANNERS
+from arc_editor.planning.ipd import SAMPLINGS
+from arc_editor.planning.omega import METHODS
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    parser = subparsers.add_parser(
+        "plan",
+        help="plan a constraint-compliant path through a skill (IPD-Relaxation)",
+        description="Intersection points at every constraint transition (Omega Optimization, "
+        "keyframe samples or constraint-only optimisation), then a constrained plan per "
+        "segment, re-checked densely for collisions and constraints. Writes a trajectory the "
+        "editor previews (`serve --trajectory FILE`). Without --skill, the default scene's "
+        "built-in skill is learnt and planned.",
+    )
+    parser.add_argument("--skill", metavar="SKILL", help="skill.json written by `build -o`")
+    parser.add_argument("--scene", help="scene for collisions (default: the skill's scene)")
+    parser.add_argument("--method", choices=METHODS, default="oo")
+    parser.add_argument("--sampling", choices=SAMPLINGS, default="biased")
+    parser.add_argument("--planner", choices=PLANNERS, default="cbirrt")
+    parser.add_argument("--segment-time", type=float, default=10.0, help="s per segment")
+    parser.add_argument("--bandwidth", type=float, default=None, help="KDE bandwidth (rad)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("-o", "--output", metavar="FILE", help="write the trajectory (JSON)")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from arc_editor.errors import ArcEditorError
+    from arc_editor.planning.ipd import IpdSettings, plan_ipd
+    from arc_editor.planning.metrics import path_metrics
+    from arc_editor.planning.skill_problem import IPD_BANDWIDTH, skill_problem
+    from arc_editor.planning.trajectory import save_trajectory, trajectory_from_result
+    from arc_editor.robot import Sawyer
+    from arc_editor.scene import load_scene
+
+    robot = Sawyer()
+    if args.skill:
+        from arc_editor.lfd import load_skill
+
+        skill = load_skill(args.skill)
+        scene_name = args.scene or skill.scene_name
+        scene = load_scene(scene_name) if scene_name else None
+        label = args.skill
+    else:
+        from arc_editor.workspace import open_skill_editor, open_workspace
+
+        workspace = open_workspace(scene=args.scene) if args.scene else open_workspace()
+        editor = open_skill_editor(workspace, seed=args.seed)
+        if editor is None:
+            raise ArcEditorError("the scene has no built-in skill: give --skill")
+        skill, scene, label = editor.model, workspace.scene, f"built-in {workspace.scene.name}"
+    if args.segment_time <= 0:
+        raise ArcEditorError("--segment-time must be positive")
+    problem = skill_problem(
+        skill, robot, scene, bandwidth=args.bandwidth or IPD_BANDWIDTH, name=label
+    )
+    settings = IpdSettings(
+        method=args.method,
+        sampling=args.sampling,
+        planner=args.planner,
+        segment_time_limit=args.segment_time,
+    )
+    bars: dict[str, tqdm] = {}
+
+    def progress(stage: str, done: int, total: int) -> None:
+        if args.json:
+            return
+        bar = bars.setdefault(stage, tqdm(total=total, desc=stage, leave=False, file=sys.stderr))
+        bar.update(done - bar.n)
+
+    result = plan_ipd(problem, settings, seed=args.seed, progress=progress)
+    for bar in bars.values():
+        bar.close()
+    summary = {
+        "skill": label,
+        "method": args.method,
+        "sampling": args.sampling,
+        "planner": args.planner,
+        "seed": args.seed,
+        "success": result.success,
+        "reason": result.reason,
+        "planning_time_s": round(result.planning_time_s, 4),
+        "intersection_time_s": round(result.intersection_time_s, 4),
+        "segments": [
+            {
+                "constraints": sorted(s.constraint_ids),
+                "success": s.success,
+                "reason": s.reason,
+                "states": len(s.q),
+                "compliance": round(s.compliance, 4),
+                "relaxed_states": s.relaxed_states,
+                "planning_time_s": round(s.planning_time_s, 4),
+            }
+            for s in result.segments
+        ],
+    }
+    if result.success:
+        metrics = path_metrics(
+            result.q, problem.space.task_points(result.q), result.state_holds, None
+        )
+        summary.update(
+            states=len(result.q),
+            path_length_m=round(metrics.path_length, 4),
+            path_length_rad=round(metrics.path_length_q, 4),
+            a2f=round(metrics.a2f, 4),
+        )
+        if args.output:
+            info = {k: v for k, v in summary.items() if k != "segments"}
+            save_trajectory(trajectory_from_result(result, info), args.output)
+            summary["output"] = args.output
+    if args.json:
+        print(json.dumps(summary, indent=1))
+    elif result.success:
+        print(
+            f"planned {label} ({args.method.upper()}, {args.sampling}): {len(result.q)} states in "
+            f"{result.planning_time_s:.2f} s (intersection points {result.intersection_time_s:.2f} "
+            f"s), tool path {summary['path_length_m']:.3f} m, A2F {100 * summary['a2f']:.2f} %"
+        )
+        for s, segment in enumerate(result.segments, 1):
+            ids = "+".join(sorted(segment.constraint_ids)) or "unconstrained"
+            print(
+                f"  segment {s}: {ids:<36} {len(segment.q):>4} states  "
+                f"{segment.planning_time_s:6.2f} s  compliance {100 * segment.compliance:6.2f} %"
+            )
+        if args.output:
+            print(f"trajectory written to {args.output}")
+    else:
+        print(f"planning failed: {result.reason}", file=sys.stderr)
+    return 0 if result.success else 1

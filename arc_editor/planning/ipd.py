@@ -1,0 +1,279 @@
+"""IPD-Relaxation (thesis Alg. 4): intersection points walked in reverse, then segment plans.
+
+A skill with changing constraints is a sequential manifold planning problem. The transition
+keyframes are visited from last to first; for each, a point is drawn from its distribution
+and turned into an intersection point by the chosen method (:mod:`arc_editor.planning.omega`).
+Our boundary keyframes already carry the constraints of *both* sides of their transition (the
+both-sides rule; :mod:`arc_editor.lfd.keyframes`), which is the union ``set(upcomingC + k.C)``
+that Alg. 4 assembles from one-sided keyframes. Consecutive points are then joined by a
+constrained plan on the constraints in force between them — the intersection of the two
+keyframes' sets — whose samples are drawn, with probability ``biased``, from the intermediate
+keyframes' distributions of that segment (the rest uniform, for completeness). KF points off
+the manifold are admitted with the relaxed tolerance and show in the adherence to function.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from collections.abc import Callable
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from arc_editor.errors import PlanningError
+from arc_editor.planning.cbirrt import Sampler
+from arc_editor.planning.constrained import PLANNERS, plan_segment
+from arc_editor.planning.omega import METHODS, intersection_point
+from arc_editor.planning.space import PlanningKeyframe, PlanningProblem, PlanningSpace
+
+SAMPLINGS = ("biased", "uniform")
+
+
+class IpdSettings(NamedTuple):
+    """The knobs of one IPD-Relaxation run (defaults: the thesis's Domain III values)."""
+
+    method: str = "oo"
+    sampling: str = "biased"
+    biased_fraction: float = 0.8
+    planner: str = "cbirrt"
+    segment_time_limit: float = 10.0
+    omega_tolerance: float = 0.075
+    relaxed_distance: float = 0.35
+    max_attempts: int = 20
+    shortcut_time: float = 0.5
+
+
+class Segment(NamedTuple):
+    """One planned piece between two intersection points."""
+
+    constraint_ids: frozenset[str]
+    success: bool
+    reason: str
+    q: NDArray[np.float64]
+    compliance: float
+    relaxed_states: int
+    planning_time_s: float
+
+
+class IpdResult(NamedTuple):
+    """A whole plan, or the first reason it failed (never a partial path labelled success)."""
+
+    success: bool
+    reason: str
+    q: NDArray[np.float64]
+    """The joined dense path (N, dof); empty unless every segment succeeded."""
+    segment_of_state: NDArray[np.int64]
+    """For each state of ``q``, the index of its segment (for colouring by compliance)."""
+    state_holds: NDArray[np.bool_]
+    """For each state, whether its segment's constraints hold there (no tolerance)."""
+    nodes: list[NDArray[np.float64]]
+    node_ids: list[frozenset[str]]
+    segments: list[Segment]
+    planning_time_s: float
+    intersection_time_s: float
+
+    @property
+    def adherence_to_function(self) -> float:
+        """A2F: fraction of the dense path satisfying its segment's constraints."""
+        return float(np.mean(self.state_holds)) if len(self.state_holds) else 0.0
+
+
+def _check(settings: IpdSettings) -> None:
+    if settings.method not in METHODS:
+        raise PlanningError(f"method must be one of {METHODS}, got {settings.method!r}")
+    if settings.sampling not in SAMPLINGS:
+        raise PlanningError(f"sampling must be one of {SAMPLINGS}, got {settings.sampling!r}")
+    if settings.planner not in PLANNERS:
+        raise PlanningError(f"planner must be one of {PLANNERS}, got {settings.planner!r}")
+    if settings.sampling == "biased" and settings.planner != "cbirrt":
+        raise PlanningError("biased sampling needs the 'cbirrt' planner (OMPL samples uniformly)")
+    if not 0.0 <= settings.biased_fraction <= 1.0:
+        raise PlanningError(f"biased_fraction must be in [0, 1], got {settings.biased_fraction}")
+    if settings.segment_time_limit <= 0:
+        raise PlanningError("segment_time_limit must be positive")
+
+
+def _draw_from(keyframe: PlanningKeyframe) -> Callable[[np.random.Generator], NDArray[np.float64]]:
+    def draw(rng: np.random.Generator) -> NDArray[np.float64]:
+        return keyframe.kde.sample(1, random_state=int(rng.integers(2**31)))[0]
+
+    return draw
+
+
+def biased_sampler(
+    space: PlanningSpace, keyframes: list[PlanningKeyframe], fraction: float
+) -> Sampler:
+    """With probability ``fraction`` a sample of one of ``keyframes`` (chosen uniformly), else
+    uniform in the bounds."""
+
+    def sample(rng: np.random.Generator) -> NDArray[np.float64]:
+        if keyframes and rng.uniform() < fraction:
+            keyframe = keyframes[int(rng.integers(len(keyframes)))]
+            q = keyframe.kde.sample(1, random_state=int(rng.integers(2**31)))[0]
+            return np.clip(q, space.lower, space.upper)
+        return rng.uniform(space.lower, space.upper)
+
+    return sample
+
+
+def transition_keyframes(problem: PlanningProblem) -> list[PlanningKeyframe]:
+    """The constrained boundary keyframes, in skill order (Alg. 4's ``isConstrained``)."""
+    return [k for k in problem.keyframes if k.boundary and k.constraint_ids]
+
+
+def _most_likely(keyframe: PlanningKeyframe) -> NDArray[np.float64]:
+    scores = keyframe.kde.score_samples(keyframe.points)
+    return keyframe.points[int(np.argmax(scores))]
+
+
+def plan_ipd(
+    problem: PlanningProblem,
+    settings: IpdSettings | None = None,
+    *,
+    seed: int = 0,
+    progress: Callable[[str, int, int], None] | None = None,
+) -> IpdResult:
+    """Run IPD-Relaxation on ``problem``; deterministic given ``seed`` (CBiRRT planner)."""
+    settings = settings or IpdSettings()
+    _check(settings)
+    began = time.perf_counter()
+    space = problem.space
+    rng = np.random.default_rng(seed)
+    if not problem.keyframes:
+        raise PlanningError(f"{problem.name or 'the problem'} has no keyframes to plan through")
+    known = space.constraint_ids()
+    for keyframe in problem.keyframes:
+        unknown = keyframe.constraint_ids - known
+        if unknown:
+            raise PlanningError(
+                f"keyframe {keyframe.index} needs constraints {sorted(unknown)} that the space "
+                f"does not define (known: {sorted(known)})"
+            )
+    transitions = transition_keyframes(problem)
+    first, last = problem.keyframes[0], problem.keyframes[-1]
+    if problem.goal is not None and transitions and transitions[-1] is last:
+        transitions = transitions[:-1]  # the given goal takes the end keyframe's place
+    if problem.start is not None and transitions and transitions[0] is first:
+        transitions = transitions[1:]
+
+    def empty(reason: str, nodes=None, ids=None, segments=None, t_points=0.0) -> IpdResult:
+        return IpdResult(
+            False,
+            reason,
+            np.zeros((0, space.dof)),
+            np.zeros(0, dtype=np.int64),
+            np.zeros(0, dtype=bool),
+            nodes or [],
+            ids or [],
+            segments or [],
+            time.perf_counter() - began,
+            t_points,
+        )
+
+    # Alg. 4: intersection points, last transition first
+    points: list[tuple[PlanningKeyframe, NDArray[np.float64]]] = []
+    for done, keyframe in enumerate(reversed(transitions)):
+        if progress:
+            progress("intersection points", done, len(transitions))
+        found = intersection_point(
+            space,
+            keyframe.constraint_ids,
+            _draw_from(keyframe),
+            method=settings.method,
+            rng=rng,
+            omega_tolerance=settings.omega_tolerance,
+            relaxed_distance=settings.relaxed_distance,
+            max_attempts=settings.max_attempts,
+        )
+        if not found.valid:
+            return empty(
+                f"keyframe {keyframe.index} ({'+'.join(sorted(keyframe.constraint_ids))}): "
+                f"{found.reason}",
+                t_points=time.perf_counter() - began,
+            )
+        points.insert(0, (keyframe, found.q))
+    intersection_time = time.perf_counter() - began
+
+    nodes: list[tuple[PlanningKeyframe, NDArray[np.float64]]] = []
+    if problem.start is not None:
+        nodes.append((first, np.asarray(problem.start, dtype=float)))
+    elif not (transitions and transitions[0] is first):
+        nodes.append((first, _most_likely(first)))
+    nodes.extend(points)
+    if problem.goal is not None:
+        nodes.append((last, np.asarray(problem.goal, dtype=float)))
+    elif not (transitions and transitions[-1] is last):
+        nodes.append((last, _most_likely(last)))
+    if len(nodes) < 2:
+        return empty("the skill has a single keyframe: nothing to plan", t_points=intersection_time)
+
+    segments: list[Segment] = []
+    node_q = [q for _, q in nodes]
+    node_ids = [k.constraint_ids for k, _ in nodes]
+    for s, ((k_a, q_a), (k_b, q_b)) in enumerate(itertools.pairwise(nodes)):
+        if progress:
+            progress("segments", s, len(nodes) - 1)
+        ids = k_a.constraint_ids & k_b.constraint_ids
+        between = [
+            k for k in problem.keyframes if not k.boundary and k_a.index < k.index < k_b.index
+        ] or [k_a, k_b]
+        sampler = (
+            biased_sampler(space, between, settings.biased_fraction)
+            if settings.sampling == "biased"
+            else None
+        )
+        result = plan_segment(
+            space,
+            ids,
+            q_a,
+            q_b,
+            planner=settings.planner,
+            sampler=sampler,
+            time_limit=settings.segment_time_limit,
+            seed=int(rng.integers(2**31)),
+            relaxed_distance=settings.relaxed_distance,
+            shortcut_time=settings.shortcut_time,
+        )
+        segments.append(
+            Segment(
+                ids,
+                result.success,
+                result.reason,
+                result.q,
+                result.compliance,
+                result.relaxed_states,
+                result.planning_time_s,
+            )
+        )
+        if not result.success:
+            return empty(
+                f"segment {s + 1}/{len(nodes) - 1} "
+                f"({'+'.join(sorted(ids)) or 'unconstrained'}, keyframes {k_a.index}→{k_b.index}): "
+                f"{result.reason}",
+                node_q,
+                node_ids,
+                segments,
+                intersection_time,
+            )
+    if progress:
+        progress("segments", len(nodes) - 1, len(nodes) - 1)
+    pieces, owners, holds = [], [], []
+    for s, segment in enumerate(segments):
+        q = segment.q if s == 0 else segment.q[1:]
+        pieces.append(q)
+        owners.append(np.full(len(q), s, dtype=np.int64))
+        holds.append(space.holds(segment.constraint_ids, q))
+    return IpdResult(
+        True,
+        "",
+        np.vstack(pieces),
+        np.concatenate(owners),
+        np.concatenate(holds),
+        node_q,
+        node_ids,
+        segments,
+        time.perf_counter() - began,
+        intersection_time,
+    )

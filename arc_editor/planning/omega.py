@@ -1,0 +1,209 @@
+"""Intersection points for IPD-Relaxation: Omega Optimization (OO), constraint-only (CO) and
+keyframe-only (KF).
+
+Omega Optimization (thesis Alg. 5, Eq. 4.6) minimises, from a keyframe candidate
+:math:`q_{kf}`,
+
+.. math::
+
+    f(q) = w_c \\sum_j GL\\big(e_j(q)\\big)
+         + w_p\\, GL\\big(d_p(q, q_{kf}) / s_p\\big) + w_r\\, GL\\big(d_r(q, q_{kf}) / s_r\\big),
+
+where :math:`e_j = \\max(r_j + m, 0)` is the excess of each term of the union of the current and
+upcoming constraints (their own residual forms, not hand-written TSRs), :math:`d_p, d_r` the
+task-space position and orientation distances to the candidate (scaled by :math:`s_p, s_r`),
+and the *groove loss* of RelaxedIK (Rakita et al.)
+
+.. math::
+
+    GL(x) = -\\exp\\!\\big(-x^2 / (2c^2)\\big) + a x^2,
+
+steep near zero and quadratic far away, so several terms can be summed without one swamping
+the rest. L-BFGS-B (scipy) minimises it inside the configuration bounds with analytic
+gradients. CO is the same program with :math:`w_p = w_r = 0` from a uniform seed; KF uses the
+candidate itself. Every optimised point then passes the *omega test*: it must project onto the
+combined constraints within ``omega_tolerance`` (thesis: 0.075) and be collision-free; the
+projection (strictly on the constraints) is the intersection point.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import minimize
+
+from arc_editor.errors import PlanningError
+from arc_editor.planning.projection import project_onto
+from arc_editor.planning.space import PlanningSpace
+
+METHODS = ("oo", "kf", "co")
+GROOVE_WIDTH = 0.1
+GROOVE_SLOPE = 10.0
+
+
+class IntersectionPoint(NamedTuple):
+    """A point for a constraint transition, how it was found, or why none was."""
+
+    valid: bool
+    q: NDArray[np.float64]
+    attempts: int
+    on_manifold: bool
+    """Whether ``q`` satisfies the combined constraints (KF points may not)."""
+    reason: str
+
+
+def groove_loss(x: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Groove loss and its derivative, elementwise."""
+    gauss = np.exp(-(x**2) / (2.0 * GROOVE_WIDTH**2))
+    return -gauss + GROOVE_SLOPE * x**2, gauss * x / GROOVE_WIDTH**2 + 2.0 * GROOVE_SLOPE * x
+
+
+class OmegaWeights(NamedTuple):
+    """Weights of Eq. 4.6 (constraint excess, candidate position, candidate orientation).
+
+    The constraint weight is large: a weighted sum leaves a residual violation inversely
+    proportional to it, and the result must pass the omega test's tolerance (with 10, a third of
+    participant 2's transition points missed it; with 1000, none did).
+    """
+
+    constraint: float = 1000.0
+    position: float = 1.0
+    orientation: float = 1.0
+
+
+DEFAULT_WEIGHTS = OmegaWeights()
+
+
+def omega_objective(
+    space: PlanningSpace,
+    ids: frozenset[str],
+    candidate: NDArray[np.float64] | None,
+    *,
+    weights: OmegaWeights,
+    margin: float,
+    scale: tuple[float, float],
+):
+    """``f(q) -> (value, gradient)`` of Eq. 4.6 (no candidate terms when ``candidate`` is None)."""
+
+    def objective(q: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
+        values, jacobian = space.terms(ids, q)
+        excess = np.maximum(values + margin, 0.0)
+        loss, slope = groove_loss(excess)
+        total = weights.constraint * float(np.sum(loss + 1.0))
+        gradient = weights.constraint * ((slope * (excess > 0)) @ jacobian)
+        if candidate is not None and (weights.position or weights.orientation):
+            distance = space.candidate_distance(q, candidate)
+            scaled = distance.value / np.asarray(scale)
+            loss, slope = groove_loss(scaled)
+            w = np.array([weights.position, weights.orientation])
+            total += float(np.sum(w * (loss + 1.0)))
+            gradient = gradient + (w * slope / np.asarray(scale)) @ distance.gradient
+        return total, gradient
+
+    return objective
+
+
+def omega_optimize(
+    space: PlanningSpace,
+    ids: frozenset[str],
+    seed: NDArray[np.float64],
+    *,
+    use_candidate: bool,
+    weights: OmegaWeights = DEFAULT_WEIGHTS,
+    margin: float = 2e-3,
+    max_iterations: int = 200,
+) -> NDArray[np.float64]:
+    """Minimise Eq. 4.6 from ``seed`` (the candidate itself when ``use_candidate``)."""
+    scale = tuple(getattr(space, "candidate_scale", (1.0, 1.0)))
+    objective = omega_objective(
+        space,
+        ids,
+        seed.copy() if use_candidate else None,
+        weights=weights,
+        margin=margin,
+        scale=scale,  # type: ignore[arg-type]
+    )
+    result = minimize(
+        objective,
+        np.clip(seed, space.lower, space.upper),
+        jac=True,
+        method="L-BFGS-B",
+        bounds=list(zip(space.lower, space.upper, strict=True)),
+        options={"maxiter": max_iterations},
+    )
+    return np.asarray(result.x, dtype=float)
+
+
+def omega_test(
+    space: PlanningSpace,
+    ids: frozenset[str],
+    q: NDArray[np.float64],
+    *,
+    tolerance: float,
+    margin: float,
+) -> tuple[bool, NDArray[np.float64], str]:
+    """Whether ``q`` lies within ``tolerance`` of the constraints and its projection is free."""
+    projected = project_onto(space, ids, q, margin=margin)
+    if not projected.converged:
+        return False, q, f"does not project onto the constraints ({projected.reason})"
+    gap = float(np.max(np.abs(projected.q - q)))
+    if gap > tolerance:
+        return False, q, f"{gap:.3g} from the constraints (tolerance {tolerance:.3g})"
+    if bool(space.collides(projected.q[None])[0]):
+        return False, q, "in collision"
+    return True, projected.q, ""
+
+
+def intersection_point(
+    space: PlanningSpace,
+    ids: Iterable[str],
+    draw_candidate,
+    *,
+    method: str,
+    rng: np.random.Generator,
+    omega_tolerance: float,
+    relaxed_distance: float,
+    max_attempts: int = 20,
+    margin: float = 2e-3,
+    weights: OmegaWeights = DEFAULT_WEIGHTS,
+) -> IntersectionPoint:
+    """Alg. 4 lines 4–11 for one transition keyframe: draw, accept or optimise, test, repeat.
+
+    ``draw_candidate(rng)`` samples the keyframe's distribution. A candidate that already
+    satisfies the combined constraints (and is free) is taken as it is, for every method.
+    """
+    if method not in METHODS:
+        raise PlanningError(f"method must be one of {METHODS}, got {method!r}")
+    ids = frozenset(ids)
+    last = ""
+    for attempt in range(1, max_attempts + 1):
+        candidate = np.clip(np.asarray(draw_candidate(rng), dtype=float), space.lower, space.upper)
+        free = not bool(space.collides(candidate[None])[0])
+        if free and bool(space.holds(ids, candidate)[0]) and method != "co":
+            return IntersectionPoint(True, candidate, attempt, True, "")
+        if method == "kf":
+            ok, _, why = omega_test(
+                space, ids, candidate, tolerance=relaxed_distance, margin=margin
+            )
+            if ok and free:
+                return IntersectionPoint(True, candidate, attempt, False, "")
+            last = why if not ok else "in collision"
+            continue
+        seed = candidate if method == "oo" else rng.uniform(space.lower, space.upper)
+        optimised = omega_optimize(
+            space, ids, seed, use_candidate=method == "oo", weights=weights, margin=margin
+        )
+        ok, point, why = omega_test(space, ids, optimised, tolerance=omega_tolerance, margin=margin)
+        if ok:
+            return IntersectionPoint(True, point, attempt, True, "")
+        last = why
+    return IntersectionPoint(
+        False,
+        np.zeros(space.dof),
+        max_attempts,
+        False,
+        f"no valid intersection point in {max_attempts} attempts (last: {last})",
+    )
