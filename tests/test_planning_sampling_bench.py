@@ -115,11 +115,14 @@ def test_plot_is_a_png(robot: Sawyer, builtin_upright: bench.Condition, tmp_path
     assert width > height > 100
 
 
-def test_cli_json_has_both_conditions(capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_json_has_both_conditions(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     args = ["bench", "sampling", "--count", "10", "--repeats", "1", "--fractions", "0,1"]
-    assert main([*args, "--json"]) == 0
+    plot = tmp_path / "curve.png"
+    assert main([*args, "--json", "--plot", str(plot)]) == 0
     payload = json.loads(capsys.readouterr().out)
-    assert payload["plot"] is None
+    assert payload["plot"] == str(plot) and plot.read_bytes()[:8] == PNG_SIGNATURE
     assert [c["name"] for c in payload["conditions"]] == ["upright", "glue"]
     for condition in payload["conditions"]:
         assert [f["fraction"] for f in condition["fractions"]] == [0.0, 1.0]

@@ -1,5 +1,5 @@
 """``arc-editor bench``: the thesis's benchmarks (``repair``: Table 2.2 skill repair;
-``sampling``: Domain I, Fig. 4.12 biased sampling)."""
+``sampling``: Domain I, Fig. 4.12 biased sampling; ``ipd``: Tables 4.2/4.3 IPD-Relaxation)."""
 
 from __future__ import annotations
 
@@ -42,7 +42,110 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     add_learning_arguments(repair)
     repair.set_defaults(_bench=run_repair)
     add_sampling_parser(kinds)
+    add_ipd_parser(kinds)
     return parser
+
+
+def add_ipd_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    ipd = kinds.add_parser(
+        "ipd",
+        help="thesis Tables 4.2/4.3: IPD-Relaxation under every condition on the real demos",
+        description="Learn each participant's model from --demos (a participant directory or a "
+        "folder of participant_* directories), then run --trials seeded IPD-Relaxation plans per "
+        "condition: sampling (biased/uniform) × intersection points (KF/CO/OO), and for Domain "
+        "III with and without the narrow-gap box. Prints the thesis's table layout, ours | "
+        "thesis; PL, A2S, A2F and time over successful trials only.",
+    )
+    ipd.add_argument("--domain", type=int, choices=(2, 3), required=True)
+    ipd.add_argument("--trials", type=int, default=3, help="trials per condition and participant")
+    ipd.add_argument("--demos", metavar="DIR", help="default: the shared real data of the domain")
+    ipd.add_argument(
+        "--gold",
+        metavar="FILE",
+        help="gold demonstration for A2S (default: Domain II gold/, Domain III each "
+        "participant's first demonstration)",
+    )
+    ipd.add_argument("--seed", type=int, default=0, help="seed of the first trial")
+    ipd.add_argument("--segment-time", type=float, help="s per segment (2 in II, 10 in III)")
+    ipd.add_argument(
+        "--condition",
+        action="append",
+        metavar="WORD",
+        help="run only conditions whose label contains WORD (e.g. OO, uniform, gap; repeat)",
+    )
+    ipd.add_argument("--json", action="store_true", help="print the rows as JSON")
+    ipd.add_argument("-o", "--output", metavar="FILE", help="write rows and every trial (JSON)")
+    ipd.set_defaults(_bench=run_ipd)
+    return ipd
+
+
+def run_ipd(args: argparse.Namespace) -> int:
+    from arc_editor.errors import ArcEditorError
+    from arc_editor.fileio import atomic_write_json
+    from arc_editor.paths import data_dir
+    from arc_editor.planning import ipd_bench
+
+    if args.trials < 1:
+        raise ArcEditorError("--trials must be at least 1")
+    if args.segment_time is not None and args.segment_time <= 0:
+        raise ArcEditorError("--segment-time must be positive")
+    if args.domain == 2:
+        root = args.demos or str(data_dir() / "cairo_2d_sim")
+        cases = ipd_bench.domain2_cases(root, gold=args.gold)
+        unit = "px"
+    else:
+        from arc_editor.robot import Sawyer
+
+        root = args.demos or str(data_dir() / "cairo_lfd" / "ipd_pouring")
+        cases = ipd_bench.domain3_cases(root, robot=Sawyer(), gold=args.gold, seed=args.seed)
+        unit = "m"
+    with tqdm(desc=f"domain {args.domain}", unit="plan", leave=False, disable=args.json) as bar:
+
+        def progress(done: int, total: int) -> None:
+            bar.total = total
+            bar.update(done - bar.n)
+
+        trials = ipd_bench.run_trials(
+            args.domain,
+            cases,
+            trials=args.trials,
+            seed=args.seed,
+            segment_time=args.segment_time,
+            only=args.condition,
+            progress=progress,
+        )
+    rows = ipd_bench.summarise(args.domain, trials)
+    participants = sorted({c.participant for c in cases})
+    if args.output:
+        atomic_write_json(
+            args.output,
+            {
+                "domain": args.domain,
+                "demos": str(root),
+                "participants": participants,
+                "trials_per_condition": args.trials,
+                "seed": args.seed,
+                "rows": rows,
+                "trials": [ipd_bench.trial_json(t) for t in trials],
+            },
+        )
+    if args.json:
+        print(json.dumps({"domain": args.domain, "participants": participants, "rows": rows}))
+        return 0
+    table = "4.2" if args.domain == 2 else "4.3"
+    print(
+        f"Domain {'II' if args.domain == 2 else 'III'} (thesis Table {table}): "
+        f"{args.trials} trial(s) × {len(participants)} participant(s) {participants}; "
+        "ours | thesis (thesis: 50×5 / 25×5 trials, 16-core desktop)\n"
+    )
+    print(ipd_bench.format_table(args.domain, rows, unit))
+    for row in rows:
+        for reason, count in row["failures"].items():
+            label = f"{row['sampling']} {row['method'].upper()}"
+            if row["narrow_gap"] is not None:
+                label += " gap" if row["narrow_gap"] else " no-gap"
+            print(f"  {label}: {count}× {reason}")
+    return 0
 
 
 def add_sampling_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -83,11 +186,12 @@ def add_sampling_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentP
     )
     sampling.add_argument(
         "--plot",
-        nargs="?",
-        const=str(DEFAULT_PLOT),
+        default="sampling_curve.png",
         metavar="FILE.png",
-        help="save the curve as a PNG (no FILE: benchmarks/results/sampling_curve.png)",
+        help="where to save the curve as a PNG (default: sampling_curve.png here; the "
+        f"benchmark script keeps its own in {DEFAULT_PLOT.parent.name}/{DEFAULT_PLOT.name})",
     )
+    sampling.add_argument("--no-plot", action="store_true", help="do not save the PNG")
     sampling.add_argument("--json", action="store_true", help="print the results as JSON")
     sampling.set_defaults(_bench=run_sampling)
     return sampling
@@ -136,7 +240,7 @@ def run_sampling(args: argparse.Namespace) -> int:
             )
             for condition in conditions
         ]
-    plot = str(bench.plot_curve(results, args.plot)) if args.plot else None
+    plot = None if args.no_plot else str(bench.plot_curve(results, args.plot))
     if args.json:
         payload = {
             "count": args.count,

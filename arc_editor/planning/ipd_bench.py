@@ -271,6 +271,23 @@ def run_trials(
     return records
 
 
+def trial_json(trial: Trial) -> dict[str, Any]:
+    return {
+        "participant": trial.participant,
+        "sampling": trial.condition.sampling,
+        "method": trial.condition.method,
+        "narrow_gap": trial.condition.narrow_gap,
+        "seed": trial.seed,
+        "success": trial.success,
+        "reason": trial.reason,
+        "planning_time_s": trial.planning_time_s,
+        "path_length": trial.path_length,
+        "path_length_q": trial.path_length_q,
+        "a2s": trial.a2s,
+        "a2f": trial.a2f,
+    }
+
+
 def _stats(values: list[float]) -> dict[str, float] | None:
     if not values:
         return None
@@ -352,7 +369,20 @@ def format_table(domain: int, rows: list[dict[str, Any]], unit: str) -> str:
 
 
 def _has_demos(path: Path) -> bool:
-    return any(path.glob("*.json")) or any(path.glob("*.json.gz"))
+    from arc_editor.demos import find_demo_files
+
+    return bool(find_demo_files(path))
+
+
+def _cairo_config(directory: Path) -> Any:
+    """The constraint set of a cairo-lfd ``config.json[.gz]`` beside or above the demos."""
+    from arc_editor.constraints import load_cairo_config
+
+    for folder in (directory, directory.parent):
+        for name in ("config.json", "config.json.gz"):
+            if (folder / name).is_file():
+                return load_cairo_config(folder / name)
+    return None
 
 
 def domain3_cases(
@@ -362,6 +392,8 @@ def domain3_cases(
 
     A2S is measured against ``gold`` (a demonstration file) or, as the data has no gold
     pouring demonstration, against each participant's first demonstration (natural order).
+    The constraints come from a cairo-lfd ``config.json[.gz]`` in the participant directory or
+    its parent (the shared data's), else from ``constraints/pouring.json`` (the same three).
     """
     from arc_editor.demos import find_demo_files, load_demonstration
     from arc_editor.planning.skill_problem import load_pouring_problem
@@ -373,7 +405,13 @@ def domain3_cases(
         if reference is None:
             reference = load_demonstration(find_demo_files(directory)[0]).positions
         for gap in (True, False):
-            problem = load_pouring_problem(directory, robot=robot, narrow_gap=gap, seed=seed)
+            problem = load_pouring_problem(
+                directory,
+                robot=robot,
+                narrow_gap=gap,
+                constraints=_cairo_config(directory),
+                seed=seed,
+            )
             cases.append(Case(directory.name, problem, np.asarray(reference), gap))
     return cases
 

@@ -1,0 +1,85 @@
+"""Thesis Tables 4.2 (Domain II, 2D agent) and 4.3 (Domain III, Sawyer pouring) on the real data.
+
+    python benchmarks/ipd_tables.py [--trials2 10] [--trials3 5] [--domain 2|3]
+
+Every condition (sampling × narrow-gap object × KF/CO/OO) on every participant directory of
+the shared data, seeded trials 0…N-1. Prints the tables beside the thesis's figures and, as a
+baseline measured in the same run, each method's median planning time and success relative
+to constraint-only optimisation (CO). Saves ``results/ipd_domain2.json`` / ``ipd_domain3.json``
+(rows and every trial).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from _common import save
+
+from arc_editor.paths import data_dir
+from arc_editor.planning import ipd_bench
+from arc_editor.robot import Sawyer
+
+
+def run(domain: int, trials: int) -> None:
+    start = time.perf_counter()
+    if domain == 2:
+        cases = ipd_bench.domain2_cases(data_dir() / "cairo_2d_sim")
+    else:
+        cases = ipd_bench.domain3_cases(data_dir() / "cairo_lfd" / "ipd_pouring", robot=Sawyer())
+    records = ipd_bench.run_trials(domain, cases, trials=trials)
+    rows = ipd_bench.summarise(domain, records)
+    seconds = time.perf_counter() - start
+    unit = "px" if domain == 2 else "m"
+    participants = sorted({c.participant for c in cases})
+    print(f"\nDomain {domain}: {trials} trials × {len(participants)} participants, {seconds:.0f} s")
+    print(ipd_bench.format_table(domain, rows, unit))
+    baselines = {(r["sampling"], r["narrow_gap"]): r for r in rows if r["method"] == "co"}
+    ratios = []
+    for row in rows:
+        base = baselines.get((row["sampling"], row["narrow_gap"]))
+        mine, theirs = row["planning_time_all_s"], base and base["planning_time_all_s"]
+        ratio = mine["median"] / theirs["median"] if mine and theirs else None
+        ratios.append(
+            {
+                "sampling": row["sampling"],
+                "narrow_gap": row["narrow_gap"],
+                "method": row["method"],
+                "median_time_all_trials_s": mine and mine["median"],
+                "median_time_vs_co": ratio,
+                "success_minus_co": row["success"] - base["success"] if base else None,
+            }
+        )
+        if ratio is not None:
+            print(
+                f"  {row['sampling']:<8} {row['method'].upper()} gap={row['narrow_gap']}: median "
+                f"time (all trials) {mine['median']:.2f} s = {ratio:.2f}× CO's; success "
+                f"{row['success'] - base['success']:+.1f} points vs CO"
+            )
+    save(
+        f"ipd_domain{domain}",
+        {
+            "command": f"python benchmarks/ipd_tables.py --domain {domain} "
+            f"--trials{domain} {trials}",
+            "trials_per_condition_and_participant": trials,
+            "participants": participants,
+            "run_seconds": seconds,
+            "rows": rows,
+            "relative_to_co": ratios,
+            "trials": [ipd_bench.trial_json(t) for t in records],
+        },
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--domain", type=int, choices=(2, 3), action="append")
+    parser.add_argument("--trials2", type=int, default=10)
+    parser.add_argument("--trials3", type=int, default=5)
+    args = parser.parse_args()
+    for domain in args.domain or (2, 3):
+        run(domain, args.trials2 if domain == 2 else args.trials3)
+
+
+if __name__ == "__main__":
+    main()
