@@ -115,9 +115,7 @@ def test_plot_is_a_png(robot: Sawyer, builtin_upright: bench.Condition, tmp_path
     assert width > height > 100
 
 
-def test_cli_json_has_both_conditions(
-    capsys: pytest.CaptureFixture[str], tmp_path: Path
-) -> None:
+def test_cli_json_has_both_conditions(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     args = ["bench", "sampling", "--count", "10", "--repeats", "1", "--fractions", "0,1"]
     plot = tmp_path / "curve.png"
     assert main([*args, "--json", "--plot", str(plot)]) == 0

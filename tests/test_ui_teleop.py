@@ -53,10 +53,14 @@ def test_tong_moves_the_robot_and_tints_it(controller: EditorController) -> None
     teleop.enable(True)
     start_q = controller.state[ROBOT_NODE].params["q"].copy()
     position, quaternion = teleop.tong
-    assert teleop.set_tong(position + np.array([0.0, 0.05, 0.03]), quaternion)
-    assert wait_for(
-        lambda: teleop.loop.latest() is not None and teleop.loop.latest().position_error < 0.001
-    )
+    target = position + np.array([0.0, 0.05, 0.03])
+    assert teleop.set_tong(target, quaternion)
+
+    def reached_target() -> bool:  # a step from before the new target also has a small error
+        latest = teleop.loop.latest()
+        return latest is not None and float(np.linalg.norm(latest.position - target)) < 0.001
+
+    assert wait_for(reached_target)
     teleop.refresh()
     robot = controller.state[ROBOT_NODE]
     assert not np.allclose(robot.params["q"], start_q)

@@ -29,6 +29,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         metavar="FILE",
         help="session file: resumed if it exists, and every edit is autosaved there",
     )
+    parser.add_argument(
+        "--trajectory",
+        metavar="FILE",
+        help="preview a planned trajectory (written by `arc-editor plan -o FILE`) at start-up",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the skill's reconstruction")
     parser.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     parser.add_argument("--port", type=int, default=8080, help="port to try first (default 8080)")
@@ -37,6 +42,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def run(args: argparse.Namespace) -> int:
     from arc_editor.constraints import ConstraintSet
+    from arc_editor.errors import ArcEditorError
     from arc_editor.paths import CONSTRAINTS_DIR
     from arc_editor.ui.app import EditorApp
     from arc_editor.ui.controller import EditorController
@@ -73,6 +79,11 @@ def run(args: argparse.Namespace) -> int:
             controller.skill.load(args.session)
             print(f"resumed session {args.session}")
         print(f"autosaving every edit to {args.session}")
+    if args.trajectory:
+        if controller.skill is None:
+            raise ArcEditorError("--trajectory needs a skill to preview it with")
+        controller.skill.open_trajectory(args.trajectory)  # a bad file stops here, named
+        print(f"previewing trajectory {args.trajectory}")
     app = EditorApp(controller, host=args.host, port=args.port)
     print(f"ARC Editor serving at {app.url}", flush=True)
     try:

@@ -111,6 +111,8 @@ class EditorController:
         """Enable/disable an obstacle (drawn and used for collision checks only when enabled)."""
         with self.lock:
             self.scene = self.scene.with_obstacle_enabled(name, enabled)
+            if self.skill is not None:  # plans and rebuilds check collisions in this scene too
+                self.skill.editor.scene = self.scene
             for node in scene_nodes(self.scene):
                 if node.name.startswith("/scene/obstacles/"):
                     self.state.put(node)

@@ -3,13 +3,27 @@
 Every GUI event of the Keyframes, Constraints, Preview and Session folders is one method here;
 headless scripts and tests call the same methods. After each call the scene state holds the
 ghosts, the selected keyframe's holograms, the preview path and the GUI's status.
+
+**Plan** (IPD-Relaxation, thesis ch. 4) runs on the *model* skill in a daemon thread, one plan at
+a time: a request while one runs is refused with a notification (a running plan cannot be
+interrupted mid-segment, so superseding would only pile up threads). A successful plan becomes
+the preview (same Preview button and Path step slider) and is drawn at ``/skill/plan`` blue
+where its segment's constraints hold and red where not; the reconstructed path is hidden
+meanwhile. A failed plan only notifies and leaves the preview as it was. If the model changes
+while planning (a rebuild, a relearn, a loaded session) the result is dropped, since it belongs
+to constraints that are gone; a model change after a plan was shown returns the preview to the
+new reconstruction and marks the plan summary *stale*. A trajectory file written by
+``arc-editor plan`` is previewed the same way (:meth:`SkillController.load_trajectory_file`).
 """
 
 from __future__ import annotations
 
 import math
+import threading
+import time
 from collections.abc import Callable
 from concurrent.futures import Future
+from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -17,14 +31,29 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from arc_editor.demos.model import Demonstration
-from arc_editor.errors import ArcEditorError, InputFileError, LfdError
+from arc_editor.errors import ArcEditorError, InputFileError, LfdError, TrajectoryFileError
 from arc_editor.fileio import atomic_write_json, check_header, read_json
 from arc_editor.lfd.editing import Draft, SkillEditor
+from arc_editor.lfd.skill import Skill
 from arc_editor.lfd.skill_file import load_skill, save_skill
+from arc_editor.planning.ipd import SAMPLINGS, IpdSettings, plan_ipd
+from arc_editor.planning.omega import METHODS
+from arc_editor.planning.skill_problem import skill_problem
+from arc_editor.planning.trajectory import Trajectory, load_trajectory
+from arc_editor.robot import Sawyer
 from arc_editor.ui.holograms import hologram_nodes
+from arc_editor.ui.plan_preview import (
+    PLAN_NODE,
+    PlanSummary,
+    Shown,
+    info_number,
+    plan_path_node,
+    planned_demonstration,
+)
 from arc_editor.ui.playback import Playback
 from arc_editor.ui.scene_nodes import ROBOT_NODE
 from arc_editor.ui.skill_nodes import (
+    PATH_NODE,
     SELECTION_NODE,
     Ghost,
     ghost_nodes,
@@ -34,7 +63,7 @@ from arc_editor.ui.skill_nodes import (
 from arc_editor.ui.state import SceneState
 
 if TYPE_CHECKING:
-    import threading
+    pass
 
 SESSION_SCHEMA = "arc-editor/session"
 SESSION_VERSION = 1
@@ -87,6 +116,9 @@ class SkillController:
         self.warnings: list[str] = []
         self._table: list[Ghost] = []
         self.on_change: list[Callable[[], None]] = []
+        self.plan_summary = PlanSummary()
+        self._shown: Shown | None = None
+        self._next_seed = 0
         editor.listeners.append(self._on_editor_event)
         self._reload_preview()
         self.refresh()
@@ -195,8 +227,13 @@ class SkillController:
 
     # ------------------------------------------------------------------ preview
     def _reload_preview(self) -> None:
+        """Preview the model's reconstruction; a planned path shown until now becomes stale."""
         demo = path_demonstration(self.editor)
         self.preview = Playback([demo] if demo is not None else [])
+        if self._shown is not None:
+            self._shown = None
+            self.state.remove(PLAN_NODE)
+            self.plan_summary.stale = True
 
     def preview_play(self) -> None:
         with self.lock:
@@ -226,6 +263,218 @@ class SkillController:
         if config is not None and ROBOT_NODE in self.state:
             self.state.update(ROBOT_NODE, params={"q": config[0], "gripper": config[1]})
         self._publish()
+
+    # ------------------------------------------------------------------ planning
+    def plan(
+        self, method: str = "oo", sampling: str = "biased", seed: int | None = None
+    ) -> Future[bool]:
+        """Plan through the model skill with IPD-Relaxation in a background thread.
+
+        Returns at once; the future resolves to ``True`` when the plan became the preview and to
+        ``False`` when it failed, was dropped (the model changed meanwhile) or was refused (a
+        plan is already running, or bad settings) — the notification says which. ``seed=None``
+        takes the session's next seed (0, 1, 2, …): the first plan is reproducible and planning
+        again tries another one. Never raises.
+        """
+        future: Future[bool] = Future()
+        problem = ""
+        if method not in METHODS:
+            problem = f"method must be one of {', '.join(METHODS)}, got {method!r}"
+        elif sampling not in SAMPLINGS:
+            problem = f"sampling must be one of {', '.join(SAMPLINGS)}, got {sampling!r}"
+        with self.lock:
+            if not problem and self.plan_summary.running:
+                self.notify(
+                    "Planning already running",
+                    f"{self.plan_summary.message}; wait for it to finish before planning again",
+                )
+                future.set_result(False)
+                return future
+            if problem:
+                self.notify("Planning refused", problem)
+                future.set_result(False)
+                return future
+            if seed is None:
+                seed = self._next_seed
+                self._next_seed += 1
+            self.plan_summary.running = True
+            self.plan_summary.progress = 0.0
+            self.plan_summary.message = f"planning ({method.upper()}, {sampling}, seed {seed})…"
+            skill, robot, scene = self.editor.model, self.editor.robot, self.editor.scene
+            self._publish()
+        threading.Thread(
+            target=self._plan_job,
+            args=(skill, robot, scene, method, sampling, int(seed), future),
+            name="arc-plan",
+            daemon=True,  # a plan still running never holds up the server's exit
+        ).start()
+        self._changed()
+        return future
+
+    def _plan_job(
+        self,
+        skill: Skill,
+        robot: Sawyer,
+        scene: object | None,
+        method: str,
+        sampling: str,
+        seed: int,
+        future: Future[bool],
+    ) -> None:
+        label = f"{method.upper()}, {sampling}, seed {seed}"
+
+        def progress(stage: str, done: int, total: int) -> None:
+            # intersection points are quick next to the segment plans: 20 % / 80 % of the bar
+            share, offset = (0.8, 0.2) if stage == "segments" else (0.2, 0.0)
+            with self.lock:
+                self.plan_summary.progress = offset + share * done / max(total, 1)
+                self.plan_summary.message = f"planning ({label}): {stage} {done}/{total}"
+                self._publish()
+            self._changed()
+
+        began = time.perf_counter()
+        result = None
+        error = ""
+        try:
+            problem = skill_problem(skill, robot, scene, name="the model skill")
+            result = plan_ipd(
+                problem, IpdSettings(method=method, sampling=sampling), seed=seed, progress=progress
+            )
+        except ArcEditorError as exc:
+            error = str(exc)
+        except Exception as exc:  # a planning bug must not kill the server, only this plan
+            error = f"{type(exc).__name__}: {exc}"
+        installed = False
+        try:
+            with self.lock:
+                installed = self._finish_plan(
+                    skill, result, error, method, sampling, seed, time.perf_counter() - began
+                )
+        except Exception as exc:
+            with self.lock:
+                self.plan_summary.running = False
+                self._publish()
+            self.notify("Planning failed", f"{type(exc).__name__}: {exc}")
+        finally:
+            future.set_result(installed)
+            self._changed()
+
+    def _finish_plan(
+        self,
+        skill: Skill,
+        result: Any,
+        error: str,
+        method: str,
+        sampling: str,
+        seed: int,
+        elapsed: float,
+    ) -> bool:
+        summary = self.plan_summary
+        summary.running = False
+        summary.progress = 1.0
+        label = f"{method.upper()}, {sampling}, seed {seed}"
+        if skill is not self.editor.model:
+            summary.message = f"plan ({label}) dropped: the skill changed while planning"
+            self._publish()
+            self.notify("Plan dropped", f"{label}: the skill changed while planning; plan again")
+            return False
+        if not error and not result.success:
+            error = result.reason or "no reason given"
+        took = result.planning_time_s if result is not None else elapsed
+        if error:
+            summary.message = ""
+            self._set_summary("plan", False, error, took, 0.0, method, sampling, seed, 0, "")
+            self._publish()
+            self.notify("Planning failed", f"{label}: {error}")
+            return False
+        a2f = float(result.adherence_to_function)
+        self._show_planned(result.q, result.state_holds, "plan", "plan")
+        summary.message = ""
+        self._set_summary("plan", True, "", took, a2f, method, sampling, seed, len(result.q), "")
+        self._publish()
+        self.notify(
+            "Planned", f"{label}: {len(result.q)} states in {took:.2f} s, A2F {100 * a2f:.1f} %"
+        )
+        return True
+
+    def _set_summary(
+        self,
+        source: str,
+        success: bool,
+        reason: str,
+        took: float,
+        a2f: float,
+        method: str,
+        sampling: str,
+        seed: int | None,
+        states: int,
+        file: str,
+    ) -> None:
+        summary = self.plan_summary
+        summary.source, summary.success, summary.reason = source, success, reason
+        summary.time_s, summary.a2f, summary.states = float(took), float(a2f), int(states)
+        summary.method, summary.sampling, summary.seed = method, sampling, seed
+        summary.stale, summary.file = False, file
+
+    def _show_planned(self, q: ArrayLike, state_holds: ArrayLike, source: str, name: str) -> None:
+        """Make a planned path the preview and draw it (caller holds the lock)."""
+        demo = planned_demonstration(self.editor.robot, q, name=name)
+        holds = np.asarray(state_holds, dtype=bool)
+        self.preview = Playback([demo])
+        self._shown = Shown(demo, holds, source)
+        self.state.put(plan_path_node(demo.positions, holds))
+        if PATH_NODE in self.state:
+            self.state.update(PATH_NODE, visible=False)
+
+    def open_trajectory(self, path: str | Path) -> None:
+        """Preview a trajectory file (``arc-editor plan -o``); a bad file raises
+        :class:`TrajectoryFileError` naming the file and field, and changes nothing."""
+        trajectory: Trajectory = load_trajectory(path)
+        robot = self.editor.robot
+        dof = trajectory.q.shape[1]
+        if dof != robot.dof:
+            raise TrajectoryFileError(path, "q", f"{robot.dof} joint angles per state, not {dof}")
+        if len(trajectory.q) < 2:
+            raise TrajectoryFileError(path, "q", "at least 2 states (a path to preview)")
+        outside = np.flatnonzero(~robot.joint_limits.contains(trajectory.q, tolerance=1e-6))
+        if len(outside):
+            raise TrajectoryFileError(
+                path, f"q[{outside[0]}]", "joint angles within the Sawyer's limits"
+            )
+        info = trajectory.info
+        holds = trajectory.state_holds
+        seed = info_number(info, "seed", math.nan)
+        with self.lock:
+            self._show_planned(trajectory.q, holds, "file", Path(path).name)
+            self._set_summary(
+                "file",
+                True,
+                "",
+                info_number(info, "planning_time_s", 0.0),
+                info_number(info, "a2f", float(np.mean(holds))),
+                str(info.get("method", "")),
+                str(info.get("sampling", "")),
+                int(seed) if math.isfinite(seed) else None,
+                len(trajectory.q),
+                str(path),
+            )
+            self._publish()
+        self._changed()
+
+    def load_trajectory_file(self, path: str | Path) -> bool:
+        """:meth:`open_trajectory` for the GUI: a bad file is a notification, not an error."""
+        try:
+            self.open_trajectory(path)
+        except ArcEditorError as exc:
+            self.notify("Trajectory not loaded", str(exc))
+            return False
+        self.notify("Trajectory loaded", f"{path}: {self.plan_summary.states} states")
+        return True
+
+    def _changed(self) -> None:
+        """Tell the GUI (every tab) that something changed outside a GUI callback."""
+        for callback in list(self.on_change):
+            callback()
 
     # ------------------------------------------------------------------ sessions
     def save(self, path: str | Path | None = None) -> Path:
@@ -296,6 +545,8 @@ class SkillController:
             for node in ghost_nodes(self._table, self.selected):
                 self.state.put(node)
             self.state.put(path_node(self.editor.reconstruction))
+            if self._shown is not None:  # the planned path is the preview: one path at a time
+                self.state.update(PATH_NODE, visible=False)
             self._refresh_holograms()
             self._publish()
 
@@ -351,8 +602,16 @@ class SkillController:
                 "frame": self.preview.frame,
                 "frames": self.preview.n_frames,
                 "playing": self.preview.playing,
-                "compliance": editor.reconstruction.compliance if editor.reconstruction else 0.0,
+                "source": self._shown.source if self._shown is not None else "reconstruction",
+                "compliance": (
+                    float(np.mean(self._shown.state_holds))
+                    if self._shown is not None
+                    else editor.reconstruction.compliance
+                    if editor.reconstruction
+                    else 0.0
+                ),
             },
+            "plan": asdict(self.plan_summary),
         }
 
     def _publish(self) -> None:

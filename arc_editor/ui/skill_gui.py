@@ -19,6 +19,11 @@ from arc_editor.ui.skill_controller import SkillController
 GIZMO_NODE = "/gizmo"
 NO_SELECTION = "(none)"
 HINT = "Click a ghost or choose a keyframe; shift-click a ghost to extend From–To."
+METHODS = {"OO": "oo", "KF": "kf", "CO": "co"}
+"""Method dropdown label → IPD-Relaxation intersection-point method (thesis §4.2): Omega
+Optimisation, keyframe samples, constraint-only optimisation."""
+SAMPLINGS = ("biased", "uniform")
+NO_PLAN = "*No plan yet: **Plan** finds a constraint-compliant path through the skill.*"
 
 
 class SkillPanels:
@@ -71,6 +76,16 @@ class SkillPanels:
                 action(lambda event: skill.preview_seek(int(event.target.value)))
             )
             self.preview_info = gui.add_markdown("")
+            self.method = gui.add_dropdown(
+                "Method", list(METHODS), initial_value="OO", hint="intersection-point method"
+            )
+            self.sampling = gui.add_dropdown(
+                "Sampling", list(SAMPLINGS), initial_value="biased", hint="segment sampling"
+            )
+            self.plan_button = gui.add_button("Plan", icon=viser.Icon.ROUTE)
+            self.plan_button.on_click(action(lambda _: self._plan()))
+            self.plan_progress = gui.add_progress_bar(0.0, visible=False, animated=True)
+            self.plan_info = gui.add_markdown(NO_PLAN)
 
         with gui.add_folder("Session"):
             self.undo_button = gui.add_button("Undo", icon=viser.Icon.ARROW_BACK_UP)
@@ -116,6 +131,9 @@ class SkillPanels:
         path = self.skill.save(self.session_file.value)
         target = getattr(event, "client", None) or self.server
         target.add_notification(title="Saved", body=str(path), auto_close_seconds=3.0)
+
+    def _plan(self) -> None:
+        self.skill.plan(METHODS[self.method.value], self.sampling.value)
 
     def _toggle_preview(self) -> None:
         if self.skill.preview.playing:
@@ -238,9 +256,15 @@ class SkillPanels:
             self.preview_slider.max = max(preview["frames"] - 1, 1)
             self.preview_slider.value = min(preview["frame"], self.preview_slider.max)
             self.preview_button.label = "Pause" if preview["playing"] else "Preview"
+            source = "planned path" if preview["source"] != "reconstruction" else "path"
             self.preview_info.content = (
-                f"path compliance {preview['compliance']:.0%}, {preview['frames']} steps"
+                f"{source} compliance {preview['compliance']:.0%}, {preview['frames']} steps"
             )
+            plan = state["plan"]
+            self.plan_progress.visible = plan["running"]
+            self.plan_progress.value = 100.0 * plan["progress"]
+            self.plan_button.disabled = plan["running"]
+            self.plan_info.content = plan_text(plan)
             self.undo_button.disabled = not state["can_undo"]
             self.redo_button.disabled = not state["can_redo"]
             red = len(state["red"])
@@ -267,3 +291,33 @@ class SkillPanels:
         if chosen is None and table:
             chosen = table[0]
         return None if chosen is None else chosen.position
+
+
+def plan_text(plan: dict[str, Any]) -> str:
+    """The Plan summary line: the run in progress, else the last plan or trajectory file."""
+    if plan["running"]:
+        return plan["message"]
+    if plan["success"] is None:
+        return plan["message"] or NO_PLAN
+    settings = ", ".join(
+        part
+        for part in (
+            plan["method"].upper(),
+            plan["sampling"],
+            f"seed {plan['seed']}" if plan["seed"] is not None else "",
+        )
+        if part
+    )
+    origin = f"`{plan['file']}`" if plan["source"] == "file" else "plan"
+    if plan["success"]:
+        text = (
+            f"**success** — {origin} ({settings}): {plan['states']} states, "
+            f"{plan['time_s']:.2f} s, A2F {100 * plan['a2f']:.1f} %"
+        )
+    else:
+        text = f"**failed** — plan ({settings}) after {plan['time_s']:.2f} s: {plan['reason']}"
+    if plan["stale"]:
+        text += " · *stale: the skill changed, the preview is its reconstruction again*"
+    if plan["message"]:  # e.g. a later plan that was dropped
+        text += f" · {plan['message']}"
+    return text
