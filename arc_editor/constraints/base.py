@@ -254,6 +254,20 @@ class Constraint(ABC):
         position, quat = robot.fk_pose(np.asarray(q, dtype=float))
         return float(self.residual(position[None], quat[None])[0])
 
+    def ik_rows(
+        self,
+        position: NDArray[np.float64],
+        quaternion_wxyz: NDArray[np.float64],
+        world_jacobian: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        r"""IK terms (k,) at one tool pose and their joint Jacobian (k, n) by the chain rule
+        :math:`\partial r/\partial q = \partial r/\partial p\, J_v + \partial r/\partial
+        \omega\, J_\omega` through a world-aligned (6, n) Jacobian (rows v, ω) — the one place
+        the teleop assist and the planners get their constraint rows from."""
+        terms = self.ik_terms(position[None], quaternion_wxyz[None])
+        rows = terms.d_position[0] @ world_jacobian[:3] + terms.d_omega[0] @ world_jacobian[3:]
+        return terms.value[0].copy(), rows
+
     def jacobian_q(self, robot: Sawyer, q: ArrayLike) -> NDArray[np.float64]:
         """∂ residual / ∂q (7,) through the world Jacobian (see the module docstring)."""
         q = np.asarray(q, dtype=float)

@@ -127,9 +127,10 @@ def clip_to_limits(space: PlanningSpace, q: NDArray[np.float64]) -> NDArray[np.f
 class SawyerSpace:
     """The Sawyer's joint space in a scene, with pose constraints on the ``right_hand`` frame.
 
-    ``terms`` are the constraints' IK forms (:meth:`Constraint.ik_terms`, same zero sets as their
-    Boolean tests) chained through the world Jacobian; ``collides`` uses the scene's MuJoCo
-    collision world; the task space is the tool position in metres.
+    ``terms`` are the constraints' IK forms (same zero sets as their Boolean tests) chained
+    through the world Jacobian by :meth:`Constraint.ik_rows`, as the teleop assist does;
+    ``collides`` uses the scene's MuJoCo collision world; the task space is the tool position in
+    metres.
     """
 
     task_unit = "m"
@@ -173,9 +174,9 @@ class SawyerSpace:
         jacobian = self.robot.jacobian(q)
         values, rows = [], []
         for constraint in chosen:
-            terms = constraint.ik_terms(position[None], quaternion[None])
-            values.append(terms.value[0])
-            rows.append(terms.d_position[0] @ jacobian[:3] + terms.d_omega[0] @ jacobian[3:])
+            value, row = constraint.ik_rows(position, quaternion, jacobian)
+            values.append(value)
+            rows.append(row)
         return TermRows(np.concatenate(values), np.vstack(rows))
 
     def holds(self, ids: Iterable[str], qs: NDArray[np.float64]) -> NDArray[np.bool_]:

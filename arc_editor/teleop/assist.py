@@ -80,10 +80,8 @@ def term_jacobians(
     """Every term :math:`r_j` of ``constraint`` at the configuration and
     :math:`\\partial r_j / \\partial q` (see the module docstring)."""
     position, quat = site_pose(configuration, frame)
-    terms = constraint.ik_terms(position[None], quat[None])
-    jac = world_site_jacobian(configuration, frame)
-    rows = terms.d_position[0] @ jac[:3] + terms.d_omega[0] @ jac[3:]
-    return TermJacobians(terms.value[0].copy(), rows)
+    values, rows = constraint.ik_rows(position, quat, world_site_jacobian(configuration, frame))
+    return TermJacobians(values, rows)
 
 
 def residual_jacobian(
