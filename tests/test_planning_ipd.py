@@ -153,7 +153,7 @@ def test_a_timeout_is_a_failure_with_its_reason(problem: PlanningProblem) -> Non
     goal[0] = -start[0]
     if not space.holds(ids, goal)[0] or space.collides(goal[None])[0]:
         pytest.skip("mirrored goal not on the constraints")
-    result = plan_segment(space, ids, start, goal, time_limit=1e-3, shortcut_time=0)
+    result = plan_segment(space, ids, start, goal, time_limit=1e-3, shortcut_attempts=0)
     if result.success:  # a direct walk can connect before the clock is looked at
         assert space.holds(ids, result.q).all()
     else:
@@ -202,3 +202,10 @@ def test_trajectory_round_trip(tmp_path, problem: PlanningProblem) -> None:
     loaded = load_trajectory(saved)
     np.testing.assert_array_equal(loaded.state_holds, Fake.state_holds)
     assert loaded.segment_constraints == [["a"], ["a"]]
+
+
+@pytest.mark.slow
+def test_the_same_seed_gives_the_same_plan(problem: PlanningProblem) -> None:
+    first, second = (plan_ipd(problem, IpdSettings(method="kf"), seed=4) for _ in range(2))
+    assert first.success == second.success
+    np.testing.assert_array_equal(first.q, second.q)

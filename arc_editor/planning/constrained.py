@@ -198,9 +198,14 @@ def plan_segment(
     margin: float = PLAN_MARGIN,
     relaxed_distance: float = 0.0,
     step: float | None = None,
-    shortcut_time: float = 0.5,
+    shortcut_attempts: int = 40,
+    shortcut_time: float = 5.0,
 ) -> PlanResult:
     """Plan from ``q_start`` to ``q_goal`` while the constraints ``ids`` hold.
+
+    Deterministic given ``seed`` with the CBiRRT planner unless a clock runs out: the planning
+    ``time_limit`` (then it is a failure) or the ``shortcut_time`` safety cap on the
+    ``shortcut_attempts`` random shortcuts.
 
     Raises:
         PlanningError: an unknown planner or constraint id, or states of the wrong size.
@@ -273,9 +278,16 @@ def plan_segment(
     if not tree.found:
         return _fail(tree.reason, began, dof=space.dof)
     waypoints = tree.waypoints
-    if shortcut_time > 0 and planner == "cbirrt":
+    if shortcut_attempts > 0 and planner == "cbirrt":
         waypoints = shortcut(
-            space, ids, waypoints, rng=rng, step=step, margin=margin, time_limit=shortcut_time
+            space,
+            ids,
+            waypoints,
+            rng=rng,
+            step=step,
+            margin=margin,
+            attempts=shortcut_attempts,
+            time_limit=shortcut_time,
         )
     core = _settle(space, ids, waypoints, margin)
     pieces, relaxed = [], 0

@@ -182,7 +182,7 @@ def participant_dirs(root: str | Path, *, marker: Callable[[Path], bool]) -> lis
 
 def domain_settings(domain: int, condition: Condition, segment_time: float | None) -> IpdSettings:
     """Thesis §4.3.4.1 tolerances: Domain II ε = 50 px; Domain III OO tolerance 0.075, and the
-    relaxed tolerance of KF points the CBiRRT2 q-step 0.35 rad."""
+    relaxed tolerance of KF points the CBiRRT2 ε-tolerance 0.15 rad (:class:`IpdSettings`)."""
     if domain == 2:
         return IpdSettings(
             method=condition.method,
@@ -190,7 +190,6 @@ def domain_settings(domain: int, condition: Condition, segment_time: float | Non
             omega_tolerance=50.0,
             relaxed_distance=50.0,
             segment_time_limit=segment_time or 2.0,
-            shortcut_time=0.2,
         )
     return IpdSettings(
         method=condition.method,
