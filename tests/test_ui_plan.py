@@ -83,6 +83,19 @@ def stand_in(
     return calls
 
 
+def held_planner(ctl: EditorController, monkeypatch: pytest.MonkeyPatch) -> threading.Event:
+    """A stand-in planner that finishes (successfully) only once the returned event is set."""
+    gate = threading.Event()
+    result = fake_result(ctl)
+
+    def slow() -> IpdResult:
+        gate.wait(30)
+        return result
+
+    stand_in(monkeypatch, slow)
+    return gate
+
+
 def preview_q(ctl: EditorController) -> np.ndarray:
     return ctl.skill.preview.demo.q.copy()
 
@@ -206,14 +219,7 @@ def test_a_plan_while_one_runs_is_refused(
     controller: EditorController, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     skill = controller.skill
-    gate = threading.Event()
-    result = fake_result(controller)
-
-    def slow() -> IpdResult:
-        gate.wait(30)
-        return result
-
-    stand_in(monkeypatch, slow)
+    gate = held_planner(controller, monkeypatch)
     first = skill.plan()
     assert controller.state.gui["skill"]["plan"]["running"]
     second = skill.plan("kf")
@@ -245,14 +251,7 @@ def test_a_plan_of_a_skill_that_changed_meanwhile_is_dropped(
     controller: EditorController, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     skill = controller.skill
-    gate = threading.Event()
-    result = fake_result(controller)
-
-    def slow() -> IpdResult:
-        gate.wait(30)
-        return result
-
-    stand_in(monkeypatch, slow)
+    gate = held_planner(controller, monkeypatch)
     future = skill.plan()
     rebuild_with_a_height_plane(controller)  # the model changes while planning
     gate.set()

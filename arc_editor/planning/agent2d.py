@@ -63,6 +63,7 @@ from arc_editor.planning.space import (
     PlanningKeyframe,
     PlanningProblem,
     TermRows,
+    select_constraints,
 )
 
 __all__ = [
@@ -492,14 +493,7 @@ class AgentSpace:
         return frozenset(self.constraints)
 
     def _lookup(self, ids: Iterable[str]) -> list[LineConstraint2D]:
-        chosen = []
-        for name in sorted(ids):
-            if name not in self.constraints:
-                raise PlanningError(
-                    f"constraint {name!r} is not defined (known: {sorted(self.constraints)})"
-                )
-            chosen.append(self.constraints[name])
-        return chosen
+        return select_constraints(self.constraints, ids)
 
     def terms(self, ids: Iterable[str], q: NDArray[np.float64]) -> TermRows:
         """Every chosen constraint's rows (sorted by id), stacked."""

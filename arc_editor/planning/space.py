@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Iterable, Mapping
-from typing import NamedTuple, Protocol
+from typing import NamedTuple, Protocol, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,6 +21,8 @@ from sklearn.neighbors import KernelDensity
 from arc_editor.constraints.base import Constraint
 from arc_editor.errors import PlanningError
 from arc_editor.robot import Sawyer
+
+C = TypeVar("C")
 
 __all__ = [
     "CandidateDistance",
@@ -31,6 +33,7 @@ __all__ = [
     "SawyerSpace",
     "TermRows",
     "densify",
+    "select_constraints",
 ]
 
 
@@ -107,6 +110,18 @@ class PlanningProblem(NamedTuple):
     name: str = ""
 
 
+def select_constraints(constraints: Mapping[str, C], ids: Iterable[str]) -> list[C]:
+    """The constraints named ``ids``, in id order; an unknown id is a :class:`PlanningError`."""
+    chosen = []
+    for name in sorted(ids):
+        if name not in constraints:
+            raise PlanningError(
+                f"constraint {name!r} is not defined (known: {sorted(constraints)})"
+            )
+        chosen.append(constraints[name])
+    return chosen
+
+
 def densify(qs: NDArray[np.float64], resolution: float) -> NDArray[np.float64]:
     """Straight lines between consecutive states, no step longer than ``resolution`` (∞-norm)."""
     qs = np.asarray(qs, dtype=float)
@@ -157,14 +172,7 @@ class SawyerSpace:
         return frozenset(self.constraints)
 
     def _lookup(self, ids: Iterable[str]) -> list[Constraint]:
-        chosen = []
-        for name in sorted(ids):
-            if name not in self.constraints:
-                raise PlanningError(
-                    f"constraint {name!r} is not defined (known: {sorted(self.constraints)})"
-                )
-            chosen.append(self.constraints[name])
-        return chosen
+        return select_constraints(self.constraints, ids)
 
     def terms(self, ids: Iterable[str], q: NDArray[np.float64]) -> TermRows:
         chosen = self._lookup(ids)
