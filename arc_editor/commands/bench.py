@@ -136,9 +136,16 @@ def run_ipd(args: argparse.Namespace) -> int:
     print(
         f"Domain {'II' if args.domain == 2 else 'III'} (thesis Table {table}): "
         f"{args.trials} trial(s) × {len(participants)} participant(s) {participants}; "
-        "ours | thesis (thesis: 50×5 / 25×5 trials, 16-core desktop)\n"
+        "ours | thesis (thesis: 50×5 / 25×5 trials, 16-core desktop); participant p, trial t: "
+        "seed S + 1000p + t\n"
     )
     print(ipd_bench.format_table(args.domain, rows, unit))
+    drawn = ", ".join(
+        f"{r['sampling']}{'' if r['narrow_gap'] is None else (' gap' if r['narrow_gap'] else '')} "
+        f"{r['method'].upper()} {r['samples']['median']:.0f}"
+        for r in rows
+    )
+    print(f"planner samples drawn per trial (median): {drawn}")
     for row in rows:
         for reason, count in row["failures"].items():
             label = f"{row['sampling']} {row['method'].upper()}"

@@ -23,6 +23,10 @@ from numpy.typing import NDArray
 from arc_editor.planning.projection import project_onto
 from arc_editor.planning.space import PlanningSpace, densify
 
+CHECK_SPACING = 0.5
+"""Motions are collision- and constraint-checked every ``CHECK_SPACING`` × the space's
+resolution: as densely as the final re-check of the settled path looks at them."""
+
 Sampler = Callable[[np.random.Generator], NDArray[np.float64]]
 """Draws one configuration (not necessarily valid) for the planner to grow towards."""
 
@@ -34,6 +38,8 @@ class TreePath(NamedTuple):
     waypoints: NDArray[np.float64]
     nodes: int
     reason: str
+    samples: int = 0
+    """How many configurations the sampler drew (0: the direct walk connected the ends)."""
 
 
 class _Tree:
@@ -89,7 +95,7 @@ class ConstrainedExtender:
         self.scale = np.maximum(space.upper - space.lower, 1e-9)
 
     def _free(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> bool:
-        line = densify(np.vstack([a, b]), self.space.resolution)[1:]
+        line = densify(np.vstack([a, b]), CHECK_SPACING * self.space.resolution)[1:]
         return not bool(np.any(self.space.collides(line)))
 
     def extend(self, tree: _Tree, index: int, target: NDArray[np.float64]) -> int:
@@ -138,8 +144,10 @@ def plan_tree(
     if np.max(np.abs(trees[0].nodes[reached] - goal)) <= step:
         path = np.vstack([trees[0].branch(reached)[::-1], goal[None]])
         return TreePath(True, path, len(trees[0]) + 1, "")
+    samples = 0
     while time.perf_counter() < deadline:
         target = sampler(rng)
+        samples += 1
         near = trees[a].nearest(target, extender.scale)
         end_a = extender.extend(trees[a], near, target)
         q_a = trees[a].nodes[end_a]
@@ -154,20 +162,21 @@ def plan_tree(
                 if a == 0
                 else np.vstack([branch_b[::-1], branch_a[::-1]])
             )
-            return TreePath(True, path, len(trees[0]) + len(trees[1]), "")
+            return TreePath(True, path, len(trees[0]) + len(trees[1]), "", samples)
         a, b = b, a
     return TreePath(
         False,
         np.zeros((0, space.dof)),
         len(trees[0]) + len(trees[1]),
         f"no path found within {time_limit:.1f} s ({len(trees[0]) + len(trees[1])} tree nodes)",
+        samples,
     )
 
 
 def _chord_holds(
     space: PlanningSpace, ids: frozenset[str], a: NDArray[np.float64], b: NDArray[np.float64]
 ) -> bool:
-    line = densify(np.vstack([a, b]), space.resolution)
+    line = densify(np.vstack([a, b]), CHECK_SPACING * space.resolution)
     return bool(space.holds(ids, line).all()) and not bool(space.collides(line).any())
 
 

@@ -30,7 +30,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.constraints.base import Constraint
 from arc_editor.errors import PlanningError
-from arc_editor.planning.cbirrt import Sampler, TreePath, plan_tree, shortcut, uniform_sampler
+from arc_editor.planning.cbirrt import (
+    CHECK_SPACING,
+    Sampler,
+    TreePath,
+    plan_tree,
+    shortcut,
+    uniform_sampler,
+)
 from arc_editor.planning.projection import project_onto
 from arc_editor.planning.space import PlanningSpace, SawyerSpace, densify
 from arc_editor.robot import Sawyer
@@ -53,6 +60,8 @@ class PlanResult(NamedTuple):
     """Fraction of path states satisfying every constraint of the segment (no tolerance)."""
     relaxed_states: int = 0
     """States on bridges to off-manifold end states (relaxed tolerance)."""
+    samples: int = 0
+    """Configurations the planner's sampler drew (CBiRRT; 0 when the direct walk sufficed)."""
 
 
 def _ompl():  # imported lazily: OMPL prints and is heavy, and only planning needs it
@@ -170,7 +179,7 @@ def _settle(
     states back (a straight chord of a curved manifold leaves it by a little). A state moves by
     at most a quarter of the resolution, so consecutive states stay within one resolution; states
     that do not project stay as they are and the re-check reports them."""
-    dense = densify(waypoints, 0.5 * space.resolution)
+    dense = densify(waypoints, CHECK_SPACING * space.resolution)
     settled = dense.copy()
     off = np.flatnonzero(~space.holds(ids, dense))
     for k in off:
@@ -276,7 +285,7 @@ def plan_segment(
             margin=margin,
         )
     if not tree.found:
-        return _fail(tree.reason, began, dof=space.dof)
+        return _fail(tree.reason, began, dof=space.dof)._replace(samples=tree.samples)
     waypoints = tree.waypoints
     if shortcut_attempts > 0 and planner == "cbirrt":
         waypoints = shortcut(
@@ -290,14 +299,17 @@ def plan_segment(
             time_limit=shortcut_time,
         )
     core = _settle(space, ids, waypoints, margin)
+    if waypoints is not tree.waypoints and bool(np.any(space.collides(core))):
+        # settling moved a shortcut's state into an obstacle: fall back to the tree's own path
+        core = _settle(space, ids, tree.waypoints, margin)
     pieces, relaxed = [], 0
     if not np.array_equal(anchors[0], start):
-        bridge = densify(np.vstack([start, anchors[0]]), space.resolution)[:-1]
+        bridge = densify(np.vstack([start, anchors[0]]), CHECK_SPACING * space.resolution)[:-1]
         pieces.append(bridge)
         relaxed += len(bridge)
     pieces.append(core)
     if not np.array_equal(anchors[1], goal):
-        bridge = densify(np.vstack([anchors[1], goal]), space.resolution)[1:]
+        bridge = densify(np.vstack([anchors[1], goal]), CHECK_SPACING * space.resolution)[1:]
         pieces.append(bridge)
         relaxed += len(bridge)
     qs = np.vstack(pieces)
@@ -305,7 +317,13 @@ def plan_segment(
     elapsed = time.perf_counter() - began
     if hits:
         return PlanResult(
-            False, f"the re-check found {hits} colliding states", qs, elapsed, compliance, relaxed
+            False,
+            f"the re-check found {hits} colliding states",
+            qs,
+            elapsed,
+            compliance,
+            relaxed,
+            tree.samples,
         )
     core_compliance = float(np.mean(space.holds(ids, core)))
     if core_compliance < 1.0:
@@ -317,5 +335,6 @@ def plan_segment(
             elapsed,
             compliance,
             relaxed,
+            tree.samples,
         )
-    return PlanResult(True, "", qs, elapsed, compliance, relaxed)
+    return PlanResult(True, "", qs, elapsed, compliance, relaxed, tree.samples)

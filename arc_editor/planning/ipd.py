@@ -58,6 +58,8 @@ class Segment(NamedTuple):
     compliance: float
     relaxed_states: int
     planning_time_s: float
+    samples: int = 0
+    """Configurations the segment planner's sampler drew (0: a direct projected walk)."""
 
 
 class IpdResult(NamedTuple):
@@ -76,6 +78,11 @@ class IpdResult(NamedTuple):
     segments: list[Segment]
     planning_time_s: float
     intersection_time_s: float
+
+    @property
+    def samples(self) -> int:
+        """Configurations drawn by the segment planners' samplers, over all segments."""
+        return sum(segment.samples for segment in self.segments)
 
     @property
     def adherence_to_function(self) -> float:
@@ -248,6 +255,7 @@ def plan_ipd(
                 result.compliance,
                 result.relaxed_states,
                 result.planning_time_s,
+                result.samples,
             )
         )
         if not result.success:

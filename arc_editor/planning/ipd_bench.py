@@ -24,6 +24,8 @@ from arc_editor.planning.metrics import path_metrics
 from arc_editor.planning.space import PlanningProblem
 
 METHOD_ORDER = ("kf", "co", "oo")
+TRIAL_SEED_STRIDE = 1000
+"""Trial ``t`` of the ``p``-th participant (sorted by name) uses seed ``seed + 1000 p + t``."""
 
 # thesis Table 4.2 (50 trials × 5 subjects): success %, PL px, A2S, A2F %, PT s (mean, std)
 THESIS_DOMAIN2: dict[tuple[str, str], dict[str, Any]] = {
@@ -146,6 +148,8 @@ class Trial(NamedTuple):
     path_length_q: float | None
     a2s: float | None
     a2f: float | None
+    samples: int = 0
+    """Configurations the segment planners drew from their sampler in this trial."""
 
 
 class Case(NamedTuple):
@@ -217,6 +221,7 @@ def run_trials(
         for c in conditions(domain)
         if not only or any(word.lower() in c.label.lower() for word in only)
     ]
+    participants = sorted({case.participant for case in cases})
     runs = [
         (condition, case, t)
         for condition in chosen
@@ -228,7 +233,9 @@ def run_trials(
     for done, (condition, case, t) in enumerate(runs):
         if progress:
             progress(done, len(runs))
-        trial_seed = seed + t
+        # a participant's own seeds: with shared seeds, CO (which ignores the model) would draw
+        # the very same intersection points for every participant
+        trial_seed = seed + TRIAL_SEED_STRIDE * participants.index(case.participant) + t
         result = plan_ipd(
             case.problem, domain_settings(domain, condition, segment_time), seed=trial_seed
         )
@@ -248,6 +255,7 @@ def run_trials(
                     metrics.path_length_q,
                     metrics.a2s,
                     metrics.a2f,
+                    result.samples,
                 )
             )
         else:
@@ -263,6 +271,7 @@ def run_trials(
                     None,
                     None,
                     None,
+                    result.samples,
                 )
             )
     if progress:
@@ -284,6 +293,7 @@ def trial_json(trial: Trial) -> dict[str, Any]:
         "path_length_q": trial.path_length_q,
         "a2s": trial.a2s,
         "a2f": trial.a2f,
+        "samples": trial.samples,
     }
 
 
@@ -332,6 +342,7 @@ def summarise(domain: int, records: list[Trial]) -> list[dict[str, Any]]:
                 "a2f": _stats([100.0 * r.a2f for r in good if r.a2f is not None]),
                 "planning_time_s": _stats([r.planning_time_s for r in good]),
                 "planning_time_all_s": _stats([r.planning_time_s for r in mine]),
+                "samples": _stats([float(r.samples) for r in mine]),
                 "failures": reasons,
                 "thesis": thesis,
             }
