@@ -34,6 +34,11 @@ def run(domain: int, trials: int) -> None:
     participants = sorted({c.participant for c in cases})
     print(f"\nDomain {domain}: {trials} trials × {len(participants)} participants, {seconds:.0f} s")
     print(ipd_bench.format_table(domain, rows, unit))
+    for row in rows:
+        print(
+            f"  {row['sampling']:<8} {row['method'].upper()} gap={row['narrow_gap']}: planner "
+            f"samples drawn per trial, median {row['samples']['median']:.0f}"
+        )
     baselines = {(r["sampling"], r["narrow_gap"]): r for r in rows if r["method"] == "co"}
     ratios = []
     for row in rows:
