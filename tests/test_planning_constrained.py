@@ -91,3 +91,21 @@ def test_off_manifold_end_is_bridged_only_within_the_relaxed_tolerance(robot: Sa
     np.testing.assert_allclose(relaxed.q[-1], tilted)
     too_far = plan_segment(space, {"upright"}, start, tilted, time_limit=2.0, relaxed_distance=1e-3)
     assert not too_far.success and "beyond the relaxed tolerance" in too_far.reason
+
+
+@pytest.mark.parametrize("name", ["ompl:RRT", "ompl:KPIECE1"])
+def test_other_ompl_planners_can_be_chosen(robot: Sawyer, name: str) -> None:
+    upright = ConstraintSet.load(CONSTRAINTS_DIR / "pouring_builtin.json")["upright"]
+    space = SawyerSpace(robot, {"upright": upright}, load_scene("pouring"))
+    start, goal = upright_segment()
+    result = plan_segment(space, {"upright"}, start, goal, planner=name, time_limit=20.0)
+    assert result.success, result.reason
+    assert result.compliance == 1.0
+
+
+def test_an_unknown_planner_is_refused(robot: Sawyer) -> None:
+    from arc_editor.errors import PlanningError
+
+    start, goal = upright_segment()
+    with pytest.raises(PlanningError, match="planner must be one of"):
+        plan_segment(SawyerSpace(robot, {}), set(), start, goal, planner="ompl:PRM")

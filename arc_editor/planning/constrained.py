@@ -2,8 +2,9 @@
 
 Two planners grow the path between two states on the segment's constraints: ``"cbirrt"``
 (:mod:`arc_editor.planning.cbirrt`, whose samples may come from the demonstrations) and
-``"ompl"`` — OMPL's RRTConnect on a ``ProjectedStateSpace`` + ``ConstrainedSpaceInformation``,
-the constraint set as one ``ob.Constraint`` whose inequality terms contribute their excess
+``"ompl"`` — OMPL's RRTConnect (or ``"ompl:RRT"``, ``"ompl:KPIECE1"``, …) on a
+``ProjectedStateSpace`` + ``ConstrainedSpaceInformation``, the constraint set as one
+``ob.Constraint`` whose inequality terms contribute their excess
 beyond the bound plus a small margin, :math:`\\max(r_j + m, 0)`, so projected states satisfy
 the constraints strictly rather than within OMPL's tolerance. OMPL samples uniformly only (its
 Python bindings cannot install a state sampler on a state space).
@@ -45,7 +46,11 @@ from arc_editor.robot import Sawyer
 PLAN_MARGIN = 2e-3
 """How far inside their bounds projected states are pushed (in the terms' units: rad, m, px)."""
 
-PLANNERS = ("cbirrt", "ompl")
+OMPL_PLANNERS = ("RRTConnect", "RRT", "KPIECE1", "BKPIECE1", "LBKPIECE1")
+"""OMPL geometric planners usable here: single-threaded (PRM's roadmap threads cannot call the
+Python constraint) and working on a constrained state space."""
+PLANNERS = ("cbirrt", "ompl", *(f"ompl:{name}" for name in OMPL_PLANNERS))
+"""``"ompl"`` is ``"ompl:RRTConnect"``."""
 
 
 class PlanResult(NamedTuple):
@@ -64,12 +69,13 @@ class PlanResult(NamedTuple):
     """Configurations the planner's sampler drew (CBiRRT; 0 when the direct walk sufficed)."""
 
 
-def _ompl():  # imported lazily: OMPL prints and is heavy, and only planning needs it
+def _ompl(seed: int):  # imported lazily: OMPL prints and is heavy, and only planning needs it
     from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
 
     ou.setLogLevel(ou.LogLevel.LOG_WARN)
+    _seed_once(ou, seed)  # before any OMPL object exists: each planner starts its own RNG
     return ob, og, ou
 
 
@@ -110,9 +116,10 @@ def ompl_tree(
     time_limit: float,
     seed: int,
     margin: float,
+    planner: str = "RRTConnect",
 ) -> TreePath:
-    """OMPL RRTConnect on the projected state space of the constraints ``ids``."""
-    ob, og, ou = _ompl()
+    """An OMPL planner (RRTConnect by default) on the projected state space of ``ids``."""
+    ob, og, _ = _ompl(seed)
     terms = space.terms(ids, start).value.size
 
     class Excess(ob.Constraint):
@@ -149,8 +156,7 @@ def ompl_tree(
     start_state.copy([float(v) for v in start])
     goal_state.copy([float(v) for v in goal])
     setup.setStartAndGoalStates(start_state, goal_state)
-    setup.setPlanner(og.RRTConnect(information))
-    _seed_once(ou, seed)
+    setup.setPlanner(getattr(og, planner)(information))
     solved = setup.solve(float(time_limit))
     if not solved or not setup.haveExactSolutionPath():
         return TreePath(
@@ -223,7 +229,7 @@ def plan_segment(
     ids = frozenset(ids)
     if planner not in PLANNERS:
         raise PlanningError(f"planner must be one of {PLANNERS}, got {planner!r}")
-    if planner == "ompl" and sampler is not None:
+    if planner.startswith("ompl") and sampler is not None:
         raise PlanningError(
             "OMPL's Python bindings cannot take a biased state sampler; use planner 'cbirrt'"
         )
@@ -268,9 +274,16 @@ def plan_segment(
     rng = np.random.default_rng(seed)
     step = 2.0 * space.resolution if step is None else float(step)
     remaining = max(time_limit - (time.perf_counter() - began), 1e-3)
-    if planner == "ompl":
+    if planner.startswith("ompl"):
         tree = ompl_tree(
-            space, ids, anchors[0], anchors[1], time_limit=remaining, seed=seed, margin=margin
+            space,
+            ids,
+            anchors[0],
+            anchors[1],
+            time_limit=remaining,
+            seed=seed,
+            margin=margin,
+            planner=planner.partition(":")[2] or "RRTConnect",
         )
     else:
         tree = plan_tree(
