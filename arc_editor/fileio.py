@@ -91,3 +91,17 @@ def check_header(
     if payload.get("version") != version:
         raise error(path, "version", f"{version} (the file has {payload.get('version')!r})")
     return payload
+
+
+def read_versioned_json(
+    path: str | Path,
+    *,
+    schema: str,
+    version: int,
+    error: type[InputFileError],
+    what: str,
+) -> dict[str, Any]:
+    """:func:`read_json` then :func:`check_header`: the payload of one of our versioned files."""
+    return check_header(
+        read_json(path, error=error), path, schema=schema, version=version, error=error, what=what
+    )

@@ -21,7 +21,11 @@ import numpy as np
 
 from arc_editor.constraints import ConstraintSet
 from arc_editor.errors import ArcEditorError, InputFileError
-from arc_editor.fileio import atomic_write_bytes, atomic_write_json, check_header, read_json
+from arc_editor.fileio import (
+    atomic_write_bytes,
+    atomic_write_json,
+    read_versioned_json,
+)
 from arc_editor.lfd.alignment import Alignment
 from arc_editor.lfd.keyframe_model import LearnedKeyframe
 from arc_editor.lfd.keyframes import KeyframeSpec
@@ -92,12 +96,11 @@ def save_skill(skill: Skill, path: str | Path) -> Path:
 def load_skill(path: str | Path) -> Skill:
     """Read a skill written by :func:`save_skill`; any problem raises :class:`SkillFileError`."""
     target = Path(path)
-    payload = check_header(
-        read_json(target, error=SkillFileError),
+    payload = read_versioned_json(
         target,
+        error=SkillFileError,
         schema=SCHEMA,
         version=VERSION,
-        error=SkillFileError,
         what="a skill file",
     )
     try:

@@ -54,7 +54,7 @@ from numpy.typing import ArrayLike, NDArray
 from arc_editor.demos.cairo import load_2d_demonstration
 from arc_editor.demos.io import find_demo_files
 from arc_editor.errors import ConstraintError, DemonstrationError, LfdError, PlanningError
-from arc_editor.fileio import atomic_write_json, check_header, read_json
+from arc_editor.fileio import atomic_write_json, read_versioned_json
 from arc_editor.lfd.alignment import DEFAULT_REFERENCE, Alignment, align_demonstrations
 from arc_editor.lfd.keyframe_model import fit_kde
 from arc_editor.lfd.keyframes import BOUNDARY, KeyframeSpec, keyframe_points, segment_keyframes
@@ -429,12 +429,11 @@ def save_constraints_2d(path: str | Path, constraints: Iterable[LineConstraint2D
 
 def load_constraints_2d(path: str | Path) -> dict[str, LineConstraint2D]:
     """Read a file written by :func:`save_constraints_2d`, by id (ids must be unique)."""
-    payload = check_header(
-        read_json(path, error=ConstraintError),
+    payload = read_versioned_json(
         path,
+        error=ConstraintError,
         schema=CONSTRAINTS_2D_SCHEMA,
         version=CONSTRAINTS_2D_VERSION,
-        error=ConstraintError,
         what="a Domain II constraint set",
     )
     entries = payload.get("constraints")

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arc_editor.errors import TrajectoryFileError
-from arc_editor.fileio import atomic_write_json, check_header, read_json
+from arc_editor.fileio import atomic_write_json, read_versioned_json
 
 SCHEMA = "arc-editor/trajectory"
 VERSION = 1
@@ -60,12 +60,11 @@ def save_trajectory(trajectory: Trajectory, path: str | Path) -> Path:
 
 def load_trajectory(path: str | Path) -> Trajectory:
     """Read a trajectory file; anything malformed raises :class:`TrajectoryFileError`."""
-    payload = check_header(
-        read_json(path, error=TrajectoryFileError),
+    payload = read_versioned_json(
         path,
+        error=TrajectoryFileError,
         schema=SCHEMA,
         version=VERSION,
-        error=TrajectoryFileError,
         what="an ARC Editor trajectory",
     )
 

@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike
 
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError, InputFileError, LfdError, TrajectoryFileError
-from arc_editor.fileio import atomic_write_json, check_header, read_json
+from arc_editor.fileio import atomic_write_json, read_versioned_json
 from arc_editor.lfd.editing import Draft, SkillEditor
 from arc_editor.lfd.skill import Skill
 from arc_editor.lfd.skill_file import load_skill, save_skill
@@ -501,12 +501,11 @@ class SkillController:
     def load(self, path: str | Path) -> None:
         """Open a saved session; a bad file raises and leaves the current session untouched."""
         target = Path(path)
-        payload = check_header(
-            read_json(target, error=SessionFileError),
+        payload = read_versioned_json(
             target,
+            error=SessionFileError,
             schema=SESSION_SCHEMA,
             version=SESSION_VERSION,
-            error=SessionFileError,
             what="a session file",
         )
         try:
