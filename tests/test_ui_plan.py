@@ -422,3 +422,20 @@ def test_obstacle_toggles_reach_the_planner(
     assert controller.skill.plan().result(timeout=TIMEOUT_S)
     gap = [o for o in scenes[0].obstacles if o.name == "narrow_gap_box"]
     assert gap and gap[0].enabled
+
+
+def test_clear_plan_returns_to_the_reconstruction(
+    controller: EditorController, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    skill = controller.skill
+    reconstruction_q = preview_q(controller)
+    assert skill.clear_plan() is False  # nothing shown yet
+    stand_in(monkeypatch, lambda: fake_result(controller))
+    assert skill.plan().result(timeout=TIMEOUT_S)
+    assert PLAN_NODE in controller.state and not controller.state[PATH_NODE].visible
+    assert skill.clear_plan() is True
+    assert PLAN_NODE not in controller.state and controller.state[PATH_NODE].visible
+    np.testing.assert_array_equal(preview_q(controller), reconstruction_q)
+    preview = controller.state.gui["skill"]["preview"]
+    assert preview["source"] == "reconstruction"
+    assert controller.state.gui["skill"]["plan"]["success"]  # the summary stays

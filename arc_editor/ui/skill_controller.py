@@ -471,6 +471,20 @@ class SkillController:
         self.notify("Trajectory loaded", f"{path}: {self.plan_summary.states} states")
         return True
 
+    def clear_plan(self) -> bool:
+        """Back to previewing the reconstruction: the planned path (or loaded trajectory) is
+        removed from the scene and the preview; its summary stays. ``False`` if none is shown."""
+        with self.lock:
+            if self._shown is None:
+                return False
+            self._shown = None
+            self.state.remove(PLAN_NODE)
+            demo = path_demonstration(self.editor)
+            self.preview = Playback([demo] if demo is not None else [])
+            self.refresh()  # shows the reconstructed path again
+        self._changed()
+        return True
+
     def _changed(self) -> None:
         """Tell the GUI (every tab) that something changed outside a GUI callback."""
         for callback in list(self.on_change):

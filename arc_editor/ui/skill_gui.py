@@ -86,6 +86,10 @@ class SkillPanels:
             self.plan_button.on_click(action(lambda _: self._plan()))
             self.plan_progress = gui.add_progress_bar(0.0, visible=False, animated=True)
             self.plan_info = gui.add_markdown(NO_PLAN)
+            self.clear_plan_button = gui.add_button(
+                "Clear plan", icon=viser.Icon.X, disabled=True, hint="preview the reconstruction"
+            )
+            self.clear_plan_button.on_click(action(lambda _: skill.clear_plan()))
 
         with gui.add_folder("Session"):
             self.undo_button = gui.add_button("Undo", icon=viser.Icon.ARROW_BACK_UP)
@@ -264,6 +268,7 @@ class SkillPanels:
             self.plan_progress.visible = plan["running"]
             self.plan_progress.value = 100.0 * plan["progress"]
             self.plan_button.disabled = plan["running"]
+            self.clear_plan_button.disabled = preview["source"] == "reconstruction"
             self.plan_info.content = plan_text(plan)
             self.undo_button.disabled = not state["can_undo"]
             self.redo_button.disabled = not state["can_redo"]
