@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from _common import save
+from _common import RESULTS_DIR, save
 
 from arc_editor.paths import data_dir
 from arc_editor.planning import ipd_bench
@@ -27,7 +27,7 @@ def run(domain: int, trials: int) -> None:
         cases = ipd_bench.domain2_cases(data_dir() / "cairo_2d_sim")
     else:
         cases = ipd_bench.domain3_cases(data_dir() / "cairo_lfd" / "ipd_pouring", robot=Sawyer())
-    records = ipd_bench.run_trials(domain, cases, trials=trials)
+    records = ipd_bench.run_trials(domain, cases, trials=trials, keep_paths=domain == 2)
     rows = ipd_bench.summarise(domain, records)
     seconds = time.perf_counter() - start
     unit = "px" if domain == 2 else "m"
@@ -61,6 +61,11 @@ def run(domain: int, trials: int) -> None:
                 f"time (all trials) {mine['median']:.2f} s = {ratio:.2f}× CO's; success "
                 f"{row['success'] - base['success']:+.1f} points vs CO"
             )
+    if domain == 2:
+        from arc_editor.planning.ipd_plot import plot_domain2_plans
+
+        picture = plot_domain2_plans(cases[0], records, RESULTS_DIR / "ipd_domain2_paths.png")
+        print(f"  wrote {picture}")
     save(
         f"ipd_domain{domain}",
         {

@@ -59,11 +59,15 @@ def test_any_participant_directory_of_the_same_layout_works(tmp_path: Path, caps
     source = real("cairo_2d_sim", "participant_2")
     mine = tmp_path / "lab_member_7"
     shutil.copytree(source, mine)
+    picture = tmp_path / "paths.png"
     payload = bench_json(
-        capsys, "--domain", "2", "--trials", "1", "--demos", str(mine), "--condition", "biased OO"
+        capsys,
+        *("--domain", "2", "--trials", "1", "--demos", str(mine), "--condition", "biased OO"),
+        *("--plot", str(picture)),
     )
     assert payload["participants"] == ["lab_member_7"]
     assert [row["success"] for row in payload["rows"]] == [100.0]
+    assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_bad_arguments_are_named(tmp_path: Path, capsys) -> None:
@@ -71,6 +75,7 @@ def test_bad_arguments_are_named(tmp_path: Path, capsys) -> None:
         (["--domain", "2", "--trials", "0"], "--trials must be at least 1"),
         (["--domain", "2", "--demos", str(tmp_path / "missing")], "not a directory"),
         (["--domain", "3", "--demos", str(tmp_path)], "no participant directories"),
+        (["--domain", "3", "--plot", str(tmp_path / "x.png")], "--plot draws Domain II"),
     ]
     for args, message in cases:
         assert main(["bench", "ipd", *args]) != 0

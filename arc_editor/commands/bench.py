@@ -75,6 +75,12 @@ def add_ipd_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser
     )
     ipd.add_argument("--json", action="store_true", help="print the rows as JSON")
     ipd.add_argument("-o", "--output", metavar="FILE", help="write rows and every trial (JSON)")
+    ipd.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        help="Domain II: draw the world, the constraints and one plan per method (first "
+        "participant, first successful trial)",
+    )
     ipd.set_defaults(_bench=run_ipd)
     return ipd
 
@@ -89,6 +95,8 @@ def run_ipd(args: argparse.Namespace) -> int:
         raise ArcEditorError("--trials must be at least 1")
     if args.segment_time is not None and args.segment_time <= 0:
         raise ArcEditorError("--segment-time must be positive")
+    if args.plot and args.domain != 2:
+        raise ArcEditorError("--plot draws Domain II (the 2D world); use it with --domain 2")
     if args.domain == 2:
         root = args.demos or str(data_dir() / "cairo_2d_sim")
         cases = ipd_bench.domain2_cases(root, gold=args.gold)
@@ -113,9 +121,14 @@ def run_ipd(args: argparse.Namespace) -> int:
             segment_time=args.segment_time,
             only=args.condition,
             progress=progress,
+            keep_paths=bool(args.plot),
         )
     rows = ipd_bench.summarise(args.domain, trials)
     participants = sorted({c.participant for c in cases})
+    if args.plot:
+        from arc_editor.planning.ipd_plot import plot_domain2_plans
+
+        print(f"wrote {plot_domain2_plans(cases[0], trials, args.plot)}", file=sys.stderr)
     if args.output:
         atomic_write_json(
             args.output,

@@ -150,6 +150,10 @@ class Trial(NamedTuple):
     a2f: float | None
     samples: int = 0
     """Configurations the segment planners drew from their sampler in this trial."""
+    task_path: NDArray[np.float64] | None = None
+    """The planned path in task space, kept only when asked (``keep_paths``)."""
+    nodes: NDArray[np.float64] | None = None
+    """The intersection points (task space), kept with the path."""
 
 
 class Case(NamedTuple):
@@ -211,6 +215,7 @@ def run_trials(
     segment_time: float | None = None,
     only: Iterable[str] | None = None,
     progress: Callable[[int, int], None] | None = None,
+    keep_paths: bool = False,
 ) -> list[Trial]:
     """Every condition × case × trial; ``only`` keeps conditions whose label contains a word."""
     if trials < 1:
@@ -240,9 +245,8 @@ def run_trials(
             case.problem, domain_settings(domain, condition, segment_time), seed=trial_seed
         )
         if result.success:
-            metrics = path_metrics(
-                result.q, case.problem.space.task_points(result.q), result.state_holds, case.gold
-            )
+            task = case.problem.space.task_points(result.q)
+            metrics = path_metrics(result.q, task, result.state_holds, case.gold)
             records.append(
                 Trial(
                     case.participant,
@@ -256,6 +260,10 @@ def run_trials(
                     metrics.a2s,
                     metrics.a2f,
                     result.samples,
+                    task if keep_paths else None,
+                    case.problem.space.task_points(np.asarray(result.nodes))
+                    if keep_paths
+                    else None,
                 )
             )
         else:
@@ -272,6 +280,10 @@ def run_trials(
                     None,
                     None,
                     result.samples,
+                    None,
+                    case.problem.space.task_points(np.asarray(result.nodes))
+                    if keep_paths and result.nodes
+                    else None,
                 )
             )
     if progress:
