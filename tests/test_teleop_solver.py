@@ -329,3 +329,149 @@ def test_loop_runs_at_200_hz_and_stops_cleanly(
     time.sleep(0.1)
     loop.stop()
     assert loop.stats.steps > stats.steps
+
+
+# --------------------------------------------------------------------------- scene edits
+
+GAP_SIDE = np.array([0.65, 0.30, 0.45])
+"""Beside ``narrow_gap_box`` (x 0.60..0.70, y -0.225..0.025, z 0.40..1.20), on its +y side."""
+GAP_FAR_SIDE = np.array([0.65, -0.45, 0.45])
+GAP_INSIDE = np.array([0.65, -0.10, 0.45])
+GAP_BELOW = np.array([0.65, -0.10, 0.25])
+
+
+def sweep(solver: TeleopSolver, a, b, quat, steps: int = 600) -> list[StepResult]:
+    """The tong from ``a`` to ``b`` over 80 % of ``steps``, then held at ``b``."""
+    return [solver.step((1 - s) * a + s * b, quat) for s in ramp(int(0.8 * steps), steps)]
+
+
+def qs_of(results: list[StepResult]) -> np.ndarray:
+    return np.array([r.q for r in results])
+
+
+def assert_continuous(robot: Sawyer, qs: np.ndarray) -> None:
+    """Every step within the joint velocity limits: no jump."""
+    speed = np.abs(np.diff(qs, axis=0)) / DT
+    assert np.all(speed <= robot.joint_limits.velocity + 1e-6), float(np.max(speed))
+
+
+def test_set_scene_follows_an_obstacle_toggle_without_a_jump(
+    robot: Sawyer, scene: Scene, start: tuple[np.ndarray, np.ndarray]
+) -> None:
+    """Off, the tong drags the tool through ``narrow_gap_box``; switched on, the same sweep
+    stops at it (5 mm closest clearance of any link). Not every arm posture is as clean: with
+    ``right_l6``'s flat end cap parallel to the box face (the arm arriving straight from the far
+    side) mink's one closest point per geom pair flips between the two ends of the cap and the
+    20 mm margin erodes to a 1.2 mm graze, with or without a toggle."""
+    quat = start[1]
+    gap = scene.with_obstacle_enabled("narrow_gap_box", True)
+    loose = HeightConstraint(id="h", reference_height=-1.0)  # assist on, never in the way
+    solver = TeleopSolver(robot, scene, q0=POURING_START_Q, assist=True, constraints=[loose])
+    solve_until(solver, GAP_SIDE, quat)
+    through = sweep(solver, GAP_SIDE, GAP_FAR_SIDE, quat)
+    assert np.any(robot.in_collision(qs_of(through), gap))  # disabled: straight through it
+    assert through[-1].position_error < 1e-3
+    sweep(solver, GAP_FAR_SIDE, GAP_SIDE, quat)  # and back, the way a user would
+    solve_until(solver, GAP_SIDE, quat)
+
+    q_before, posture = solver.q, solver.posture_task.target_q.copy()
+    assert solver.set_scene(gap) == []  # nothing of the arm is inside the new box
+    assert solver.scene is gap and 0.0 < solver.rebuild_time_s < 0.05
+    np.testing.assert_array_equal(solver.q, q_before)  # the configuration carried over exactly
+    np.testing.assert_array_equal(solver.posture_task.target_q, posture)
+    assert solver.assist and solver.constraints == [loose]
+    assert len(solver.world.scene_geom_ids) == len(gap.collision_shapes())
+
+    held_off = sweep(solver, GAP_SIDE, GAP_FAR_SIDE, quat)
+    qs = qs_of(held_off)
+    assert not np.any(robot.in_collision(qs, gap))  # enabled: no step penetrates it
+    assert_continuous(robot, np.vstack([q_before, qs]))
+    assert held_off[-1].position_error > 0.3  # stopped at the box, the error shows it
+    assert held_off[-1].position[1] > 0.025  # still on the +y side of the box
+    assert all(r.status == "ok" for r in held_off)
+
+    world = solver.world
+    solver.set_scene(gap.with_obstacle_enabled("narrow_gap_box", True))  # same shapes: no rebuild
+    assert solver.world is world
+    solver.set_scene(scene)  # switched off again: the tong is followed through
+    result, _ = solve_until(solver, GAP_FAR_SIDE, quat)
+    assert result.position_error < 1e-3
+
+
+def test_an_obstacle_enabled_around_the_arm_is_released_until_the_arm_is_out(
+    robot: Sawyer, scene: Scene, start: tuple[np.ndarray, np.ndarray], caplog
+) -> None:
+    quat = start[1]
+    gap = scene.with_obstacle_enabled("narrow_gap_box", True)
+    world = robot.collision_world(gap.collision_shapes())
+    solver = TeleopSolver(robot, scene, q0=POURING_START_Q)
+    solve_until(solver, GAP_SIDE, quat)
+    solve_until(solver, GAP_INSIDE, quat)  # disabled: the gripper goes into it
+
+    with caplog.at_level(logging.WARNING, logger="arc_editor.teleop"):
+        contacts = solver.set_scene(gap)
+    assert contacts and {c.obstacle for c in contacts} == {"narrow_gap_box"}
+    assert max(c.depth for c in contacts) > 0.03
+    assert "inside an obstacle" in caplog.text and "narrow_gap_box" in caplog.text
+    assert solver.released_obstacles == {"narrow_gap_box"}
+
+    held = [solver.step(GAP_INSIDE, quat) for _ in range(100)]  # no crash, no jump, no push:
+    assert all(r.status == "ok" and r.position_error < 1e-3 for r in held)  # still on the tong
+    out = sweep(solver, GAP_INSIDE, GAP_BELOW, quat, steps=800)  # the tong leads it out
+    assert_continuous(robot, qs_of(held + out))
+    assert not world.contacts(out[-1].q) and out[-1].position_error < 1e-3
+    assert solver.released_obstacles == set()  # re-armed once out of it
+
+    back_in = sweep(solver, GAP_BELOW, GAP_INSIDE, quat)  # and avoided again
+    assert not np.any(robot.in_collision(qs_of(back_in), gap))
+    assert back_in[-1].position_error > 0.1
+    assert solver.set_scene(scene) == [] and solver.released_obstacles == set()
+
+
+def test_only_obstacles_switched_on_are_released(
+    robot: Sawyer, scene: Scene, start: tuple[np.ndarray, np.ndarray]
+) -> None:
+    """An obstacle that was there before keeps mink's hold when another one is toggled."""
+    quat = start[1]
+    gap = scene.with_obstacle_enabled("narrow_gap_box", True)
+    solver = TeleopSolver(robot, scene, q0=POURING_START_Q)
+    solve_until(solver, GAP_SIDE, quat)
+    solve_until(solver, GAP_INSIDE, quat)
+    solver.set_scene(gap)
+    assert solver.released_obstacles == {"narrow_gap_box"}
+    no_box = dataclasses.replace(gap, obstacles=tuple(o for o in gap.obstacles if o.name != "box"))
+    solver.set_scene(no_box)  # another edit while still inside: it stays released
+    assert solver.released_obstacles == {"narrow_gap_box"}
+    solver.set_scene(scene)
+    assert solver.released_obstacles == set()
+
+
+def test_set_scene_while_the_loop_runs(
+    robot: Sawyer, scene: Scene, start: tuple[np.ndarray, np.ndarray], caplog
+) -> None:
+    """Toggling 40 times while the 200 Hz loop steps: no failed step, no jump."""
+    p0, quat0 = start
+    gap = scene.with_obstacle_enabled("narrow_gap_box", True)
+    solver = TeleopSolver(robot, scene, q0=POURING_START_Q)
+    loop = TeleopLoop(solver, rate_hz=200.0)
+    seen: list[StepResult] = []
+    loop.on_step.append(seen.append)
+    loop.set_target(p0, quat0)
+    loop.start()
+    try:
+        with caplog.at_level(logging.ERROR, logger="arc_editor.teleop"):
+            begin = time.perf_counter()
+            for i in range(40):
+                t = time.perf_counter() - begin
+                loop.set_target(p0 + 0.05 * np.array([np.sin(3 * t), np.cos(3 * t) - 1, 0]), quat0)
+                solver.set_scene(gap if i % 2 == 0 else scene)
+                time.sleep(0.01)
+    finally:
+        loop.stop()
+    assert not caplog.records  # no "teleop step failed"
+    assert len(seen) == loop.stats.steps > 40
+    assert all(r.status == "ok" for r in seen)
+    assert_continuous(robot, qs_of(seen))
+    assert solver.scene is scene and len(solver.world.scene_geom_ids) == len(
+        scene.collision_shapes()
+    )

@@ -28,6 +28,28 @@ one the collision checks use). mink 1.3's collision bound is :math:`\\text{gain}
 :math:`\\beta\\,\\Delta t`: then a pair may close at most a fraction :math:`\\beta` of its
 remaining clearance per step (a velocity damper), whatever the rate.
 
+Scene edits (an obstacle switched on or off in the editor) reach the IK through
+:meth:`TeleopSolver.set_scene`: the collision model (MuJoCo model, ``mink.Configuration``, the
+model-bound limits) is rebuilt **outside** the solver's lock — the loop keeps stepping on the old
+one meanwhile — and swapped in under it between two steps with the current configuration copied
+over, so no step sees a half-built model and ``q`` does not jump. Measured on the pouring scene
+(``narrow_gap_box`` toggled 100 times, 2 cores): the build takes 1.7 ms median idle, 2.1 ms with
+the 200 Hz loop running (the whole call 1.9 / 2.5 ms); the lock is held 0.17 ms median, 0.34 ms
+at most (copying ``q``, the penetration check below), so the loop misses no deadline. Tasks and
+their targets (tong, posture), assist and constraints are kept.
+
+An obstacle switched on while the arm already penetrates it is **released**: reported
+(returned and logged), and not avoided by the IK until no robot geom penetrates it any more;
+from then on it is avoided as usual, from wherever the arm left it. The two other choices fail
+here. *Holding* (mink's bound for a pair at or below ``collision_distance`` is
+:math:`-n^\\top J \\Delta q \\le 0`: not closer) pins the arm for good when the obstacle has
+parts of the hand on both sides — measured: a 5 cm ball switched on around the gripper, the
+finger 1.2 mm outside it on the far side, the tong pulled out for 1500 steps and the arm did not
+move. *Pushing out* has no direction when the obstacle surrounds a link (the penetration normal
+of a geom whose centre is inside is arbitrary) and would move the robot without the operator.
+Released, the tong leads the arm out (or through) and the QP stays feasible. Obstacles that were
+already there keep mink's hold, as before.
+
 Degradation: if the QP with assist is infeasible, the step is retried with the assist as soft
 :class:`~arc_editor.teleop.assist.ConstraintTask` terms (status ``"relaxed"``); if that fails too,
 the last command is kept (``"held"``). A NaN, infinite or non-unit target is ``"held"`` without
@@ -48,8 +70,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.constraints.base import Constraint
+from arc_editor.robot.collision import CollisionShape, CollisionWorld, Contact
 from arc_editor.robot.sawyer import JOINT_NAMES, TOOL_FRAME, Sawyer
 from arc_editor.teleop.assist import ConstraintLimit, ConstraintTask, site_pose, term_jacobians
+from arc_editor.teleop.collision_limit import (
+    SceneCollisionLimit,
+    describe_contacts,
+    obstacle_name,
+)
 
 if TYPE_CHECKING:
     from arc_editor.scene import Scene
@@ -107,6 +135,15 @@ class StepResult(NamedTuple):
     """Wall-clock time of the step."""
 
 
+class _CollisionModel(NamedTuple):
+    """Everything of the IK that is bound to one MuJoCo model (rebuilt on a scene edit)."""
+
+    world: CollisionWorld
+    configuration: mink.Configuration
+    limits: list[mink.Limit]
+    collision_limit: SceneCollisionLimit | None
+
+
 def _quat_angle(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
     """Geodesic angle (rad) between unit quaternions: :math:`2\\,\\mathrm{atan2}(\\lVert v
     \\rVert, |w|)` of :math:`\\bar a \\otimes b`."""
@@ -161,32 +198,18 @@ class TeleopSolver:
         self._lock = threading.RLock()
         self._last_log = 0.0
 
-        self.world = robot.collision_world(scene.collision_shapes() if scene is not None else [])
-        model = self.world.model
-        self.configuration = mink.Configuration(model)
+        self.collision_distance = float(collision_distance)
+        self._rebuild_lock = threading.Lock()
+        self.rebuild_time_s = 0.0
+        """Wall-clock time of the last collision-model build (s)."""
+
+        built = self._build(scene.collision_shapes() if scene is not None else [])
+        self._install(built)
+        model = built.world.model
         self.frame_task = mink.FrameTask(
             TOOL_FRAME, "site", position_cost=1.0, orientation_cost=0.5, lm_damping=FRAME_LM_DAMPING
         )
         self.posture_task = mink.PostureTask(model, cost=posture_cost)
-        velocities = dict(zip(JOINT_NAMES, robot.joint_limits.velocity.tolist(), strict=True))
-        self.base_limits: list[mink.Limit] = [
-            mink.ConfigurationLimit(model),
-            mink.VelocityLimit(model, velocities),
-        ]
-        scene_geoms = self.world.scene_geom_ids.tolist()
-        if scene_geoms:
-            self.collision_limit: mink.CollisionAvoidanceLimit | None = (
-                mink.CollisionAvoidanceLimit(
-                    model,
-                    [(self.world.robot_geom_ids.tolist(), scene_geoms)],
-                    gain=COLLISION_STEP_GAIN * self.dt,
-                    minimum_distance_from_collisions=collision_distance,
-                    collision_detection_distance=collision_distance + COLLISION_DETECTION_BAND,
-                )
-            )
-            self.base_limits.append(self.collision_limit)
-        else:
-            self.collision_limit = None
 
         self._assist = bool(assist)
         self._constraints: list[Constraint] = []
@@ -195,6 +218,99 @@ class TeleopSolver:
         self.constraints = list(constraints)
         self._target: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
         self.reset(robot.joint_limits.clip(np.zeros(7)) if q0 is None else q0)
+
+    # ------------------------------------------------------------------ the collision model
+
+    def _build(self, shapes: list[CollisionShape]) -> _CollisionModel:
+        """A MuJoCo model of the robot among ``shapes`` and everything bound to it: the
+        ``mink.Configuration``, the joint, velocity and collision limits. Touches no state."""
+        start = time.perf_counter()
+        world = self.robot.collision_world(shapes)
+        model = world.model
+        velocities = dict(zip(JOINT_NAMES, self.robot.joint_limits.velocity.tolist(), strict=True))
+        limits: list[mink.Limit] = [
+            mink.ConfigurationLimit(model),
+            mink.VelocityLimit(model, velocities),
+        ]
+        scene_geoms = world.scene_geom_ids.tolist()
+        collision_limit = None
+        if scene_geoms:
+            collision_limit = SceneCollisionLimit(
+                model,
+                world.robot_geom_ids.tolist(),
+                scene_geoms,
+                gain=COLLISION_STEP_GAIN * self.dt,
+                minimum_distance_from_collisions=self.collision_distance,
+                collision_detection_distance=self.collision_distance + COLLISION_DETECTION_BAND,
+            )
+            limits.append(collision_limit)
+        built = _CollisionModel(world, mink.Configuration(model), limits, collision_limit)
+        self.rebuild_time_s = time.perf_counter() - start
+        return built
+
+    def _install(self, built: _CollisionModel) -> None:
+        self.world = built.world
+        self.configuration = built.configuration
+        self.base_limits = built.limits
+        self.collision_limit = built.collision_limit
+
+    @property
+    def released_obstacles(self) -> set[str]:
+        """Names of the obstacles switched on around the arm and not avoided until it is out of
+        them (module docstring)."""
+        with self._lock:
+            limit = self.collision_limit
+            if limit is None:
+                return set()
+            return {obstacle_name(limit.model, g) for g in limit.released}
+
+    def set_scene(self, scene: Scene | None) -> list[Contact]:
+        """Collide with ``scene`` from the next step on (an obstacle was switched on or off).
+
+        The new collision model is built without the lock (the loop keeps stepping on the old
+        one meanwhile) and swapped in under it with the current configuration, so ``q``, the
+        tong and posture targets, assist and constraints carry over unchanged. Nothing is
+        rebuilt when the collision shapes are the same. A newly enabled obstacle that the arm
+        already penetrates is released until the arm is out of it (module docstring); returns
+        the penetrating robot–obstacle contacts of the released obstacles (and logs them).
+        """
+        with self._rebuild_lock:  # serialise concurrent edits: the last one in wins
+            shapes = scene.collision_shapes() if scene is not None else []
+            if shapes == self.world.shapes:
+                with self._lock:
+                    self.scene = scene
+                return []
+            built = self._build(shapes)
+            old_names = {shape.name for shape in self.world.shapes}
+            with self._lock:
+                carried = self.released_obstacles
+                built.configuration.update(self.configuration.q)
+                limit = built.collision_limit
+                if limit is not None:
+                    model = built.world.model
+                    candidates = {
+                        g
+                        for g in built.world.scene_geom_ids.tolist()
+                        if obstacle_name(model, g) not in old_names - carried
+                    }
+                    limit.released = limit.penetrated(built.configuration.data, candidates)
+                self._install(built)
+                self.scene = scene
+                q = self.configuration.q[: self.robot.dof].copy()
+                released = self.released_obstacles
+        logger.info(
+            "teleop IK now collides with %d scene shapes (rebuilt in %.1f ms)",
+            len(shapes),
+            self.rebuild_time_s * 1e3,
+        )
+        if not released:
+            return []
+        contacts = [c for c in built.world.contacts(q) if c.obstacle in released]
+        logger.warning(
+            "the arm is inside an obstacle switched on (%s): not avoided until it is out",
+            describe_contacts(contacts),
+        )
+        return contacts
 
     # ------------------------------------------------------------------ state
 

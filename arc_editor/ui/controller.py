@@ -113,6 +113,8 @@ class EditorController:
             self.scene = self.scene.with_obstacle_enabled(name, enabled)
             if self.skill is not None:  # plans and rebuilds check collisions in this scene too
                 self.skill.editor.scene = self.scene
+            if self.teleop is not None:  # and the live IK avoids what is drawn (~2 ms rebuild)
+                self.teleop.set_scene(self.scene)
             for node in scene_nodes(self.scene):
                 if node.name.startswith("/scene/obstacles/"):
                     self.state.put(node)

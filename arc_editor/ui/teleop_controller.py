@@ -22,6 +22,7 @@ from arc_editor.demos import save_demonstration
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError
 from arc_editor.robot import Sawyer
+from arc_editor.teleop.collision_limit import describe_contacts
 from arc_editor.teleop.loop import TeleopLoop
 from arc_editor.teleop.recorder import Recorder
 from arc_editor.teleop.solver import StepResult, TeleopSolver
@@ -132,6 +133,22 @@ class TeleopController:
             return False
         self.tong = (p, q / norm)
         return self.loop.set_target(p, q / norm)
+
+    def set_scene(self, scene: Any) -> None:
+        """Collide with the edited ``scene`` (an obstacle switched on or off) from the next IK
+        step on, running or not; ``q``, tong, gripper, assist and recording carry on.
+
+        An obstacle switched on around the arm is not avoided until the arm is out of it (see
+        :mod:`arc_editor.teleop.solver`); the user is told so.
+        """
+        self.scene = scene
+        contacts = self.solver.set_scene(scene)
+        if contacts:
+            self.notify(
+                "Teleop: arm inside an obstacle",
+                f"{describe_contacts(contacts)}. It is not avoided until the arm is out of it: "
+                "move the tong out.",
+            )
 
     def set_gripper(self, open_: bool) -> None:
         self.gripper_open = bool(open_)
