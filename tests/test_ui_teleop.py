@@ -300,3 +300,13 @@ def test_an_obstacle_switched_on_around_the_arm_is_reported_and_released(
     assert wait_for(reached(teleop, centre))
     teleop.enable(False)
     assert_no_jump(robot, trace, teleop.solver.dt)
+
+
+def test_the_assist_holds_only_the_toggled_constraints(controller: EditorController) -> None:
+    teleop = controller.teleop
+    assert teleop.solver.constraints == []
+    ids = list(teleop.constraints)
+    teleop.toggle_constraint(ids[0])
+    assert [c.id for c in teleop.solver.constraints] == [ids[0]]
+    teleop.toggle_constraint(ids[0])
+    assert teleop.solver.constraints == []

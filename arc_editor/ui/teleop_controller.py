@@ -85,7 +85,7 @@ class TeleopController:
         self.solver = TeleopSolver(
             robot,
             scene,
-            constraints=list(constraints.values()),
+            constraints=[],  # the assist holds only what is toggled on (toggle_constraint)
             q0=np.asarray(q_start, dtype=float),
         )
         self.loop = TeleopLoop(self.solver)
@@ -159,7 +159,14 @@ class TeleopController:
     def toggle_constraint(self, constraint_id: str) -> bool:
         if constraint_id not in self.constraints:
             raise ArcEditorError(f"no constraint {constraint_id!r} in this task")
-        return self.recorder.toggle(constraint_id)
+        on = self.recorder.toggle(constraint_id)
+        # the assist holds exactly the constraints annotated at this moment, as headless runs do
+        self.solver.constraints = [
+            constraint
+            for cid, constraint in self.constraints.items()
+            if cid in self.recorder.active
+        ]
+        return on
 
     def record(self) -> None:
         if not self.active:
