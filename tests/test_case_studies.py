@@ -7,31 +7,14 @@ sliders or gizmo, apply it to keyframes, Send to Robot) and asserts the resultin
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterator
 
 import numpy as np
-import pytest
+from editor_fixtures import make_controller
 
 from arc_editor.demos import quaternion_angle
 from arc_editor.scene.model import Obstacle, Pose
 from arc_editor.ui.controller import EditorController
 from arc_editor.ui.skill_controller import SkillController
-from arc_editor.workspace import open_skill_editor, open_workspace
-
-
-def make_controller(scene_edit=None) -> EditorController:
-    workspace = open_workspace()
-    if scene_edit is not None:
-        workspace.scene = scene_edit(workspace.scene)
-    editor = open_skill_editor(workspace)
-    return EditorController(workspace.robot, workspace.scene, workspace.demos, skill_editor=editor)
-
-
-@pytest.fixture
-def controller() -> Iterator[EditorController]:
-    ctl = make_controller()
-    yield ctl
-    ctl.skill.editor.close()
 
 
 def send(skill: SkillController) -> None:
@@ -78,7 +61,7 @@ def with_box(scene):
 
 
 def test_case_ii_height_constraint_lifts_the_skill_over_a_new_obstacle() -> None:
-    controller = make_controller(with_box)
+    controller = make_controller(scene_edit=with_box)
     skill = controller.skill
     try:
         top = 0.28

@@ -10,12 +10,13 @@ from __future__ import annotations
 import json
 import re
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from editor_fixtures import make_controller
 
 from arc_editor import cli
 from arc_editor.errors import PlanningError
@@ -27,22 +28,8 @@ from arc_editor.ui.controller import EditorController
 from arc_editor.ui.plan_preview import PLAN_NODE
 from arc_editor.ui.skill_gui import plan_text
 from arc_editor.ui.skill_nodes import COMPLIANT, PATH_NODE, RED
-from arc_editor.workspace import open_skill_editor, open_workspace
 
 TIMEOUT_S = 120.0
-
-
-def make_controller() -> EditorController:
-    workspace = open_workspace()
-    editor = open_skill_editor(workspace)
-    return EditorController(workspace.robot, workspace.scene, workspace.demos, skill_editor=editor)
-
-
-@pytest.fixture
-def controller() -> Iterator[EditorController]:
-    ctl = make_controller()
-    yield ctl
-    ctl.skill.editor.close()
 
 
 def fake_result(ctl: EditorController, *, success: bool = True, reason: str = "") -> IpdResult:

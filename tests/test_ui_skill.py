@@ -8,38 +8,18 @@ from __future__ import annotations
 
 import json
 import threading
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
+from editor_fixtures import make_controller
 from snapshot_compare import differences
 
 from arc_editor.errors import ArcEditorError, LfdError
 from arc_editor.ui.controller import EditorController
 from arc_editor.ui.skill_nodes import GHOSTS_NODE, GRAY, GREEN, RED, order_colors
-from arc_editor.workspace import open_skill_editor, open_workspace
 
 GOLDEN = Path(__file__).parent / "golden" / "skill_edit.json"
-
-
-def make_controller(session: Path | None = None) -> EditorController:
-    workspace = open_workspace()
-    editor = open_skill_editor(workspace)
-    return EditorController(
-        workspace.robot,
-        workspace.scene,
-        workspace.demos,
-        skill_editor=editor,
-        session_path=session,
-    )
-
-
-@pytest.fixture
-def controller() -> Iterator[EditorController]:
-    ctl = make_controller()
-    yield ctl
-    ctl.skill.editor.close()
 
 
 def scripted_edit(ctl: EditorController) -> None:
@@ -186,7 +166,7 @@ def test_a_newer_send_supersedes_a_running_rebuild(controller: EditorController)
 
 def test_sessions_save_load_autosave_and_reject_bad_files(tmp_path: Path) -> None:
     session = tmp_path / "session.json"
-    ctl = make_controller(session)
+    ctl = make_controller(session=session)
     try:
         skill = ctl.skill
         cid = skill.add_constraint("height")  # autosaved at once
@@ -232,7 +212,7 @@ def test_preview_animates_the_robot_along_the_reconstructed_path(
 
 def test_loading_another_session_never_overwrites_the_current_file(tmp_path: Path) -> None:
     first, second = tmp_path / "first.json", tmp_path / "second.json"
-    ctl = make_controller(first)
+    ctl = make_controller(session=first)
     try:
         ctl.skill.add_constraint("height")  # autosaved to first.json
         saved_first = first.read_text()
