@@ -15,6 +15,7 @@ from arc_editor.commands._lfd_inputs import (
     learning_parameters,
     warn_label_conflicts,
 )
+from arc_editor.commands._progress import stage_progress
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -301,14 +302,7 @@ def run_repair(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene) if args.scene else None
     labels = label_report(data.constraints, [*data.poor, *data.constrained, *data.good])
     warn_label_conflicts(labels, data.constraints)
-    bars: dict[str, tqdm] = {}
-
-    def progress(name: str, done: int, total: int) -> None:
-        bar = bars.setdefault(
-            name, tqdm(total=total, desc=name, unit="trial", leave=False, disable=args.json)
-        )
-        bar.update(done - bar.n)
-
+    progress, close_progress = stage_progress(not args.json, unit="trial")
     oracle, results = run_repair_benchmark(
         data,
         trials=args.trials,
@@ -318,8 +312,7 @@ def run_repair(args: argparse.Namespace) -> int:
         progress=progress,
         only=args.condition,
     )
-    for bar in bars.values():
-        bar.close()
+    close_progress()
     if args.paths_out:
         atomic_write_json(
             args.paths_out,

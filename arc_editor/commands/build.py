@@ -8,8 +8,6 @@ import sys
 import time
 from typing import Any
 
-from tqdm import tqdm
-
 from arc_editor.commands._lfd_inputs import (
     add_learning_arguments,
     label_report,
@@ -18,6 +16,7 @@ from arc_editor.commands._lfd_inputs import (
     load_demos_or_fail,
     warn_label_conflicts,
 )
+from arc_editor.commands._progress import stage_progress
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -38,24 +37,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_learning_arguments(parser)
     return parser
-
-
-def progress_bar(enabled: bool) -> tuple[Any, Any]:
-    bars: dict[str, tqdm] = {}
-
-    def update(stage: str, done: int, total: int) -> None:
-        if not enabled:
-            return
-        bar = bars.get(stage)
-        if bar is None:
-            bar = bars[stage] = tqdm(total=total, desc=stage, unit="keyframe", leave=False)
-        bar.update(done - bar.n)
-
-    def close() -> None:
-        for bar in bars.values():
-            bar.close()
-
-    return update, close
 
 
 def keyframe_rows(skill: Any, reconstruction: Any, robot: Any) -> list[dict[str, Any]]:
@@ -123,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     warn_label_conflicts(labels, constraints)
     robot = Sawyer()
     scene = load_scene(args.scene) if args.scene else None
-    update, close = progress_bar(sys.stderr.isatty() and not args.json)
+    update, close = stage_progress(sys.stderr.isatty() and not args.json, unit="keyframe")
     try:
         skill = build_skill(
             demos,

@@ -35,8 +35,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
+    from arc_editor.commands._progress import stage_progress
     from arc_editor.errors import ArcEditorError
     from arc_editor.planning.ipd import IpdSettings, plan_ipd
     from arc_editor.planning.metrics import path_metrics
@@ -72,17 +71,9 @@ def run(args: argparse.Namespace) -> int:
         planner=args.planner,
         segment_time_limit=args.segment_time,
     )
-    bars: dict[str, tqdm] = {}
-
-    def progress(stage: str, done: int, total: int) -> None:
-        if args.json:
-            return
-        bar = bars.setdefault(stage, tqdm(total=total, desc=stage, leave=False, file=sys.stderr))
-        bar.update(done - bar.n)
-
+    progress, close_progress = stage_progress(not args.json)
     result = plan_ipd(problem, settings, seed=args.seed, progress=progress)
-    for bar in bars.values():
-        bar.close()
+    close_progress()
     summary = {
         "skill": label,
         "method": args.method,
