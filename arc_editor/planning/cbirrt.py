@@ -20,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from arc_editor.planning.metrics import path_length
 from arc_editor.planning.projection import project_onto
 from arc_editor.planning.space import PlanningSpace, densify
 
@@ -98,6 +99,10 @@ class ConstrainedExtender:
         line = densify(np.vstack([a, b]), CHECK_SPACING * self.space.resolution)[1:]
         return not bool(np.any(self.space.collides(line)))
 
+    def reaches(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> bool:
+        """Whether ``b`` is one free step from ``a`` (how a walk or two trees connect)."""
+        return float(np.max(np.abs(b - a))) <= self.step and self._free(a, b)
+
     def extend(self, tree: _Tree, index: int, target: NDArray[np.float64]) -> int:
         """Grow ``tree`` from node ``index`` towards ``target``; the last node reached."""
         q = tree.nodes[index]
@@ -141,7 +146,7 @@ def plan_tree(
     deadline = time.perf_counter() + time_limit
     # try the direct connection first: segments on wide manifolds are often one straight walk
     reached = extender.extend(trees[0], 0, trees[1].nodes[0])
-    if np.max(np.abs(trees[0].nodes[reached] - goal)) <= step:
+    if extender.reaches(trees[0].nodes[reached], goal):
         path = np.vstack([trees[0].branch(reached)[::-1], goal[None]])
         return TreePath(True, path, len(trees[0]) + 1, "")
     samples = 0
@@ -154,7 +159,7 @@ def plan_tree(
         near_b = trees[b].nearest(q_a, extender.scale)
         end_b = extender.extend(trees[b], near_b, q_a)
         q_b = trees[b].nodes[end_b]
-        if np.max(np.abs(q_a - q_b)) <= step and extender._free(q_a, q_b):
+        if extender.reaches(q_a, q_b):
             branch_a = trees[a].branch(end_a)[::-1]
             branch_b = trees[b].branch(end_b)
             path = (
@@ -230,14 +235,11 @@ def shortcut(
         else:
             tree = _Tree(path[i])
             end = extender.extend(tree, 0, path[j])
-            gap = float(np.max(np.abs(tree.nodes[end] - path[j])))
-            if gap > 1e-6 and not (gap <= step and extender._free(tree.nodes[end], path[j])):
+            if not extender.reaches(tree.nodes[end], path[j]):
                 continue
             walk = tree.branch(end)[::-1]
-            if gap > 1e-9:
+            if np.max(np.abs(walk[-1] - path[j])) > 1e-9:
                 walk = np.vstack([walk, path[j][None]])
-        old = np.sum(np.linalg.norm(np.diff(path[i : j + 1], axis=0), axis=1))
-        new = np.sum(np.linalg.norm(np.diff(walk, axis=0), axis=1))
-        if new < old - 1e-9:
+        if path_length(walk) < path_length(path[i : j + 1]) - 1e-9:
             path = np.vstack([path[:i], walk, path[j + 1 :]])
     return path

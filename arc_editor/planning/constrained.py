@@ -15,9 +15,9 @@ the segment's constraints lies within ``relaxed_distance`` (∞-norm in configur
 planner runs from the projection and the straight bridge to the original state is kept in the
 path — off the manifold, and counted as such by the compliance (A2F).
 
-Every returned path is re-checked independently — densely interpolated at the space's
-resolution, each state against the constraints' own Boolean tests and the collision world —
-before it is called a success; only the declared bridges may be off the constraints.
+Every returned path is re-checked independently — densely interpolated at ``CHECK_SPACING`` ×
+the space's resolution, each state against the constraints' own Boolean tests and the collision
+world — before it is called a success; only the declared bridges may be off the constraints.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from arc_editor.planning.cbirrt import (
     shortcut,
     uniform_sampler,
 )
-from arc_editor.planning.projection import project_onto
+from arc_editor.planning.projection import project_nearby, project_onto
 from arc_editor.planning.space import PlanningSpace, SawyerSpace, densify
 from arc_editor.robot import Sawyer
 
@@ -67,6 +67,8 @@ class PlanResult(NamedTuple):
     """States on bridges to off-manifold end states (relaxed tolerance)."""
     samples: int = 0
     """Configurations the planner's sampler drew (CBiRRT; 0 when the direct walk sufficed)."""
+    state_holds: NDArray[np.bool_] | None = None
+    """Per state of ``q``, whether the segment's constraints hold there (the re-check's tests)."""
 
 
 def _ompl(seed: int):  # imported lazily: OMPL prints and is heavy, and only planning needs it
@@ -94,17 +96,11 @@ def path_compliance(
     robot: Sawyer, constraints: Sequence[Constraint], qs: NDArray[np.float64], scene: object | None
 ) -> tuple[float, int]:
     """Fraction of states meeting every constraint's Boolean test, and colliding states."""
-    space = SawyerSpace(robot, {c.id: c for c in constraints}, scene)
-    return space_compliance(space, space.constraint_ids(), qs)
-
-
-def space_compliance(
-    space: PlanningSpace, ids: Iterable[str], qs: NDArray[np.float64]
-) -> tuple[float, int]:
-    """Fraction of ``qs`` satisfying the constraints ``ids``, and how many collide."""
     if len(qs) == 0:
         return 0.0, 0
-    return float(np.mean(space.holds(ids, qs))), int(np.sum(space.collides(qs)))
+    space = SawyerSpace(robot, {c.id: c for c in constraints}, scene)
+    holds = space.holds(space.constraint_ids(), qs)
+    return float(np.mean(holds)), int(np.sum(space.collides(qs)))
 
 
 def ompl_tree(
@@ -171,11 +167,11 @@ def ompl_tree(
     return TreePath(True, waypoints, path.getStateCount(), "")
 
 
-def _fail(
-    reason: str, began: float, q: NDArray[np.float64] | None = None, dof: int = 7
-) -> PlanResult:
-    path = np.zeros((0, dof)) if q is None else q
-    return PlanResult(False, reason, path, time.perf_counter() - began, 0.0)
+def _fail(reason: str, began: float, dof: int, samples: int = 0) -> PlanResult:
+    """No path: the reason, the time spent, an empty path."""
+    return PlanResult(
+        False, reason, np.zeros((0, dof)), time.perf_counter() - began, 0.0, 0, samples
+    )
 
 
 def _settle(
@@ -244,33 +240,24 @@ def plan_segment(
     anchors = []
     for label, q in (("start", start), ("goal", goal)):
         if bool(space.collides(q[None])[0]):
-            return _fail(f"the {label} state is in collision", began, dof=space.dof)
+            return _fail(f"the {label} state is in collision", began, space.dof)
         if bool(space.holds(ids, q)[0]):
             anchors.append(q)
             continue
         if relaxed_distance <= 0.0:
-            return _fail(
-                f"the {label} state violates the segment's constraints", began, dof=space.dof
-            )
-        projected = project_onto(space, ids, q, margin=margin)
-        if not projected.converged:
-            return _fail(
-                f"the {label} state violates the segment's constraints and does not project onto "
-                f"them ({projected.reason})",
-                began,
-                dof=space.dof,
-            )
-        gap = float(np.max(np.abs(projected.q - q)))
-        if gap > relaxed_distance:
-            return _fail(
-                f"the {label} state is {gap:.3g} from the segment's constraints, beyond the "
-                f"relaxed tolerance {relaxed_distance:.3g}",
-                began,
-                dof=space.dof,
-            )
-        if bool(space.collides(projected.q[None])[0]):
-            return _fail(f"the {label} state's projection is in collision", began, dof=space.dof)
-        anchors.append(projected.q)
+            return _fail(f"the {label} state violates the segment's constraints", began, space.dof)
+        near = project_nearby(
+            space,
+            ids,
+            q,
+            tolerance=relaxed_distance,
+            margin=margin,
+            tolerance_name="relaxed tolerance",
+        )
+        if not near.ok:
+            reason = f"the {label} state violates the segment's constraints and {near.reason}"
+            return _fail(reason, began, space.dof)
+        anchors.append(near.q)
     rng = np.random.default_rng(seed)
     step = 2.0 * space.resolution if step is None else float(step)
     remaining = max(time_limit - (time.perf_counter() - began), 1e-3)
@@ -298,7 +285,7 @@ def plan_segment(
             margin=margin,
         )
     if not tree.found:
-        return _fail(tree.reason, began, dof=space.dof)._replace(samples=tree.samples)
+        return _fail(tree.reason, began, space.dof, tree.samples)
     waypoints = tree.waypoints
     if shortcut_attempts > 0 and planner == "cbirrt":
         waypoints = shortcut(
@@ -312,42 +299,45 @@ def plan_segment(
             time_limit=shortcut_time,
         )
     core = _settle(space, ids, waypoints, margin)
-    if waypoints is not tree.waypoints and bool(np.any(space.collides(core))):
+    core_hits = space.collides(core)
+    if waypoints is not tree.waypoints and bool(np.any(core_hits)):
         # settling moved a shortcut's state into an obstacle: fall back to the tree's own path
         core = _settle(space, ids, tree.waypoints, margin)
-    pieces, relaxed = [], 0
-    if not np.array_equal(anchors[0], start):
-        bridge = densify(np.vstack([start, anchors[0]]), CHECK_SPACING * space.resolution)[:-1]
-        pieces.append(bridge)
-        relaxed += len(bridge)
-    pieces.append(core)
-    if not np.array_equal(anchors[1], goal):
-        bridge = densify(np.vstack([anchors[1], goal]), CHECK_SPACING * space.resolution)[1:]
-        pieces.append(bridge)
-        relaxed += len(bridge)
-    qs = np.vstack(pieces)
-    compliance, hits = space_compliance(space, ids, qs)
-    elapsed = time.perf_counter() - began
+        core_hits = space.collides(core)
+    # straight bridges to off-manifold end states (relaxed tolerance), empty for on-manifold ones
+    spacing = CHECK_SPACING * space.resolution
+    no_bridge = np.zeros((0, space.dof))
+    before = (
+        no_bridge
+        if np.array_equal(anchors[0], start)
+        else densify(np.vstack([start, anchors[0]]), spacing)[:-1]
+    )
+    after = (
+        no_bridge
+        if np.array_equal(anchors[1], goal)
+        else densify(np.vstack([anchors[1], goal]), spacing)[1:]
+    )
+    qs = np.vstack([before, core, after])
+    holds = space.holds(ids, qs)
+    hits = int(np.sum(core_hits)) + int(np.sum(space.collides(np.vstack([before, after]))))
+    relaxed = len(before) + len(after)
+    result = PlanResult(
+        True,
+        "",
+        qs,
+        time.perf_counter() - began,
+        float(np.mean(holds)),
+        relaxed,
+        tree.samples,
+        holds,
+    )
     if hits:
-        return PlanResult(
-            False,
-            f"the re-check found {hits} colliding states",
-            qs,
-            elapsed,
-            compliance,
-            relaxed,
-            tree.samples,
+        return result._replace(success=False, reason=f"the re-check found {hits} colliding states")
+    core_holds = holds[len(before) : len(before) + len(core)]
+    if not core_holds.all():
+        return result._replace(
+            success=False,
+            reason=f"the re-check found {1 - float(np.mean(core_holds)):.1%} of the planned states "
+            "off the constraints",
         )
-    core_compliance = float(np.mean(space.holds(ids, core)))
-    if core_compliance < 1.0:
-        return PlanResult(
-            False,
-            f"the re-check found {1 - core_compliance:.1%} of the planned states off the "
-            "constraints",
-            qs,
-            elapsed,
-            compliance,
-            relaxed,
-            tree.samples,
-        )
-    return PlanResult(True, "", qs, elapsed, compliance, relaxed, tree.samples)
+    return result

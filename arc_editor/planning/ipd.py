@@ -60,6 +60,8 @@ class Segment(NamedTuple):
     planning_time_s: float
     samples: int = 0
     """Configurations the segment planner's sampler drew (0: a direct projected walk)."""
+    state_holds: NDArray[np.bool_] | None = None
+    """Per state of ``q``, whether the segment's constraints hold (from the segment re-check)."""
 
 
 class IpdResult(NamedTuple):
@@ -256,6 +258,7 @@ def plan_ipd(
                 result.relaxed_states,
                 result.planning_time_s,
                 result.samples,
+                result.state_holds,
             )
         )
         if not result.success:
@@ -272,10 +275,10 @@ def plan_ipd(
         progress("segments", len(nodes) - 1, len(nodes) - 1)
     pieces, owners, holds = [], [], []
     for s, segment in enumerate(segments):
-        q = segment.q if s == 0 else segment.q[1:]
-        pieces.append(q)
-        owners.append(np.full(len(q), s, dtype=np.int64))
-        holds.append(space.holds(segment.constraint_ids, q))
+        first_state = 0 if s == 0 else 1  # a segment starts where the previous one ended
+        pieces.append(segment.q[first_state:])
+        owners.append(np.full(len(segment.q) - first_state, s, dtype=np.int64))
+        holds.append(segment.state_holds[first_state:])
     return IpdResult(
         True,
         "",

@@ -21,9 +21,10 @@ and the *groove loss* of RelaxedIK (Rakita et al.)
 steep near zero and quadratic far away, so several terms can be summed without one swamping
 the rest. L-BFGS-B (scipy) minimises it inside the configuration bounds with analytic
 gradients. CO is the same program with :math:`w_p = w_r = 0` from a uniform seed; KF uses the
-candidate itself. Every optimised point then passes the *omega test*: it must project onto the
-combined constraints within ``omega_tolerance`` (thesis: 0.075) and be collision-free; the
-projection (strictly on the constraints) is the intersection point.
+candidate itself. Every optimised point then passes the *omega test*
+(:func:`~arc_editor.planning.projection.project_nearby`): it must project onto the combined
+constraints within ``omega_tolerance`` (thesis: 0.075) and be collision-free; the projection
+(strictly on the constraints) is the intersection point.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from numpy.typing import NDArray
 from scipy.optimize import minimize
 
 from arc_editor.errors import PlanningError
-from arc_editor.planning.projection import project_onto
+from arc_editor.planning.projection import project_nearby
 from arc_editor.planning.space import PlanningSpace
 
 METHODS = ("oo", "kf", "co")
@@ -137,26 +138,6 @@ def omega_optimize(
     return np.asarray(result.x, dtype=float)
 
 
-def omega_test(
-    space: PlanningSpace,
-    ids: frozenset[str],
-    q: NDArray[np.float64],
-    *,
-    tolerance: float,
-    margin: float,
-) -> tuple[bool, NDArray[np.float64], str]:
-    """Whether ``q`` lies within ``tolerance`` of the constraints and its projection is free."""
-    projected = project_onto(space, ids, q, margin=margin)
-    if not projected.converged:
-        return False, q, f"does not project onto the constraints ({projected.reason})"
-    gap = float(np.max(np.abs(projected.q - q)))
-    if gap > tolerance:
-        return False, q, f"{gap:.3g} from the constraints (tolerance {tolerance:.3g})"
-    if bool(space.collides(projected.q[None])[0]):
-        return False, q, "in collision"
-    return True, projected.q, ""
-
-
 def intersection_point(
     space: PlanningSpace,
     ids: Iterable[str],
@@ -185,21 +166,33 @@ def intersection_point(
         if free and bool(space.holds(ids, candidate)[0]) and method != "co":
             return IntersectionPoint(True, candidate, attempt, True, "")
         if method == "kf":
-            ok, _, why = omega_test(
-                space, ids, candidate, tolerance=relaxed_distance, margin=margin
+            near = project_nearby(
+                space,
+                ids,
+                candidate,
+                tolerance=relaxed_distance,
+                margin=margin,
+                tolerance_name="relaxed tolerance",
             )
-            if ok and free:
+            if near.ok and free:
                 return IntersectionPoint(True, candidate, attempt, False, "")
-            last = why if not ok else "in collision"
+            last = near.reason or "is in collision"
             continue
         seed = candidate if method == "oo" else rng.uniform(space.lower, space.upper)
         optimised = omega_optimize(
             space, ids, seed, use_candidate=method == "oo", weights=weights, margin=margin
         )
-        ok, point, why = omega_test(space, ids, optimised, tolerance=omega_tolerance, margin=margin)
-        if ok:
-            return IntersectionPoint(True, point, attempt, True, "")
-        last = why
+        near = project_nearby(
+            space,
+            ids,
+            optimised,
+            tolerance=omega_tolerance,
+            margin=margin,
+            tolerance_name="omega tolerance",
+        )
+        if near.ok:
+            return IntersectionPoint(True, near.q, attempt, True, "")
+        last = near.reason
     return IntersectionPoint(
         False,
         np.zeros(space.dof),

@@ -112,3 +112,40 @@ def project_onto(
         violation,
         f"not converged after {max_iterations} iterations (largest violation {violation:.3g})",
     )
+
+
+class NearbyPoint(NamedTuple):
+    """The projection of a point onto constraints, if it lies close enough and is free."""
+
+    ok: bool
+    q: NDArray[np.float64]
+    """The projection when ``ok``, else the point itself."""
+    reason: str
+    """Why not, completing "the point …" (empty when ``ok``)."""
+
+
+def project_nearby(
+    space: PlanningSpace,
+    ids: Iterable[str],
+    q: NDArray[np.float64],
+    *,
+    tolerance: float,
+    margin: float,
+    tolerance_name: str = "tolerance",
+) -> NearbyPoint:
+    """Project ``q`` onto the constraints ``ids``; accept it if it moved at most ``tolerance``
+    (joint ∞-norm) and the projection is collision-free — the omega test of intersection points
+    and the relaxed tolerance of off-manifold end states."""
+    projected = project_onto(space, ids, q, margin=margin)
+    if not projected.converged:
+        return NearbyPoint(False, q, f"does not project onto the constraints ({projected.reason})")
+    gap = float(np.max(np.abs(projected.q - q)))
+    if gap > tolerance:
+        return NearbyPoint(
+            False,
+            q,
+            f"is {gap:.3g} from the constraints, beyond the {tolerance_name} {tolerance:.3g}",
+        )
+    if bool(space.collides(projected.q[None])[0]):
+        return NearbyPoint(False, q, "projects into a collision")
+    return NearbyPoint(True, projected.q, "")
