@@ -244,48 +244,27 @@ def run_trials(
         result = plan_ipd(
             case.problem, domain_settings(domain, condition, segment_time), seed=trial_seed
         )
+        space = case.problem.space
+        nodes = space.task_points(np.asarray(result.nodes)) if keep_paths and result.nodes else None
+        measured: tuple[float | None, ...] = (None, None, None, None)
+        task = None
         if result.success:
-            task = case.problem.space.task_points(result.q)
-            metrics = path_metrics(result.q, task, result.state_holds, case.gold)
-            records.append(
-                Trial(
-                    case.participant,
-                    condition,
-                    trial_seed,
-                    True,
-                    "",
-                    result.planning_time_s,
-                    metrics.path_length,
-                    metrics.path_length_q,
-                    metrics.a2s,
-                    metrics.a2f,
-                    result.samples,
-                    task if keep_paths else None,
-                    case.problem.space.task_points(np.asarray(result.nodes))
-                    if keep_paths
-                    else None,
-                )
+            task = space.task_points(result.q)
+            measured = tuple(path_metrics(result.q, task, result.state_holds, case.gold))
+        records.append(
+            Trial(
+                case.participant,
+                condition,
+                trial_seed,
+                result.success,
+                result.reason,
+                result.planning_time_s,
+                *measured,
+                result.samples,
+                task if keep_paths else None,
+                nodes,
             )
-        else:
-            records.append(
-                Trial(
-                    case.participant,
-                    condition,
-                    trial_seed,
-                    False,
-                    result.reason,
-                    result.planning_time_s,
-                    None,
-                    None,
-                    None,
-                    None,
-                    result.samples,
-                    None,
-                    case.problem.space.task_points(np.asarray(result.nodes))
-                    if keep_paths and result.nodes
-                    else None,
-                )
-            )
+        )
     if progress:
         progress(len(runs), len(runs))
     return records
