@@ -381,40 +381,30 @@ class SkillController:
         if not error and not result.success:
             error = result.reason or "no reason given"
         took = result.planning_time_s if result is not None else elapsed
+        settings = {"method": method, "sampling": sampling, "seed": seed}
         if error:
-            summary.message = ""
-            self._set_summary("plan", False, error, took, 0.0, method, sampling, seed, 0, "")
+            self.plan_summary = PlanSummary(
+                progress=1.0, source="plan", success=False, reason=error, time_s=took, **settings
+            )
             self._publish()
             self.notify("Planning failed", f"{label}: {error}")
             return False
         a2f = float(result.adherence_to_function)
         self._show_planned(result.q, result.state_holds, "plan", "plan")
-        summary.message = ""
-        self._set_summary("plan", True, "", took, a2f, method, sampling, seed, len(result.q), "")
+        self.plan_summary = PlanSummary(
+            progress=1.0,
+            source="plan",
+            success=True,
+            time_s=took,
+            a2f=a2f,
+            states=len(result.q),
+            **settings,
+        )
         self._publish()
         self.notify(
             "Planned", f"{label}: {len(result.q)} states in {took:.2f} s, A2F {100 * a2f:.1f} %"
         )
         return True
-
-    def _set_summary(
-        self,
-        source: str,
-        success: bool,
-        reason: str,
-        took: float,
-        a2f: float,
-        method: str,
-        sampling: str,
-        seed: int | None,
-        states: int,
-        file: str,
-    ) -> None:
-        summary = self.plan_summary
-        summary.source, summary.success, summary.reason = source, success, reason
-        summary.time_s, summary.a2f, summary.states = float(took), float(a2f), int(states)
-        summary.method, summary.sampling, summary.seed = method, sampling, seed
-        summary.stale, summary.file = False, file
 
     def _show_planned(self, q: ArrayLike, state_holds: ArrayLike, source: str, name: str) -> None:
         """Make a planned path the preview and draw it (caller holds the lock)."""
@@ -446,17 +436,17 @@ class SkillController:
         seed = info_number(info, "seed", math.nan)
         with self.lock:
             self._show_planned(trajectory.q, holds, "file", Path(path).name)
-            self._set_summary(
-                "file",
-                True,
-                "",
-                info_number(info, "planning_time_s", 0.0),
-                info_number(info, "a2f", float(np.mean(holds))),
-                str(info.get("method", "")),
-                str(info.get("sampling", "")),
-                int(seed) if math.isfinite(seed) else None,
-                len(trajectory.q),
-                str(path),
+            self.plan_summary = PlanSummary(
+                progress=1.0,
+                source="file",
+                success=True,
+                time_s=info_number(info, "planning_time_s", 0.0),
+                a2f=info_number(info, "a2f", float(np.mean(holds))),
+                method=str(info.get("method", "")),
+                sampling=str(info.get("sampling", "")),
+                seed=int(seed) if math.isfinite(seed) else None,
+                states=len(trajectory.q),
+                file=str(path),
             )
             self._publish()
         self._changed()
@@ -479,8 +469,7 @@ class SkillController:
                 return False
             self._shown = None
             self.state.remove(PLAN_NODE)
-            demo = path_demonstration(self.editor)
-            self.preview = Playback([demo] if demo is not None else [])
+            self._reload_preview()
             self.refresh()  # shows the reconstructed path again
         self._changed()
         return True
