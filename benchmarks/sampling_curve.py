@@ -16,6 +16,7 @@ import time
 
 from _common import RESULTS_DIR, save
 
+from arc_editor.lfd.keyframe_model import held_out_log_likelihood
 from arc_editor.planning import sampling_bench as bench
 from arc_editor.robot import Sawyer
 
@@ -49,7 +50,7 @@ def main() -> None:
         print(f"{condition.name}: {time.perf_counter() - began:.0f} s")
     print(bench.format_table(results, args.repeats))
     fairness = {
-        c.name: {f"{b:g}": bench.held_out_log_likelihood(c.groups, b) for b in BANDWIDTHS}
+        c.name: {f"{b:g}": held_out_log_likelihood(c.groups, b) for b in BANDWIDTHS}
         for c in conditions
     }
     sensitivity = {}

@@ -28,7 +28,7 @@ from arc_editor.planning.agent2d import (
     domain2_constraints,
     downsample_indices,
     heading_difference,
-    held_out_log_likelihood,
+    held_out_bandwidth_scores,
     load_constraints_2d,
     load_domain2_problem,
     load_gold,
@@ -379,7 +379,7 @@ def test_c1_c2_keyframes_lie_at_the_upper_intersection(
 def test_bandwidth_is_near_the_held_out_optimum(prepared: dict) -> None:
     grid = [4.0, 5.0, 7.0, 10.0, 15.0, 20.0]
     for name, data in prepared.items():
-        scores = held_out_log_likelihood(data, [*grid, BANDWIDTH_PX])
+        scores = held_out_bandwidth_scores(data, [*grid, BANDWIDTH_PX])
         assert scores[BANDWIDTH_PX] >= max(scores.values()) - 0.5, (name, scores)
         assert scores[BANDWIDTH_PX] > scores[20.0] and scores[BANDWIDTH_PX] > scores[4.0] - 0.5
 

@@ -10,6 +10,7 @@ import pytest
 
 from arc_editor.cli import main
 from arc_editor.errors import ArcEditorError
+from arc_editor.lfd.keyframe_model import held_out_log_likelihood
 from arc_editor.paths import data_dir
 from arc_editor.planning import sampling_bench as bench
 from arc_editor.robot import Sawyer
@@ -86,9 +87,9 @@ def test_glue_is_stricter_and_biasing_helps(robot: Sawyer, glue: bench.Condition
 
 def test_default_bandwidth_is_a_fair_fit(glue: bench.Condition) -> None:
     """Held out, the default beats a replaying (0.02) and an over-smoothed (0.3) bandwidth."""
-    default = bench.held_out_log_likelihood(glue.groups, bench.DEFAULT_BANDWIDTH)
-    assert default > bench.held_out_log_likelihood(glue.groups, 0.02)
-    assert default > bench.held_out_log_likelihood(glue.groups, 0.3)
+    default = held_out_log_likelihood(glue.groups, bench.DEFAULT_BANDWIDTH)
+    assert default > held_out_log_likelihood(glue.groups, 0.02)
+    assert default > held_out_log_likelihood(glue.groups, 0.3)
 
 
 def test_deterministic_given_seed(robot: Sawyer, builtin_upright: bench.Condition) -> None:

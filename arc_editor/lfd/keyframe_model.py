@@ -42,6 +42,19 @@ def fit_kde(points: NDArray[np.float64], bandwidth: float) -> KernelDensity:
     return KernelDensity(kernel="gaussian", bandwidth=bandwidth).fit(points)
 
 
+def held_out_log_likelihood(groups: Sequence[NDArray[np.float64]], bandwidth: float) -> float:
+    """Mean log-density of each group (e.g. one demonstration's points) under a KDE of the
+    others: a bandwidth chosen by it generalises across demonstrations instead of replaying
+    them. Groups that are empty, or have no others to fit on, are skipped (NaN if none is left).
+    """
+    scores = []
+    for index, held in enumerate(groups):
+        rest = [g for j, g in enumerate(groups) if j != index]
+        if rest and len(held):
+            scores.append(float(fit_kde(np.vstack(rest), bandwidth).score_samples(held).mean()))
+    return float(np.mean(scores)) if scores else float("nan")
+
+
 class Validity(NamedTuple):
     """Which configurations satisfy a keyframe's constraints, and what rejected the others."""
 

@@ -56,7 +56,7 @@ from arc_editor.demos.io import find_demo_files
 from arc_editor.errors import ConstraintError, DemonstrationError, LfdError, PlanningError
 from arc_editor.fileio import atomic_write_json, read_versioned_json
 from arc_editor.lfd.alignment import DEFAULT_REFERENCE, Alignment, align_demonstrations
-from arc_editor.lfd.keyframe_model import fit_kde
+from arc_editor.lfd.keyframe_model import fit_kde, held_out_log_likelihood
 from arc_editor.lfd.keyframes import BOUNDARY, KeyframeSpec, keyframe_points, segment_keyframes
 from arc_editor.planning.space import (
     CandidateDistance,
@@ -84,7 +84,7 @@ __all__ = [
     "domain2_constraints",
     "downsample_indices",
     "heading_difference",
-    "held_out_log_likelihood",
+    "held_out_bandwidth_scores",
     "load_constraints_2d",
     "load_domain2_problem",
     "load_gold",
@@ -111,7 +111,7 @@ BANDWIDTH_PX = 7.0
 
 The thesis's 0.15 (and the lab code's 0.35) are far below one pixel: the KDE would be the
 empirical distribution. 7 is chosen by leave-one-demonstration-out log-likelihood on the real
-data (:func:`held_out_log_likelihood`, mean over every keyframe, fit on two demonstrations and
+data (:func:`held_out_bandwidth_scores`, mean over every keyframe, fit on two demonstrations and
 scored on the third): the optimum is 10 px for participant 1 and 5 px for participants 2 and 3,
 and 7 px is within 0.5 nat of each participant's optimum. It matches the spread of the
 demonstrations inside a keyframe window (per-axis standard deviations of 2–9 px at the
@@ -743,27 +743,24 @@ def load_domain2_problem(
     )
 
 
-def held_out_log_likelihood(data: Domain2Data, bandwidths: Iterable[float]) -> dict[float, float]:
+def held_out_bandwidth_scores(data: Domain2Data, bandwidths: Iterable[float]) -> dict[float, float]:
     """Leave-one-demonstration-out score of each KDE bandwidth, for choosing it from the data.
 
-    For each keyframe and each demonstration :math:`k`: fit the KDE on the other
-    demonstrations' window points and take the mean log-density of demonstration :math:`k`'s
-    points; the score is the mean over keyframes and demonstrations (nats per point, higher is
-    better). Needs at least two demonstrations.
+    For each keyframe, :func:`~arc_editor.lfd.keyframe_model.held_out_log_likelihood` of the
+    demonstrations' window points (each demonstration scored under a KDE of the others); the
+    score is the mean over keyframes (nats per point, higher is better). Needs at least two
+    demonstrations.
     """
     n = len(data.demos)
     if n < 2:
         raise PlanningError(f"{data.directory}: held-out scoring needs at least 2 demonstrations")
     per_demo = [[_points(data, spec, [k]) for k in range(n)] for spec in data.specs]
-    scores: dict[float, float] = {}
-    for bandwidth in bandwidths:
-        total = 0.0
-        for blocks in per_demo:
-            for k in range(n):
-                train = np.vstack([blocks[m] for m in range(n) if m != k])
-                total += float(np.mean(fit_kde(train, float(bandwidth)).score_samples(blocks[k])))
-        scores[float(bandwidth)] = total / (n * len(per_demo))
-    return scores
+    return {
+        float(bandwidth): float(
+            np.mean([held_out_log_likelihood(blocks, float(bandwidth)) for blocks in per_demo])
+        )
+        for bandwidth in bandwidths
+    }
 
 
 def load_gold(participant_dir: str | Path, *, drop_repeats: bool = False) -> NDArray[np.float64]:

@@ -23,10 +23,10 @@ wall-clock seconds are not).
 
 KDE bandwidth (one isotropic value in joint space, radians): :data:`DEFAULT_BANDWIDTH` = 0.15,
 the thesis's IPD-Relaxation setting. It is also at or near the best held-out fit
-(:func:`held_out_log_likelihood`): leaving one real upright demonstration out, 0.10 scores best
-and 0.15 next; leaving one side of the glue trace out, 0.15 scores best; 0.05 and below
-over-fit the demonstrated frames. So the KDE generalises instead of replaying recorded
-configurations, which would flatter biasing.
+(:func:`arc_editor.lfd.keyframe_model.held_out_log_likelihood`): leaving one real upright
+demonstration out, 0.10 scores best and 0.15 next; leaving one side of the glue trace out,
+0.15 scores best; 0.05 and below over-fit the demonstrated frames. So the KDE generalises
+instead of replaying recorded configurations, which would flatter biasing.
 """
 
 from __future__ import annotations
@@ -241,16 +241,6 @@ def glue_condition(robot: Sawyer) -> Condition:
         False,
         "scripted assisted teleoperation",
     )
-
-
-def held_out_log_likelihood(groups: Sequence[NDArray[np.float64]], bandwidth: float) -> float:
-    """Mean log-density of each group under a KDE of the others (why a bandwidth is fair)."""
-    scores = []
-    for index, held in enumerate(groups):
-        rest = [g for j, g in enumerate(groups) if j != index]
-        if rest and len(held):
-            scores.append(float(fit_kde(np.vstack(rest), bandwidth).score_samples(held).mean()))
-    return statistics.fmean(scores) if scores else float("nan")
 
 
 # --------------------------------------------------------------------------- the curve
