@@ -25,7 +25,7 @@ from collections.abc import Callable
 from concurrent.futures import Future
 from dataclasses import asdict
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -61,9 +61,6 @@ from arc_editor.ui.skill_nodes import (
     path_node,
 )
 from arc_editor.ui.state import SceneState
-
-if TYPE_CHECKING:
-    pass
 
 SESSION_SCHEMA = "arc-editor/session"
 SESSION_VERSION = 1
