@@ -107,6 +107,7 @@ def test_keyframe_only_points_are_bridged_and_counted_in_a2f(problem: PlanningPr
     settings = IpdSettings(method="kf")
     results = [plan_ipd(problem, settings, seed=s) for s in range(3)]
     relaxed = [r for r in results if r.success and any(s.relaxed_states for s in r.segments)]
+    assert relaxed, [r.reason for r in results]
     for r in relaxed:
         assert r.adherence_to_function < 1.0
     for r in results:
@@ -143,21 +144,30 @@ def test_unknown_constraints_and_bad_settings_raise(
         plan_ipd(problem, IpdSettings(method="magic"))
 
 
-def test_a_timeout_is_a_failure_with_its_reason(problem: PlanningProblem) -> None:
+def test_a_timeout_is_a_failure_with_its_reason(robot: Sawyer, problem: PlanningProblem) -> None:
+    from arc_editor.robot import CollisionShape
+
     space = problem.space
-    keyframe = transition_keyframes(problem)[1]
-    ids = keyframe.constraint_ids
-    start = next(q for q in keyframe.points if space.holds(ids, q)[0])
-    # the goal: the same constraints, far away in joint space (base joint swung round)
-    goal = start.copy()
-    goal[0] = -start[0]
-    if not space.holds(ids, goal)[0] or space.collides(goal[None])[0]:
-        pytest.skip("mirrored goal not on the constraints")
-    result = plan_segment(space, ids, start, goal, time_limit=1e-3, shortcut_attempts=0)
-    if result.success:  # a direct walk can connect before the clock is looked at
-        assert space.holds(ids, result.q).all()
-    else:
-        assert "no path found within" in result.reason and len(result.q) == 0
+    segment_ids = frozenset({"upright"})
+    keyframe = transition_keyframes(problem)[0]
+    start = next(q for q in keyframe.points if space.holds(segment_ids, q)[0])
+    goal = next(
+        q
+        for k in transition_keyframes(problem)[1:]
+        for q in k.points
+        if space.holds(segment_ids, q)[0] and np.abs(q - start).max() > 0.5
+    )
+    middle = robot.fk(0.5 * (start + goal))[:3, 3]
+
+    class Blocked:  # a ball where the straight walk passes: the planner has to sample
+        def collision_shapes(self):
+            return [CollisionShape("ball", "sphere", tuple(middle), size=(0.06,))]
+
+    blocked = SawyerSpace(robot, space.constraints, Blocked())
+    assert not blocked.collides(np.vstack([start, goal])).any()
+    result = plan_segment(blocked, segment_ids, start, goal, time_limit=1e-3)
+    assert not result.success
+    assert "no path found within" in result.reason and len(result.q) == 0
 
 
 def test_metrics_on_known_curves() -> None:
