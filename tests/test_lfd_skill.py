@@ -15,6 +15,7 @@ from arc_editor.errors import LfdError
 from arc_editor.lfd import LearningParameters, SkillFileError, build_skill, load_skill, save_skill
 from arc_editor.lfd.keyframe_model import check_configurations
 from arc_editor.lfd.oracle import oracle_from_good_demos
+from arc_editor.lfd.skill_file import write_arrays
 from arc_editor.paths import CONSTRAINTS_DIR, data_dir
 from arc_editor.robot import Sawyer
 
@@ -165,12 +166,30 @@ def test_bad_skill_files(skill, tmp_path: Path) -> None:
     other.write_text(json.dumps(payload))
     with pytest.raises(SkillFileError, match="version"):
         load_skill(other)
-    (tmp_path / "skill.npz").write_bytes(b"corrupt")
+    (tmp_path / json.loads(path.read_text())["arrays"]["file"]).write_bytes(b"corrupt")
     with pytest.raises(SkillFileError, match="SHA-256"):
         load_skill(path)
     (tmp_path / "torn.json").write_text(path.read_text()[:100])
     with pytest.raises(SkillFileError, match="not valid JSON"):
         load_skill(tmp_path / "torn.json")
+
+
+def test_arrays_are_content_addressed(skill, robot: Sawyer, tmp_path: Path) -> None:
+    """New arrays never overwrite the ones the JSON on disk names: a crash after the arrays
+    were written but before the JSON was renamed leaves the old pair loadable."""
+    path = save_skill(skill, tmp_path / "skill.json")
+    first = json.loads(path.read_text())["arrays"]["file"]
+    assert first.startswith("skill.") and first.endswith(".npz") and len(first) == 26
+    target = next(k for k in skill.keyframes if "1" not in k.constraint_ids)
+    edited = skill.rebuild(assignments={target.index: target.constraint_ids | {"1"}}, robot=robot)
+    write_arrays(edited, path)  # the crash: new arrays on disk, the JSON still the old one
+    assert len(list(tmp_path.glob("skill.*.npz"))) == 2
+    assert load_skill(path).keyframe(target.index).constraint_ids == target.constraint_ids
+    save_skill(edited, path)  # the next save completes and removes what nothing names
+    second = json.loads(path.read_text())["arrays"]["file"]
+    assert second != first
+    assert sorted(p.name for p in tmp_path.glob("*.npz")) == [second]
+    assert "1" in load_skill(path).keyframe(target.index).constraint_ids
 
 
 def test_bad_build_inputs(demos: list, edited: ConstraintSet, robot: Sawyer) -> None:

@@ -7,13 +7,17 @@ steps, demonstration points and relearnt points. Loading refits the KDEs from th
 (fitting is deterministic), so ``load(save(skill))`` reproduces the skill exactly.
 
 Both files are written atomically, arrays first; the JSON names the NPZ and its SHA-256, so a
-JSON paired with the wrong or a torn NPZ is rejected instead of silently mis-loaded.
+JSON paired with the wrong or a torn NPZ is rejected instead of silently mis-loaded. The NPZ's
+name carries its hash (``skill.<sha16>.npz``): new arrays never overwrite the ones the JSON on
+disk still names, so a crash between the two renames cannot break the saved pair.
 """
 
 from __future__ import annotations
 
+import glob
 import hashlib
 import io
+import re
 from pathlib import Path
 from typing import Any
 
@@ -40,18 +44,24 @@ class SkillFileError(InputFileError):
     """A skill file (or its arrays) is malformed or from another schema version."""
 
 
-def arrays_path(path: str | Path) -> Path:
-    target = Path(path)
-    return target.with_name(target.name.removesuffix(".json") + ".npz")
+ARRAYS_NAME = re.compile(r"\.[0-9a-f]{16}\.npz$")
+"""How a content-addressed arrays file name ends: ``.<first 16 hex digits of SHA-256>.npz``."""
 
 
-def save_skill(skill: Skill, path: str | Path) -> Path:
-    """Write ``path`` (JSON) and its ``.npz`` beside it, atomically, arrays first."""
-    target = Path(path)
+def arrays_name(path: str | Path, sha256: str) -> str:
+    """The arrays file of the JSON file ``path`` holding arrays with this SHA-256.
+
+    Content-addressed, so writing new arrays never touches the ones the JSON on disk still
+    names: a crash between the two renames leaves the old pair intact and loadable.
+    """
+    return Path(path).name.removesuffix(".json") + f".{sha256[:16]}.npz"
+
+
+def encode_arrays(skill: Skill) -> bytes:
+    """The skill's arrays as NPZ bytes (no pickle)."""
     arrays: dict[str, np.ndarray] = {}
     for demo, indices in enumerate(skill.alignment.indices):
         arrays[f"alignment_{demo}"] = np.asarray(indices, dtype=np.int64)
-    keyframes = []
     for keyframe in skill.keyframes:
         prefix = f"keyframe_{keyframe.index}"
         arrays[f"{prefix}_steps"] = np.asarray(keyframe.spec.steps, dtype=np.int64)
@@ -59,22 +69,26 @@ def save_skill(skill: Skill, path: str | Path) -> Path:
         arrays[f"{prefix}_points"] = (
             keyframe.points if keyframe.points is not None else np.zeros((0, 7))
         )
-        keyframes.append(
-            {
-                "index": keyframe.index,
-                "kind": keyframe.kind,
-                "derived_constraint_ids": sorted(keyframe.spec.constraint_ids),
-                "constraint_ids": sorted(keyframe.constraint_ids),
-                "status": keyframe.status,
-                "feasibility": keyframe.feasibility,
-                "violations": keyframe.violations,
-            }
-        )
     buffer = io.BytesIO()
     np.savez_compressed(buffer, **arrays)
-    data = buffer.getvalue()
-    npz = atomic_write_bytes(arrays_path(target), data)
-    payload = {
+    return buffer.getvalue()
+
+
+def encode_skill(skill: Skill, arrays_file: str, sha256: str) -> dict[str, Any]:
+    """The JSON payload of a skill whose arrays are in ``arrays_file`` (a sibling name)."""
+    keyframes = [
+        {
+            "index": keyframe.index,
+            "kind": keyframe.kind,
+            "derived_constraint_ids": sorted(keyframe.spec.constraint_ids),
+            "constraint_ids": sorted(keyframe.constraint_ids),
+            "status": keyframe.status,
+            "feasibility": keyframe.feasibility,
+            "violations": keyframe.violations,
+        }
+        for keyframe in skill.keyframes
+    ]
+    return {
         "schema": SCHEMA,
         "version": VERSION,
         "demos": [{"name": d.name, "source": d.source, "frames": d.frames} for d in skill.demos],
@@ -88,9 +102,50 @@ def save_skill(skill: Skill, path: str | Path) -> Path:
             "applied": [sorted(ids) for ids in skill.alignment.applied],
         },
         "keyframes": keyframes,
-        "arrays": {"file": npz.name, "sha256": hashlib.sha256(data).hexdigest()},
+        "arrays": {"file": arrays_file, "sha256": sha256},
     }
-    return atomic_write_json(target, payload)
+
+
+def write_arrays(skill: Skill, path: str | Path) -> tuple[str, str]:
+    """Write the arrays of the JSON file ``path`` (content-addressed, atomically) before the
+    JSON itself; returns ``(file name, sha256)`` for the payload."""
+    data = encode_arrays(skill)
+    sha = hashlib.sha256(data).hexdigest()
+    target = Path(path).with_name(arrays_name(path, sha))
+    if not (target.is_file() and hashlib.sha256(target.read_bytes()).hexdigest() == sha):
+        atomic_write_bytes(target, data)
+    return target.name, sha
+
+
+def remove_unreferenced_arrays(path: str | Path, keep: set[str]) -> list[Path]:
+    """After the JSON ``path`` was renamed into place: delete its older arrays files (and a
+    legacy ``<name>.npz``) whose names are not in ``keep``."""
+    target = Path(path)
+    stem = target.name.removesuffix(".json")
+    removed = []
+    for candidate in target.parent.glob(f"{glob.escape(stem)}.*npz"):
+        name = candidate.name
+        legacy = name == f"{stem}.npz"
+        addressed = name.startswith(f"{stem}.") and bool(
+            ARRAYS_NAME.fullmatch(name[len(stem) :])
+        )
+        if (legacy or addressed) and name not in keep:
+            candidate.unlink(missing_ok=True)
+            removed.append(candidate)
+    return removed
+
+
+def save_skill(skill: Skill, path: str | Path) -> Path:
+    """Write ``path`` (JSON) and its content-addressed ``.npz`` beside it, arrays first.
+
+    Write order (each step atomic): new arrays under their own name, the JSON naming them, then
+    the arrays no JSON names any more are removed. A crash at any instant leaves a JSON whose
+    arrays exist and match.
+    """
+    arrays_file, sha = write_arrays(skill, path)
+    written = atomic_write_json(path, encode_skill(skill, arrays_file, sha))
+    remove_unreferenced_arrays(path, {arrays_file})
+    return written
 
 
 def load_skill(path: str | Path) -> Skill:
@@ -103,6 +158,12 @@ def load_skill(path: str | Path) -> Skill:
         version=VERSION,
         what="a skill file",
     )
+    return decode_skill(payload, target)
+
+
+def decode_skill(payload: Any, target: Path) -> Skill:
+    """A skill from its JSON payload (read from, or embedded in, the file ``target``; its
+    arrays file lies beside ``target``); any problem raises :class:`SkillFileError`."""
     try:
         return _skill_from(payload, target)
     except SkillFileError:
