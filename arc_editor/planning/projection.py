@@ -11,6 +11,13 @@ violated terms count (an inequality contributes its excess beyond the bound). Ea
 with :math:`\\lambda^2` on the diagonal only (the lab's code added it to every entry), the step
 capped at ``step_limit`` per joint, and the result clipped into the URDF joint limits (not
 wrapped to :math:`[-\\pi, \\pi)`).
+
+A point is accepted only where the constraints' own Boolean tests hold, and :func:`project`
+keeps it off the bounds: a configuration exactly on a bound passes or fails a test by the last
+bit of rounding, and that bit can differ between evaluating it alone and in a batch (with numpy
+2.4.6 a 3-term ``(N, 3) @ (3,)`` dot product rounds differently for one row than for twenty), so
+a point accepted on the bound could be rejected by the same test later. :func:`project` pushes
+the terms to ``≤ -margin`` with a default :data:`PROJECTION_MARGIN` above its tolerance.
 """
 
 from __future__ import annotations
@@ -24,6 +31,11 @@ from numpy.typing import ArrayLike, NDArray
 from arc_editor.constraints.base import Constraint
 from arc_editor.planning.space import PlanningSpace, SawyerSpace
 from arc_editor.robot import Sawyer
+
+PROJECTION_MARGIN = 2e-4
+"""Default depth (in the terms' units: rad, m) :func:`project` pushes points inside their bounds:
+twice its default tolerance, so even a point accepted within tolerance lies ≥ 1e-4 inside every
+bound, far beyond rounding, and its Boolean verdict cannot depend on how it is evaluated."""
 
 
 class ProjectionResult(NamedTuple):
@@ -55,8 +67,11 @@ def project(
     max_iterations: int = 100,
     damping: float = 1e-3,
     step_limit: float = 0.2,
+    margin: float = PROJECTION_MARGIN,
 ) -> ProjectionResult:
-    """Move ``q0`` onto the constraint set; reports failure instead of returning a bad point."""
+    """Move ``q0`` into the constraint set (terms ``≤ -margin``); reports failure instead of
+    returning a bad point. Keep ``margin`` above ``tolerance``: then a converged point lies at
+    least ``margin - tolerance`` inside every bound (see the module doc)."""
     space = SawyerSpace(robot, {c.id: c for c in constraints})
     return project_onto(
         space,
@@ -66,6 +81,7 @@ def project(
         max_iterations=max_iterations,
         damping=damping,
         step_limit=step_limit,
+        margin=margin,
     )
 
 
@@ -82,9 +98,11 @@ def project_onto(
 ) -> ProjectionResult:
     """Move ``q0`` onto the constraints ``ids`` of ``space`` (terms pushed to ``≤ -margin``).
 
-    Converged means every term is ``≤ -margin``, or within ``tolerance`` of it and the
-    constraints' own Boolean tests hold (IK forms share the zero sets of the tests). The step
-    is capped per coordinate at ``step_limit`` (default four times the space's resolution).
+    Converged means every term is within ``tolerance`` of ``-margin`` (or below) *and* the
+    constraints' own Boolean tests hold: the IK forms share the zero sets of the tests, but the
+    verdict is the tests'. With ``margin`` above ``tolerance`` a converged point lies inside every
+    bound, not on one, where the verdict would hang on rounding (module doc). The step is capped
+    per coordinate at ``step_limit`` (default four times the space's resolution).
     """
     cap = 4.0 * space.resolution if step_limit is None else step_limit
     ids = frozenset(ids)
@@ -94,8 +112,13 @@ def project_onto(
         values, jacobian = space.terms(ids, q)
         values = values + margin
         violation = float(values.max()) if values.size else -np.inf
-        if violation <= 0.0 or (violation <= tolerance and bool(space.holds(ids, q)[0])):
-            return ProjectionResult(q, True, iteration, violation, "")
+        if violation <= tolerance:
+            if bool(space.holds(ids, q)[0]):
+                return ProjectionResult(q, True, iteration, violation, "")
+            if violation <= 0.0:  # no term left to push, yet a test fails: do not accept
+                return ProjectionResult(
+                    q, False, iteration, violation, "terms satisfied but a constraint test fails"
+                )
         if iteration == max_iterations:
             break
         active = values > 0.0

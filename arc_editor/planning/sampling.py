@@ -2,9 +2,12 @@
 
 A seed is drawn either uniformly within the joint limits or, with probability ``biased``, from a
 demonstration keyframe's KDE; it is then projected onto the constraint set
-(:func:`arc_editor.planning.projection.project`). Seeds near the demonstrations start close to
-the manifold, so biased sampling needs fewer and shorter projections; keeping a uniform fraction
-preserves probabilistic completeness for the planner that uses these samples.
+(:func:`arc_editor.planning.projection.project`, which accepts a point only where the
+constraints' own tests hold and keeps it
+:data:`~arc_editor.planning.projection.PROJECTION_MARGIN` inside their bounds, so the verdict
+does not hang on rounding). Seeds near the demonstrations start close to the manifold, so
+biased sampling needs fewer and shorter projections; keeping a uniform fraction preserves
+probabilistic completeness for the planner that uses these samples.
 """
 
 from __future__ import annotations
