@@ -58,3 +58,15 @@ class PlanningError(ArcEditorError):
 
 class TrajectoryFileError(InputFileError):
     """A planned-trajectory file is malformed or from another schema version."""
+
+
+class PlanningCancelled(PlanningError):  # noqa: N818 -- a stop on request, not an error
+    """A plan stopped because its caller cancelled it (a newer request or a changed model).
+
+    Not a failure of the plan: callers that cancelled drop it; it is never a "reason" in a
+    result. ``reason`` is what the canceller gave (may be empty).
+    """
+
+    def __init__(self, reason: str = "") -> None:
+        self.reason = reason
+        super().__init__(f"planning cancelled: {reason}" if reason else "planning cancelled")

@@ -8,7 +8,9 @@ CBiRRT2 too. Each iteration draws :math:`q_{rand}` from the sampler, extends tre
 and tree B towards A's new end (*connect*), swapping trees every iteration; an extension walks
 in steps of ``step``, projecting each new state onto the constraints
 (:func:`arc_editor.planning.projection.project_onto`) and stopping at a collision, a failed
-projection or when it stops making progress. A path is found when the two ends meet.
+projection or when it stops making progress. A path is found when the two ends meet. Every
+loop (iterations, extension steps, shortcuts) first checks a cancel token
+(:mod:`arc_editor.planning.cancel`), so a cancelled plan stops within one projected step.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from arc_editor.planning.cancel import CancelToken, token_or_never
 from arc_editor.planning.metrics import path_length
 from arc_editor.planning.projection import project_onto
 from arc_editor.planning.space import PlanningSpace, densify
@@ -87,13 +90,20 @@ class ConstrainedExtender:
     """Projected straight-line steps on one segment's constraints, collision-checked densely."""
 
     def __init__(
-        self, space: PlanningSpace, ids: frozenset[str], *, step: float, margin: float
+        self,
+        space: PlanningSpace,
+        ids: frozenset[str],
+        *,
+        step: float,
+        margin: float,
+        cancel: CancelToken | None = None,
     ) -> None:
         self.space = space
         self.ids = ids
         self.step = float(step)
         self.margin = float(margin)
         self.scale = np.maximum(space.upper - space.lower, 1e-9)
+        self.cancel = token_or_never(cancel)
 
     def _free(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> bool:
         line = densify(np.vstack([a, b]), CHECK_SPACING * self.space.resolution)[1:]
@@ -107,13 +117,19 @@ class ConstrainedExtender:
         """Grow ``tree`` from node ``index`` towards ``target``; the last node reached."""
         q = tree.nodes[index]
         for _ in range(200):
+            self.cancel.check()
             offset = target - q
             distance = float(np.max(np.abs(offset)))
             if distance < 1e-9:
                 return index
             moved = q + offset * min(1.0, self.step / distance)
             projected = project_onto(
-                self.space, self.ids, moved, margin=self.margin, max_iterations=30
+                self.space,
+                self.ids,
+                moved,
+                margin=self.margin,
+                max_iterations=30,
+                cancel=self.cancel,
             )
             if not projected.converged:
                 return index
@@ -138,9 +154,16 @@ def plan_tree(
     time_limit: float,
     step: float,
     margin: float,
+    cancel: CancelToken | None = None,
 ) -> TreePath:
-    """CBiRRT2 between two states already on the constraints and collision-free."""
-    extender = ConstrainedExtender(space, ids, step=step, margin=margin)
+    """CBiRRT2 between two states already on the constraints and collision-free.
+
+    Raises:
+        PlanningCancelled: ``cancel`` was cancelled (checked every iteration and step).
+    """
+    token = token_or_never(cancel)
+    token.check()
+    extender = ConstrainedExtender(space, ids, step=step, margin=margin, cancel=token)
     trees = (_Tree(np.asarray(start, float)), _Tree(np.asarray(goal, float)))
     a, b = 0, 1
     deadline = time.perf_counter() + time_limit
@@ -151,6 +174,7 @@ def plan_tree(
         return TreePath(True, path, len(trees[0]) + 1, "")
     samples = 0
     while time.perf_counter() < deadline:
+        token.check()
         target = sampler(rng)
         samples += 1
         near = trees[a].nearest(target, extender.scale)
@@ -186,16 +210,23 @@ def _chord_holds(
 
 
 def string_pull(
-    space: PlanningSpace, ids: frozenset[str], waypoints: NDArray[np.float64], tries: int = 6
+    space: PlanningSpace,
+    ids: frozenset[str],
+    waypoints: NDArray[np.float64],
+    tries: int = 6,
+    *,
+    cancel: CancelToken | None = None,
 ) -> NDArray[np.float64]:
     """Greedy straight chords: from each kept waypoint jump to the farthest later one whose chord
     stays on the constraints and free (trying the last, then ever closer ones, ``tries`` times)."""
+    token = token_or_never(cancel)
     if len(waypoints) < 3:
         return waypoints
     kept, i, n = [waypoints[0]], 0, len(waypoints)
     while i < n - 1:
         span, nxt = n - 1 - i, i + 1
         for _ in range(tries):
+            token.check()
             j = i + span
             if j <= i + 1:
                 break
@@ -218,13 +249,20 @@ def shortcut(
     margin: float,
     attempts: int = 40,
     time_limit: float = 1.0,
+    cancel: CancelToken | None = None,
 ) -> NDArray[np.float64]:
     """Random shortcuts: replace the part between two waypoints by a projected walk if the walk
-    reaches the later one and is shorter (the thesis smooths for 5 s; we bound the effort)."""
-    extender = ConstrainedExtender(space, ids, step=step, margin=margin)
-    path = string_pull(space, ids, np.asarray(waypoints, dtype=float))
+    reaches the later one and is shorter (the thesis smooths for 5 s; we bound the effort).
+
+    Raises:
+        PlanningCancelled: ``cancel`` was cancelled (a cancelled plan keeps no half-smoothed path).
+    """
+    token = token_or_never(cancel)
+    extender = ConstrainedExtender(space, ids, step=step, margin=margin, cancel=token)
+    path = string_pull(space, ids, np.asarray(waypoints, dtype=float), cancel=token)
     deadline = time.perf_counter() + time_limit
     for _ in range(attempts):
+        token.check()
         if len(path) < 3 or time.perf_counter() > deadline:
             break
         i, j = sorted(rng.choice(len(path), size=2, replace=False))

@@ -18,6 +18,13 @@ path — off the manifold, and counted as such by the compliance (A2F).
 Every returned path is re-checked independently — densely interpolated at ``CHECK_SPACING`` ×
 the space's resolution, each state against the constraints' own Boolean tests and the collision
 world — before it is called a success; only the declared bridges may be off the constraints.
+
+A plan given a :class:`~arc_editor.planning.cancel.CancelToken` stops soon after it is cancelled
+and raises :class:`~arc_editor.errors.PlanningCancelled`. OMPL's planners consult their
+termination condition only once per iteration, and one RRTConnect iteration on a projected space
+can run thousands of Python constraint evaluations, so the constraint and validity callbacks
+check the token too: the exception raised inside them crosses OMPL's C++ loop (nanobind passes
+it through intact) and ends ``solve`` at once.
 """
 
 from __future__ import annotations
@@ -31,6 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.constraints.base import Constraint
 from arc_editor.errors import PlanningError
+from arc_editor.planning.cancel import CancelToken, token_or_never
 from arc_editor.planning.cbirrt import (
     CHECK_SPACING,
     Sampler,
@@ -113,8 +121,16 @@ def ompl_tree(
     seed: int,
     margin: float,
     planner: str = "RRTConnect",
+    cancel: CancelToken | None = None,
 ) -> TreePath:
-    """An OMPL planner (RRTConnect by default) on the projected state space of ``ids``."""
+    """An OMPL planner (RRTConnect by default) on the projected state space of ``ids``.
+
+    Raises:
+        PlanningCancelled: ``cancel`` was cancelled (checked by the termination condition and in
+            every constraint and validity callback).
+    """
+    token = token_or_never(cancel)
+    token.check()
     ob, og, _ = _ompl(seed)
     terms = space.terms(ids, start).value.size
 
@@ -123,10 +139,12 @@ def ompl_tree(
             super().__init__(space.dof, max(terms, 1), 1e-4)
 
         def function(self, x, out) -> None:
+            token.check()
             values = space.terms(ids, np.asarray(x)).value
             out[:] = np.maximum(values + margin, 0.0) if values.size else 0.0
 
         def jacobian(self, x, out) -> None:
+            token.check()
             values, rows = space.terms(ids, np.asarray(x))
             out[:, :] = 0.0
             if values.size:
@@ -144,6 +162,7 @@ def ompl_tree(
     setup = og.SimpleSetup(information)
 
     def valid(state) -> bool:
+        token.check()
         q = np.array([state[i] for i in range(space.dof)])
         return not bool(space.collides(q[None])[0])
 
@@ -153,7 +172,12 @@ def ompl_tree(
     goal_state.copy([float(v) for v in goal])
     setup.setStartAndGoalStates(start_state, goal_state)
     setup.setPlanner(getattr(og, planner)(information))
-    solved = setup.solve(float(time_limit))
+    stop = ob.plannerOrTerminationCondition(
+        ob.timedPlannerTerminationCondition(float(time_limit)),  # what solve(time_limit) builds
+        ob.PlannerTerminationCondition(lambda: token.cancelled),
+    )
+    solved = setup.solve(stop)
+    token.check()  # a cancel seen by the termination condition alone ends solve unsolved
     if not solved or not setup.haveExactSolutionPath():
         return TreePath(
             False, np.zeros((0, space.dof)), 0, f"no path found within {time_limit:.1f} s"
@@ -175,7 +199,11 @@ def _fail(reason: str, began: float, dof: int, samples: int = 0) -> PlanResult:
 
 
 def _settle(
-    space: PlanningSpace, ids: frozenset[str], waypoints: NDArray[np.float64], margin: float
+    space: PlanningSpace,
+    ids: frozenset[str],
+    waypoints: NDArray[np.float64],
+    margin: float,
+    cancel: CancelToken,
 ) -> NDArray[np.float64]:
     """Densify between on-manifold waypoints at half the resolution and project the in-between
     states back (a straight chord of a curved manifold leaves it by a little). A state moves by
@@ -185,9 +213,12 @@ def _settle(
     settled = dense.copy()
     off = np.flatnonzero(~space.holds(ids, dense))
     for k in off:
+        cancel.check()
         if k == 0 or k == len(dense) - 1:
             continue
-        projected = project_onto(space, ids, dense[k], margin=margin, max_iterations=30)
+        projected = project_onto(
+            space, ids, dense[k], margin=margin, max_iterations=30, cancel=cancel
+        )
         if (
             projected.converged
             and np.max(np.abs(projected.q - dense[k])) <= 0.25 * space.resolution
@@ -211,6 +242,7 @@ def plan_segment(
     step: float | None = None,
     shortcut_attempts: int = 40,
     shortcut_time: float = 5.0,
+    cancel: CancelToken | None = None,
 ) -> PlanResult:
     """Plan from ``q_start`` to ``q_goal`` while the constraints ``ids`` hold.
 
@@ -220,7 +252,10 @@ def plan_segment(
 
     Raises:
         PlanningError: an unknown planner or constraint id, or states of the wrong size.
+        PlanningCancelled: ``cancel`` was cancelled before or during the plan (no result then).
     """
+    token = token_or_never(cancel)
+    token.check()
     began = time.perf_counter()
     ids = frozenset(ids)
     if planner not in PLANNERS:
@@ -253,6 +288,7 @@ def plan_segment(
             tolerance=relaxed_distance,
             margin=margin,
             tolerance_name="relaxed tolerance",
+            cancel=token,
         )
         if not near.ok:
             reason = f"the {label} state violates the segment's constraints and {near.reason}"
@@ -271,6 +307,7 @@ def plan_segment(
             seed=seed,
             margin=margin,
             planner=planner.partition(":")[2] or "RRTConnect",
+            cancel=token,
         )
     else:
         tree = plan_tree(
@@ -283,6 +320,7 @@ def plan_segment(
             time_limit=remaining,
             step=step,
             margin=margin,
+            cancel=token,
         )
     if not tree.found:
         return _fail(tree.reason, began, space.dof, tree.samples)
@@ -297,12 +335,13 @@ def plan_segment(
             margin=margin,
             attempts=shortcut_attempts,
             time_limit=shortcut_time,
+            cancel=token,
         )
-    core = _settle(space, ids, waypoints, margin)
+    core = _settle(space, ids, waypoints, margin, token)
     core_hits = space.collides(core)
     if waypoints is not tree.waypoints and bool(np.any(core_hits)):
         # settling moved a shortcut's state into an obstacle: fall back to the tree's own path
-        core = _settle(space, ids, tree.waypoints, margin)
+        core = _settle(space, ids, tree.waypoints, margin, token)
         core_hits = space.collides(core)
     # straight bridges to off-manifold end states (relaxed tolerance), empty for on-manifold ones
     spacing = CHECK_SPACING * space.resolution

@@ -10,6 +10,10 @@ constrained plan on the constraints in force between them — the intersection o
 keyframes' sets — whose samples are drawn, with probability ``biased``, from the intermediate
 keyframes' distributions of that segment (the rest uniform, for completeness). KF points off
 the manifold are admitted with the relaxed tolerance and show in the adherence to function.
+
+A cancelled plan (:mod:`arc_editor.planning.cancel`) raises
+:class:`~arc_editor.errors.PlanningCancelled` out of :func:`plan_ipd` — never a failed
+:class:`IpdResult` — from whichever step it was in; nothing needs undoing.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arc_editor.errors import PlanningError
+from arc_editor.planning.cancel import CancelToken, token_or_never
 from arc_editor.planning.cbirrt import Sampler
 from arc_editor.planning.constrained import PLANNERS, plan_segment
 from arc_editor.planning.omega import METHODS, intersection_point
@@ -146,8 +151,19 @@ def plan_ipd(
     *,
     seed: int = 0,
     progress: Callable[[str, int, int], None] | None = None,
+    cancel: CancelToken | None = None,
 ) -> IpdResult:
-    """Run IPD-Relaxation on ``problem``; deterministic given ``seed`` (CBiRRT planner)."""
+    """Run IPD-Relaxation on ``problem``; deterministic given ``seed`` (CBiRRT planner).
+
+    ``progress(stage, done, total)`` is called before each intersection point and segment (and
+    once when the segments are done); a ``cancel`` cancelled there stops the plan before that step.
+
+    Raises:
+        PlanningError: bad settings, or keyframes needing constraints the space lacks.
+        PlanningCancelled: ``cancel`` was cancelled before or during the plan.
+    """
+    token = token_or_never(cancel)
+    token.check()
     settings = settings or IpdSettings()
     _check(settings)
     began = time.perf_counter()
@@ -189,6 +205,7 @@ def plan_ipd(
     for done, keyframe in enumerate(reversed(transitions)):
         if progress:
             progress("intersection points", done, len(transitions))
+        token.check()
         found = intersection_point(
             space,
             keyframe.constraint_ids,
@@ -198,6 +215,7 @@ def plan_ipd(
             omega_tolerance=settings.omega_tolerance,
             relaxed_distance=settings.relaxed_distance,
             max_attempts=settings.max_attempts,
+            cancel=token,
         )
         if not found.valid:
             return empty(
@@ -227,6 +245,7 @@ def plan_ipd(
     for s, ((k_a, q_a), (k_b, q_b)) in enumerate(itertools.pairwise(nodes)):
         if progress:
             progress("segments", s, len(nodes) - 1)
+        token.check()
         ids = k_a.constraint_ids & k_b.constraint_ids
         between = [
             k for k in problem.keyframes if not k.boundary and k_a.index < k.index < k_b.index
@@ -247,6 +266,7 @@ def plan_ipd(
             seed=int(rng.integers(2**31)),
             relaxed_distance=settings.relaxed_distance,
             shortcut_attempts=settings.shortcut_attempts,
+            cancel=token,
         )
         segments.append(
             Segment(
@@ -273,6 +293,7 @@ def plan_ipd(
             )
     if progress:
         progress("segments", len(nodes) - 1, len(nodes) - 1)
+    token.check()
     pieces, owners, holds = [], [], []
     for s, segment in enumerate(segments):
         first_state = 0 if s == 0 else 1  # a segment starts where the previous one ended

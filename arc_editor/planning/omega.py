@@ -25,6 +25,10 @@ candidate itself. Every optimised point then passes the *omega test*
 (:func:`~arc_editor.planning.projection.project_nearby`): it must project onto the combined
 constraints within ``omega_tolerance`` (thesis: 0.075) and be collision-free; the projection
 (strictly on the constraints) is the intersection point.
+
+A cancel token is checked before every attempt and every objective evaluation: the
+:class:`~arc_editor.errors.PlanningCancelled` it raises inside L-BFGS-B leaves ``minimize``
+unchanged (scipy does not catch it), so a long optimisation stops at its next evaluation.
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ from numpy.typing import NDArray
 from scipy.optimize import minimize
 
 from arc_editor.errors import PlanningError
+from arc_editor.planning.cancel import CancelToken, token_or_never
 from arc_editor.planning.projection import project_nearby
 from arc_editor.planning.space import PlanningSpace
 
@@ -116,8 +121,14 @@ def omega_optimize(
     weights: OmegaWeights = DEFAULT_WEIGHTS,
     margin: float = 2e-3,
     max_iterations: int = 200,
+    cancel: CancelToken | None = None,
 ) -> NDArray[np.float64]:
-    """Minimise Eq. 4.6 from ``seed`` (the candidate itself when ``use_candidate``)."""
+    """Minimise Eq. 4.6 from ``seed`` (the candidate itself when ``use_candidate``).
+
+    Raises:
+        PlanningCancelled: ``cancel`` was cancelled (checked at every objective evaluation).
+    """
+    token = token_or_never(cancel)
     scale = tuple(getattr(space, "candidate_scale", (1.0, 1.0)))
     objective = omega_objective(
         space,
@@ -127,8 +138,13 @@ def omega_optimize(
         margin=margin,
         scale=scale,  # type: ignore[arg-type]
     )
+
+    def checked(q: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
+        token.check()
+        return objective(q)
+
     result = minimize(
-        objective,
+        checked,
         np.clip(seed, space.lower, space.upper),
         jac=True,
         method="L-BFGS-B",
@@ -150,17 +166,24 @@ def intersection_point(
     max_attempts: int = 20,
     margin: float = 2e-3,
     weights: OmegaWeights = DEFAULT_WEIGHTS,
+    cancel: CancelToken | None = None,
 ) -> IntersectionPoint:
     """Alg. 4 lines 4–11 for one transition keyframe: draw, accept or optimise, test, repeat.
 
     ``draw_candidate(rng)`` samples the keyframe's distribution. A candidate that already
     satisfies the combined constraints (and is free) is taken as it is, for every method.
+
+    Raises:
+        PlanningCancelled: ``cancel`` was cancelled (checked before every attempt, in the
+            optimiser and in the projections).
     """
     if method not in METHODS:
         raise PlanningError(f"method must be one of {METHODS}, got {method!r}")
+    token = token_or_never(cancel)
     ids = frozenset(ids)
     last = ""
     for attempt in range(1, max_attempts + 1):
+        token.check()
         candidate = np.clip(np.asarray(draw_candidate(rng), dtype=float), space.lower, space.upper)
         free = not bool(space.collides(candidate[None])[0])
         if free and bool(space.holds(ids, candidate)[0]) and method != "co":
@@ -173,6 +196,7 @@ def intersection_point(
                 tolerance=relaxed_distance,
                 margin=margin,
                 tolerance_name="relaxed tolerance",
+                cancel=token,
             )
             if near.ok and free:
                 return IntersectionPoint(True, candidate, attempt, False, "")
@@ -180,7 +204,13 @@ def intersection_point(
             continue
         seed = candidate if method == "oo" else rng.uniform(space.lower, space.upper)
         optimised = omega_optimize(
-            space, ids, seed, use_candidate=method == "oo", weights=weights, margin=margin
+            space,
+            ids,
+            seed,
+            use_candidate=method == "oo",
+            weights=weights,
+            margin=margin,
+            cancel=token,
         )
         near = project_nearby(
             space,
@@ -189,6 +219,7 @@ def intersection_point(
             tolerance=omega_tolerance,
             margin=margin,
             tolerance_name="omega tolerance",
+            cancel=token,
         )
         if near.ok:
             return IntersectionPoint(True, near.q, attempt, True, "")

@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.constraints.base import Constraint
+from arc_editor.planning.cancel import CancelToken, token_or_never
 from arc_editor.planning.space import PlanningSpace, SawyerSpace
 from arc_editor.robot import Sawyer
 
@@ -79,18 +80,24 @@ def project_onto(
     damping: float = 1e-3,
     step_limit: float | None = None,
     margin: float = 0.0,
+    cancel: CancelToken | None = None,
 ) -> ProjectionResult:
     """Move ``q0`` onto the constraints ``ids`` of ``space`` (terms pushed to ``≤ -margin``).
 
     Converged means every term is ``≤ -margin``, or within ``tolerance`` of it and the
     constraints' own Boolean tests hold (IK forms share the zero sets of the tests). The step
     is capped per coordinate at ``step_limit`` (default four times the space's resolution).
+
+    Raises:
+        PlanningCancelled: ``cancel`` was cancelled (checked before every iteration).
     """
+    token = token_or_never(cancel)
     cap = 4.0 * space.resolution if step_limit is None else step_limit
     ids = frozenset(ids)
     q = np.clip(np.asarray(q0, dtype=float), space.lower, space.upper)
     violation = float("inf")
     for iteration in range(max_iterations + 1):
+        token.check()
         values, jacobian = space.terms(ids, q)
         values = values + margin
         violation = float(values.max()) if values.size else -np.inf
@@ -132,11 +139,12 @@ def project_nearby(
     tolerance: float,
     margin: float,
     tolerance_name: str = "tolerance",
+    cancel: CancelToken | None = None,
 ) -> NearbyPoint:
     """Project ``q`` onto the constraints ``ids``; accept it if it moved at most ``tolerance``
     (joint ∞-norm) and the projection is collision-free — the omega test of intersection points
     and the relaxed tolerance of off-manifold end states."""
-    projected = project_onto(space, ids, q, margin=margin)
+    projected = project_onto(space, ids, q, margin=margin, cancel=cancel)
     if not projected.converged:
         return NearbyPoint(False, q, f"does not project onto the constraints ({projected.reason})")
     gap = float(np.max(np.abs(projected.q - q)))
