@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.constraints.base import Constraint
+from arc_editor.planning.cancel import CancelToken, token_or_never
 from arc_editor.planning.space import PlanningSpace, SawyerSpace
 from arc_editor.robot import Sawyer
 
@@ -95,6 +96,7 @@ def project_onto(
     damping: float = 1e-3,
     step_limit: float | None = None,
     margin: float = 0.0,
+    cancel: CancelToken | None = None,
 ) -> ProjectionResult:
     """Move ``q0`` onto the constraints ``ids`` of ``space`` (terms pushed to ``≤ -margin``).
 
@@ -103,12 +105,17 @@ def project_onto(
     verdict is the tests'. With ``margin`` above ``tolerance`` a converged point lies inside every
     bound, not on one, where the verdict would hang on rounding (module doc). The step is capped
     per coordinate at ``step_limit`` (default four times the space's resolution).
+
+    Raises:
+        PlanningCancelled: ``cancel`` was cancelled (checked before every iteration).
     """
+    token = token_or_never(cancel)
     cap = 4.0 * space.resolution if step_limit is None else step_limit
     ids = frozenset(ids)
     q = np.clip(np.asarray(q0, dtype=float), space.lower, space.upper)
     violation = float("inf")
     for iteration in range(max_iterations + 1):
+        token.check()
         values, jacobian = space.terms(ids, q)
         values = values + margin
         violation = float(values.max()) if values.size else -np.inf
@@ -155,11 +162,12 @@ def project_nearby(
     tolerance: float,
     margin: float,
     tolerance_name: str = "tolerance",
+    cancel: CancelToken | None = None,
 ) -> NearbyPoint:
     """Project ``q`` onto the constraints ``ids``; accept it if it moved at most ``tolerance``
     (joint ∞-norm) and the projection is collision-free — the omega test of intersection points
     and the relaxed tolerance of off-manifold end states."""
-    projected = project_onto(space, ids, q, margin=margin)
+    projected = project_onto(space, ids, q, margin=margin, cancel=cancel)
     if not projected.converged:
         return NearbyPoint(False, q, f"does not project onto the constraints ({projected.reason})")
     gap = float(np.max(np.abs(projected.q - q)))
