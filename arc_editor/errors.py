@@ -58,3 +58,22 @@ class PlanningError(ArcEditorError):
 
 class TrajectoryFileError(InputFileError):
     """A planned-trajectory file is malformed or from another schema version."""
+
+
+class ServeError(ArcEditorError):
+    """``serve`` cannot start as asked: the address cannot be bound, or an option is malformed."""
+
+
+class ViserGuardError(ArcEditorError):
+    """The installed viser no longer has the handshake the Origin/Host guard hooks into.
+
+    Raised rather than serving unguarded: the message names the viser version and what changed.
+    """
+
+
+class WorkspacePathError(ArcEditorError):
+    """A path typed into the GUI cannot be used (empty, malformed, or a symlink loop)."""
+
+
+class PathOutsideWorkspaceError(WorkspacePathError):
+    """A path typed into the GUI resolves outside the workspace directory."""

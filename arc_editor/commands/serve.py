@@ -37,7 +37,43 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--seed", type=int, default=0, help="seed of the skill's reconstruction")
     parser.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     parser.add_argument("--port", type=int, default=8080, help="port to try first (default 8080)")
+    parser.add_argument(
+        "--allow-origin",
+        dest="allow_origins",
+        action="append",
+        default=[],
+        metavar="ORIGIN",
+        help="also accept the editor's websocket from pages of this origin, e.g. "
+        "http://192.168.1.5:8080 (repeatable); by default only the served page's own origin",
+    )
+    parser.add_argument(
+        "--token",
+        metavar="TOKEN",
+        help="access token every request must carry (as ?token= or the cookie the page sets); "
+        "required, and random unless given, when --host is not a loopback address",
+    )
+    parser.add_argument(
+        "--workspace",
+        metavar="DIR",
+        help="directory that paths typed into the GUI are confined to (default: the --session "
+        "file's directory if given, else the current directory)",
+    )
     return parser
+
+
+def workspace_dir(args: argparse.Namespace) -> Path:
+    """The directory GUI paths are confined to: --workspace, else --session's, else the cwd."""
+    from arc_editor.errors import ServeError
+
+    if args.workspace:
+        root = Path(args.workspace)
+    elif args.session:
+        root = Path(args.session).parent
+    else:
+        root = Path.cwd()
+    if not root.is_dir():
+        raise ServeError(f"--workspace {root}: not a directory")
+    return root.resolve()
 
 
 def run(args: argparse.Namespace) -> int:
@@ -46,6 +82,15 @@ def run(args: argparse.Namespace) -> int:
     from arc_editor.paths import CONSTRAINTS_DIR
     from arc_editor.ui.app import EditorApp
     from arc_editor.ui.controller import EditorController
+    from arc_editor.ui.guard import find_bindable_port, normalize_origin, validate_token
+
+    # Malformed guard options, a missing workspace or an address that cannot be bound stop
+    # here, before the slow loading (EditorApp probes the port again when it starts viser).
+    allow_origins = [normalize_origin(origin) for origin in args.allow_origins]
+    if args.token is not None:
+        validate_token(args.token)
+    gui_workspace = workspace_dir(args)
+    find_bindable_port(args.host, args.port)
 
     workspace = open_workspace(args.scene, args.demos)
     for error in workspace.load_errors:
@@ -84,7 +129,14 @@ def run(args: argparse.Namespace) -> int:
             raise ArcEditorError("--trajectory needs a skill to preview it with")
         controller.skill.open_trajectory(args.trajectory)  # a bad file stops here, named
         print(f"previewing trajectory {args.trajectory}")
-    app = EditorApp(controller, host=args.host, port=args.port)
+    app = EditorApp(
+        controller,
+        host=args.host,
+        port=args.port,
+        allow_origins=allow_origins,
+        token=args.token,
+        workspace=gui_workspace,
+    )
     print(f"ARC Editor serving at {app.url}", flush=True)
     try:
         while True:

@@ -8,13 +8,15 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import viser
 
 from arc_editor import __version__
 from arc_editor.ui.controller import EditorController
+from arc_editor.ui.guard import open_server
 from arc_editor.ui.render import ViserRenderer
 from arc_editor.ui.skill_gui import SkillPanels
 
@@ -37,10 +39,19 @@ class EditorApp:
     """One running editor: a viser server, its GUI and the loop that animates playback."""
 
     def __init__(
-        self, controller: EditorController, *, host: str = "127.0.0.1", port: int = 8080
+        self,
+        controller: EditorController,
+        *,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        allow_origins: Sequence[str] = (),
+        token: str | None = None,
+        workspace: Path | None = None,
     ) -> None:
         self.controller = controller
-        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.workspace = (Path.cwd() if workspace is None else Path(workspace)).resolve()
+        self.guarded = open_server(host, port, allow_origins=allow_origins, token=token)
+        self.server = self.guarded.server
         self.server.gui.configure_theme(titlebar_content=None, dark_mode=False)
         self.server.scene.set_up_direction("+z")
         self.server.initial_camera.position = CAMERA_POSITION
@@ -67,8 +78,7 @@ class EditorApp:
 
     @property
     def url(self) -> str:
-        host = self.server.get_host()
-        return f"http://{host}:{self.server.get_port()}"
+        return self.guarded.url
 
     def _picked(self, instance: int, extend: bool) -> None:
         if self.panels is not None:
