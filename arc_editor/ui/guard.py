@@ -153,7 +153,8 @@ class _RequestGuard:
         async def guarded_process_request(
             connection: ServerConnection, request: Request
         ) -> Response | None:
-            refusal = self.refusal(connection, request, websocket=_is_upgrade(request))
+            upgrade = _is_upgrade(request)
+            refusal = self.refusal(connection, request, websocket=upgrade)
             if refusal is not None:
                 return refusal
             response = None if inner is None else inner(connection, request)
@@ -161,7 +162,7 @@ class _RequestGuard:
                 response = await response
             if response is None:
                 # Going on to the websocket handshake: make sure the websocket rules applied.
-                return self.refusal(connection, request, websocket=True)
+                return None if upgrade else self.refusal(connection, request, websocket=True)
             if isinstance(response, Response):
                 self._set_cookie(request, response)
             return response
