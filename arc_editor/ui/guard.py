@@ -404,7 +404,9 @@ def find_bindable_port(host: str, port: int, *, attempts: int = PROBE_PORTS) -> 
         raise ServeError(f"port {port}: expected 1-65535 (or 0 for any free port)")
     addresses = _resolve(host, port)
     last = min(65535, port + attempts - 1) if port else port
-    for candidate in range(port, last + 1):
+    # Port 0 on a host of several addresses can pick a port the next address has taken: retry.
+    candidates = [0] * attempts if port == 0 else range(port, last + 1)
+    for candidate in candidates:
         try:
             return _probe(addresses, candidate)
         except OSError as error:
@@ -447,7 +449,10 @@ def _probe(addresses: list[tuple[int, tuple[Any, ...]]], port: int) -> int:
     sockets: list[socket.socket] = []
     try:
         for family, sockaddr in addresses:
-            sock = socket.socket(family, socket.SOCK_STREAM)
+            try:
+                sock = socket.socket(family, socket.SOCK_STREAM)
+            except OSError:
+                continue  # a family this machine lacks: asyncio skips it too
             sockets.append(sock)
             sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
             if family == socket.AF_INET6:
@@ -455,6 +460,8 @@ def _probe(addresses: list[tuple[int, tuple[Any, ...]]], port: int) -> int:
             sock.bind((sockaddr[0], port, *sockaddr[2:]))
             if port == 0:
                 port = int(sock.getsockname()[1])
+        if not sockets:
+            raise OSError(errno.EAFNOSUPPORT, "no address family of this host is supported")
         return port
     finally:
         for sock in sockets:
