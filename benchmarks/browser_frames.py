@@ -92,14 +92,16 @@ def main() -> None:
             time.sleep(8)  # meshes streamed and compiled
             for _ in range(args.repeats):
                 for visible, bucket in ((True, shown), (False, hidden)):
-                    for name in (GHOSTS_NODE, PICKER_NODE):
-                        controller.state.update(name, visible=visible)
+                    def show(visible: bool = visible) -> None:
+                        for name in (GHOSTS_NODE, PICKER_NODE):
+                            controller.state.update(name, visible=visible)
+
+                    controller.owner.call(show)
                     app.sync()
                     time.sleep(1.0)
                     bucket.extend(sample(page, app, args.seconds))
     finally:
         app.stop()
-        editor.close()
     med, base = statistics.median(shown), statistics.median(hidden)
     p95 = sorted(shown)[int(0.95 * (len(shown) - 1))]
     print(

@@ -59,7 +59,7 @@ def main() -> None:
         mark = time.perf_counter()
         model.rebuild(constraints=edited, robot=robot)
         rebuilds.append(time.perf_counter() - mark)
-    editor.close()
+    controller.close()
     ours, base = summary(latencies), summary(rebuilds)
     ghosts = len(panel.ghost_table())
     print(

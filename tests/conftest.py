@@ -14,4 +14,4 @@ from arc_editor.ui.controller import EditorController
 def controller() -> Iterator[EditorController]:
     ctl = make_controller()
     yield ctl
-    ctl.skill.editor.close()
+    ctl.close()

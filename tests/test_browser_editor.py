@@ -30,7 +30,6 @@ def app() -> Iterator[EditorApp]:
     editor_app = EditorApp(controller, port=free_port())
     yield editor_app
     editor_app.stop()
-    editor.close()
 
 
 def canvas_pixels(png: bytes) -> np.ndarray:

@@ -105,7 +105,7 @@ def test_case_ii_height_constraint_lifts_the_skill_over_a_new_obstacle() -> None
         assert box_hits(path.q) == 0
         assert not np.any(path.collision)
     finally:
-        skill.editor.close()
+        controller.close()
 
 
 def test_case_iii_moving_the_over_under_cylinder_moves_the_pour(

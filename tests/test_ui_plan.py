@@ -20,10 +20,9 @@ from editor_fixtures import make_controller
 
 from arc_editor import cli
 from arc_editor.errors import PlanningError
-from arc_editor.planning import ipd
+from arc_editor.planning import ipd, plan_job
 from arc_editor.planning.ipd import IpdResult, Segment
 from arc_editor.planning.trajectory import save_trajectory, trajectory_from_result
-from arc_editor.ui import skill_controller
 from arc_editor.ui.controller import EditorController
 from arc_editor.ui.plan_preview import PLAN_NODE
 from arc_editor.ui.skill_gui import plan_text
@@ -60,13 +59,15 @@ def stand_in(
     """Replace the planner the controller calls; returns the calls it got."""
     calls: list[dict[str, Any]] = []
 
-    def planner(problem: Any, settings: Any, *, seed: int = 0, progress: Any = None) -> IpdResult:
-        calls.append({"settings": settings, "seed": seed})
+    def planner(
+        problem: Any, settings: Any, *, seed: int = 0, progress: Any = None, cancel: Any = None
+    ) -> IpdResult:
+        calls.append({"settings": settings, "seed": seed, "cancel": cancel})
         if progress:
             progress("intersection points", 0, 1)
         return behave()
 
-    monkeypatch.setattr(skill_controller, "plan_ipd", planner)
+    monkeypatch.setattr(plan_job, "plan_ipd", planner)
     return calls
 
 
@@ -104,9 +105,9 @@ def test_plan_on_the_builtin_skill_becomes_the_preview(
         results.append(ipd.plan_ipd(*args, **kwargs))
         return results[-1]
 
-    monkeypatch.setattr(skill_controller, "plan_ipd", spy)
+    monkeypatch.setattr(plan_job, "plan_ipd", spy)
     progress: list[float] = []
-    skill.on_change.append(lambda: progress.append(skill.plan_summary.progress))
+    controller.owner.after_commands.append(lambda: progress.append(skill.plan_summary.progress))
     reconstruction_q = preview_q(controller)
 
     future = skill.plan()  # OO, biased, the session's first seed (0)
@@ -202,19 +203,21 @@ def test_a_failed_plan_keeps_the_previous_preview_and_says_why(
     assert controller.state.gui["skill"]["preview"]["source"] == "plan"  # the earlier one
 
 
-def test_a_plan_while_one_runs_is_refused(
+def test_a_newer_plan_supersedes_and_cancels_the_running_one(
     controller: EditorController, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     skill = controller.skill
-    gate = held_planner(controller, monkeypatch)
+    gate = threading.Event()
+    calls = stand_in(monkeypatch, lambda: (gate.wait(30), fake_result(controller))[1])
     first = skill.plan()
     assert controller.state.gui["skill"]["plan"]["running"]
     second = skill.plan("kf")
-    assert second.result(timeout=1) is False
-    assert controller.notifications[-1][0] == "Planning already running"
+    assert first.result(timeout=TIMEOUT_S) is False  # superseded at once
+    assert calls[0]["cancel"].cancelled  # its planner was told to stop
     gate.set()
-    assert first.result(timeout=TIMEOUT_S) is True
-    assert controller.state.gui["skill"]["plan"]["method"] == "oo"  # the first request's
+    assert second.result(timeout=TIMEOUT_S) is True
+    assert controller.state.gui["skill"]["plan"]["method"] == "kf"  # the newer request's
+    assert not controller.state.gui["skill"]["plan"]["running"]
 
 
 def test_bad_settings_are_refused_without_a_thread(controller: EditorController) -> None:
@@ -392,7 +395,6 @@ def test_plan_button_in_the_browser_previews_the_planned_path() -> None:
         assert len(controller.state[PLAN_NODE].params["points"]) == len(q)
     finally:
         app.stop()
-        skill.editor.close()
 
 
 def test_obstacle_toggles_reach_the_planner(
@@ -404,7 +406,7 @@ def test_obstacle_toggles_reach_the_planner(
         scenes.append(problem.space.scene)
         return fake_result(controller)
 
-    monkeypatch.setattr(skill_controller, "plan_ipd", planner)
+    monkeypatch.setattr(plan_job, "plan_ipd", planner)
     controller.set_obstacle_enabled("narrow_gap_box", True)
     assert controller.skill.plan().result(timeout=TIMEOUT_S)
     gap = [o for o in scenes[0].obstacles if o.name == "narrow_gap_box"]

@@ -191,9 +191,9 @@ def test_sessions_save_load_autosave_and_reject_bad_files(tmp_path: Path) -> Non
                 other.skill.load(bad)
             assert other.skill.editor.draft == before  # untouched
         finally:
-            other.skill.editor.close()
+            other.close()
     finally:
-        ctl.skill.editor.close()
+        ctl.close()
 
 
 def test_preview_animates_the_robot_along_the_reconstructed_path(
@@ -223,12 +223,12 @@ def test_loading_another_session_never_overwrites_the_current_file(tmp_path: Pat
         assert "over_under" in second.read_text()
         assert ctl.skill.session_path == first
     finally:
-        ctl.skill.editor.close()
+        ctl.close()
 
 
 if __name__ == "__main__":
     ctl = make_controller()
     scripted_edit(ctl)
     GOLDEN.write_text(json.dumps(ctl.state.to_dict(), indent=1, sort_keys=True))
-    ctl.skill.editor.close()
+    ctl.close()
     print(f"wrote {GOLDEN}")

@@ -33,7 +33,7 @@ def controller(tmp_path: Path) -> Iterator[EditorController]:
         Sawyer(), scene, [], teleop_constraints=constraints, demo_dir=tmp_path / "demos"
     )
     yield ctl
-    ctl.teleop.close()
+    ctl.close()
 
 
 def wait_for(predicate, timeout: float = 20.0) -> bool:
@@ -138,14 +138,15 @@ def test_a_kept_demo_is_learnt_from(tmp_path: Path) -> None:
             time.sleep(0.05)
         teleop.stop()
         teleop.keep()
-        editor.wait()
+        ctl.skill.wait_idle()
         assert editor.model is not before
         assert len(editor.model.demos) == len(workspace.demos) + 1 == len(ctl.demos)
         assert editor.model.demos[-1].name.startswith("teleop_")
-        assert not editor.can_undo
+        assert "relearnt from" in editor.status.message and "keyframes" in editor.status.message
+        assert ctl.skill.undo()  # the relearn is one undoable step: the model goes back
+        assert editor.model is before
     finally:
-        ctl.teleop.close()
-        editor.close()
+        ctl.close()
 
 
 # --------------------------------------------------------------------------- obstacle toggles
@@ -176,7 +177,7 @@ def ball_scene(tmp_path: Path) -> Iterator[EditorController]:
     )
     ctl.teleop.solver.reset(POURING_START_Q)
     yield ctl
-    ctl.teleop.close()
+    ctl.close()
 
 
 def drive(teleop, a: np.ndarray, b: np.ndarray, seconds: float = 1.5) -> None:

@@ -43,7 +43,6 @@ def run(args: argparse.Namespace) -> int:
         controller.select_demo(args.demo - 1)
         controller.seek(args.frame)
     path = controller.state.save(args.out, decimals=args.decimals)
-    if editor is not None:
-        editor.close()
+    controller.close()
     print(f"wrote {len(controller.state.nodes)} nodes to {path}")
     return 0

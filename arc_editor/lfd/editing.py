@@ -1,37 +1,50 @@
-"""Editing a skill's constraints: drafts, undo/redo and rebuilds that may be superseded.
+"""Editing a skill's constraints: drafts, undo/redo, and rebuilds as jobs with generations.
 
 The editor separates the *draft* (the constraint set and per-keyframe constraint assignments the
 user is shaping) from the *model* (the last skill successfully rebuilt from a draft). Edits change
 the draft at once, so holograms and red flags follow the user live; **Send to Robot** rebuilds the
-model from the draft in a background worker. A newer send supersedes a running one (its result is
-dropped when it finishes); a failed rebuild leaves the last good model in place and reports why.
+model from the draft as a job.
+
+A :class:`SkillEditor` is not thread-safe on purpose: it belongs to one owner (the editor's
+command thread, :mod:`arc_editor.ui.owner`) that alone calls its methods. Jobs never touch it:
+:meth:`SkillEditor.begin_rebuild` / :meth:`SkillEditor.begin_relearn` hand out a
+:class:`ModelJob` (a snapshot: generation, draft, model), :func:`run_model_job` runs it anywhere
+(pure: same inputs, same skill), and :meth:`SkillEditor.finish` installs its outcome only if it is
+still current:
+
+- a newer Send, a relearn or a loaded session supersedes a running job (its generation is stale):
+  its result changes nothing;
+- a relearn (which replaces the keyframes, hence the draft) also stands down if the draft was
+  edited while it ran, so the edit is never lost; the editor then says a relearn is pending;
+- a failed job leaves the last good model in place and reports why.
+
+Undo covers drafts and relearns: a relearn's history entry carries the model it replaced.
 
 Everything here is core logic without viser; :mod:`arc_editor.ui` renders it.
 """
 
 from __future__ import annotations
 
-import threading
-from collections.abc import Callable, Mapping
-from concurrent.futures import Future, ThreadPoolExecutor
+import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from pathlib import Path
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-from arc_editor.constraints import (
-    ConstraintSet,
-    HeightConstraint,
-    OrientationConstraint,
-    OverUnderConstraint,
-)
+from arc_editor.constraints import ConstraintSet
 from arc_editor.constraints.base import Constraint
 from arc_editor.constraints.registry import TEMPLATES
-from arc_editor.errors import ArcEditorError, LfdError
+from arc_editor.errors import ArcEditorError, InputFileError, LfdError
 from arc_editor.lfd.reconstruction import Reconstruction
-from arc_editor.lfd.skill import Skill
+from arc_editor.lfd.skill import Skill, build_skill
 from arc_editor.robot import Sawyer
+
+
+class DraftError(InputFileError):
+    """A saved draft is malformed or does not fit the skill it is saved with."""
 
 
 @dataclass(frozen=True)
@@ -52,11 +65,42 @@ class Draft:
         }
 
     @classmethod
-    def from_json(cls, payload: Mapping[str, Any]) -> Draft:
-        return cls(
-            ConstraintSet.from_json(payload["constraints"]),
-            {int(k): frozenset(v) for k, v in payload["assignments"].items()},
-        )
+    def from_json(cls, payload: Any, path: str | Path | None = None) -> Draft:
+        """Parse a saved draft, checking every type (``"6": "upright"`` is not a list of ids)."""
+        if not isinstance(payload, dict):
+            raise DraftError(path, "draft", "an object with constraints and assignments")
+        if "constraints" not in payload:
+            raise DraftError(path, "draft.constraints", "the draft's constraint set (missing)")
+        constraints = ConstraintSet.from_json(payload["constraints"], path)
+        raw = payload.get("assignments")
+        if not isinstance(raw, dict):
+            raise DraftError(path, "draft.assignments", "an object: keyframe index → list of ids")
+        assignments: dict[int, frozenset[str]] = {}
+        for key, ids in raw.items():
+            where = f"draft.assignments.{key}"
+            if not (isinstance(key, str) and key.isdecimal() and len(key) <= 9):
+                raise DraftError(path, where, "a keyframe index (a whole number ≥ 0)")
+            if not isinstance(ids, list) or not all(isinstance(i, str) for i in ids):
+                raise DraftError(path, where, "a list of constraint ids (strings)")
+            unknown = sorted(set(ids) - set(constraints))
+            if unknown:
+                raise DraftError(
+                    path, where, f"ids of the draft's constraints (unknown: {', '.join(unknown)})"
+                )
+            assignments[int(key)] = frozenset(ids)
+        return cls(constraints, assignments)
+
+    def check_fits(self, skill: Skill, path: str | Path | None = None) -> None:
+        """Raise :class:`DraftError` unless every keyframe the draft names exists in ``skill``."""
+        indices = {k.index for k in skill.keyframes}
+        unknown = sorted(set(self.assignments) - indices)
+        if unknown:
+            raise DraftError(
+                path,
+                f"draft.assignments.{unknown[0]}",
+                f"a keyframe of the skill (it has {min(indices)}–{max(indices)}; "
+                f"the draft names {', '.join(map(str, unknown[:5]))})",
+            )
 
 
 @dataclass
@@ -70,15 +114,91 @@ class RebuildStatus:
     last_error: str = ""
     duration_s: float = 0.0
     """Wall time of the last installed rebuild (kept out of snapshots: it varies run to run)."""
+    relearn_pending: bool = False
+    """The demonstration set changed but the model was not relearnt from it (a relearn was
+    superseded by an edit); :meth:`SkillEditor.begin_relearn` again to learn it."""
 
 
-Listener = Callable[[str], None]
-"""Called with an event name: ``"draft"``, ``"model"``, ``"rebuild"``, ``"error"``."""
+class ModelJob(NamedTuple):
+    """A rebuild or relearn to run off the owner thread: everything it reads, frozen."""
+
+    kind: str
+    """``"rebuild"`` or ``"relearn"``."""
+    generation: int
+    draft_revision: int
+    draft: Draft
+    model: Skill
+    robot: Sawyer
+    scene: object | None
+    demos: tuple[Any, ...] = ()
+
+
+class ModelOutcome(NamedTuple):
+    """What a finished :class:`ModelJob` produced: a model and its reconstruction, or an error."""
+
+    job: ModelJob
+    model: Skill | None
+    reconstruction: Reconstruction | None
+    error: str = ""
+    duration_s: float = 0.0
+
+
+Progress = Callable[[str, int, int], None]
+
+
+def run_model_job(job: ModelJob, progress: Progress | None = None) -> ModelOutcome:
+    """Run a rebuild or relearn (pure; any thread). Failures of any kind become an outcome."""
+    began = time.perf_counter()
+    try:
+        if job.kind == "relearn":
+            skill = build_skill(
+                list(job.demos),
+                job.draft.constraints,
+                robot=job.robot,
+                params=job.model.params,
+                seed=job.model.seed,
+                scene_name=job.model.scene_name,
+                progress=progress,
+            )
+        else:
+            changed = {
+                index: ids
+                for index, ids in job.draft.assignments.items()
+                if job.model.keyframe(index).constraint_ids != ids
+            }
+            skill = job.model.rebuild(
+                constraints=job.draft.constraints,
+                assignments=changed,
+                robot=job.robot,
+                progress=progress,
+            )
+        reconstruction = skill.reconstruct(job.robot, scene=job.scene)
+        if not reconstruction.success:
+            raise LfdError(
+                f"the {'relearnt' if job.kind == 'relearn' else 'rebuilt'} skill cannot be "
+                f"reconstructed: {reconstruction.reason}"
+            )
+    except ArcEditorError as exc:
+        return ModelOutcome(job, None, None, str(exc), time.perf_counter() - began)
+    except Exception as exc:  # a bug in a job must end the job, not the editor
+        return ModelOutcome(
+            job, None, None, f"{type(exc).__name__}: {exc}", time.perf_counter() - began
+        )
+    return ModelOutcome(job, skill, reconstruction, "", time.perf_counter() - began)
+
+
+@dataclass(frozen=True)
+class Revision:
+    """One undo/redo entry: a draft, and the model it belongs to when a relearn replaced it."""
+
+    draft: Draft
+    model: Skill | None = None
+    reconstruction: Reconstruction | None = None
 
 
 @dataclass
 class SkillEditor:
-    """One skill being edited; thread-safe, shared by every browser tab."""
+    """One skill being edited. Owner-confined: call it from one thread only."""
 
     model: Skill
     robot: Sawyer
@@ -86,32 +206,28 @@ class SkillEditor:
     reconstruction: Reconstruction | None = None
     draft: Draft = field(init=False)
     status: RebuildStatus = field(default_factory=RebuildStatus)
-    listeners: list[Listener] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         self.draft = Draft.of(self.model)
-        self._undo: list[Draft] = []
-        self._redo: list[Draft] = []
-        self._lock = threading.RLock()
-        self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="arc-rebuild")
-        self._requested = 0
+        self._undo: list[Revision] = []
+        self._redo: list[Revision] = []
+        self.generation = 0
+        """Increases with every model job started and every model installed from outside (a
+        loaded session): a job's outcome is current only while this equals its generation."""
+        self.draft_revision = 0
+        """Increases with every change of the draft (edits, undo, redo, loads, relearns)."""
         if self.reconstruction is None:
             self.reconstruction = self.model.reconstruct(self.robot, scene=self.scene)
 
-    # ---------------------------------------------------------------- notifications
-    def _emit(self, event: str) -> None:
-        for listener in list(self.listeners):
-            listener(event)
-
     # ---------------------------------------------------------------- draft edits
-    def _change(self, draft: Draft) -> None:
-        with self._lock:
-            if draft == self.draft:
-                return
-            self._undo.append(self.draft)
-            self._redo.clear()
-            self.draft = draft
-        self._emit("draft")
+    def _change(self, draft: Draft) -> bool:
+        if draft == self.draft:
+            return False
+        self._undo.append(Revision(self.draft))
+        self._redo.clear()
+        self.draft = draft
+        self.draft_revision += 1
+        return True
 
     def keyframe_indices(self) -> list[int]:
         return [k.index for k in self.model.keyframes]
@@ -134,22 +250,21 @@ class SkillEditor:
         orientation cone of 15° around the waypoint's orientation (tool x axis, the cup axis of
         the built-in tasks), an over-under cylinder of radius 5 cm around the waypoint.
         """
-        if template not in TEMPLATES:
+        if not isinstance(template, str) or template not in TEMPLATES:
             raise LfdError(f"unknown constraint template {template!r}; known: {sorted(TEMPLATES)}")
-        with self._lock:
-            existing = set(self.draft.constraints)
-            if constraint_id is None:
-                number = 1
-                while f"{template}_{number}" in existing:
-                    number += 1
-                constraint_id = f"{template}_{number}"
-            if constraint_id in existing:
-                raise LfdError(f"a constraint called {constraint_id!r} already exists")
-            position, quaternion = self.waypoint_pose(near)
-            constraint = default_constraint(template, constraint_id, position, quaternion)
-            self._change(
-                Draft(self.draft.constraints.with_constraint(constraint), self.draft.assignments)
-            )
+        existing = set(self.draft.constraints)
+        if constraint_id is None:
+            number = 1
+            while f"{template}_{number}" in existing:
+                number += 1
+            constraint_id = f"{template}_{number}"
+        if constraint_id in existing:
+            raise LfdError(f"a constraint called {constraint_id!r} already exists")
+        position, quaternion = self.waypoint_pose(near)
+        constraint = default_constraint(template, constraint_id, position, quaternion)
+        self._change(
+            Draft(self.draft.constraints.with_constraint(constraint), self.draft.assignments)
+        )
         return constraint_id
 
     def waypoint_pose(self, index: int | None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -165,20 +280,18 @@ class SkillEditor:
 
     def replace_constraint(self, constraint: Constraint) -> None:
         """Put an edited constraint (same id) into the draft."""
-        with self._lock:
-            if constraint.id not in self.draft.constraints:
-                raise LfdError(f"no constraint {constraint.id!r} to edit")
-            self._change(
-                Draft(self.draft.constraints.with_constraint(constraint), self.draft.assignments)
-            )
+        if constraint.id not in self.draft.constraints:
+            raise LfdError(f"no constraint {constraint.id!r} to edit")
+        self._change(
+            Draft(self.draft.constraints.with_constraint(constraint), self.draft.assignments)
+        )
 
     def delete_constraint(self, constraint_id: str) -> None:
         """Remove a constraint from the set and from every keyframe it was applied to."""
-        with self._lock:
-            if constraint_id not in self.draft.constraints:
-                raise LfdError(f"no constraint {constraint_id!r} to delete")
-            assignments = {k: v - {constraint_id} for k, v in self.draft.assignments.items()}
-            self._change(Draft(self.draft.constraints.without(constraint_id), assignments))
+        if constraint_id not in self.draft.constraints:
+            raise LfdError(f"no constraint {constraint_id!r} to delete")
+        assignments = {k: v - {constraint_id} for k, v in self.draft.assignments.items()}
+        self._change(Draft(self.draft.constraints.without(constraint_id), assignments))
 
     def apply_constraint(self, constraint_id: str, first: int, last: int | None = None) -> None:
         """Apply ``constraint_id`` to keyframes ``first``…``last`` (inclusive)."""
@@ -189,15 +302,14 @@ class SkillEditor:
         self._assign(constraint_id, first, first if last is None else last, add=False)
 
     def _assign(self, constraint_id: str, first: int, last: int, *, add: bool) -> None:
-        with self._lock:
-            if constraint_id not in self.draft.constraints:
-                raise LfdError(f"no constraint {constraint_id!r}")
-            targets = self._check_range(first, last)
-            assignments = dict(self.draft.assignments)
-            for index in targets:
-                ids = assignments[index]
-                assignments[index] = ids | {constraint_id} if add else ids - {constraint_id}
-            self._change(Draft(self.draft.constraints, assignments))
+        if constraint_id not in self.draft.constraints:
+            raise LfdError(f"no constraint {constraint_id!r}")
+        targets = self._check_range(first, last)
+        assignments = dict(self.draft.assignments)
+        for index in targets:
+            ids = assignments[index]
+            assignments[index] = ids | {constraint_id} if add else ids - {constraint_id}
+        self._change(Draft(self.draft.constraints, assignments))
 
     # ---------------------------------------------------------------- undo / redo
     @property
@@ -208,162 +320,117 @@ class SkillEditor:
     def can_redo(self) -> bool:
         return bool(self._redo)
 
-    def undo(self) -> bool:
-        with self._lock:
-            if not self._undo:
-                return False
-            self._redo.append(self.draft)
-            self.draft = self._undo.pop()
-        self._emit("draft")
+    def _step(self, source: list[Revision], target: list[Revision]) -> bool:
+        if not source:
+            return False
+        entry = source.pop()
+        if entry.model is not None:  # a relearn: the model goes back (or forth) with the draft
+            target.append(Revision(self.draft, self.model, self.reconstruction))
+            self.model, self.reconstruction = entry.model, entry.reconstruction
+            self.generation += 1  # a job started from the other model is stale now
+        else:
+            target.append(Revision(self.draft))
+        self.draft = entry.draft
+        self.draft_revision += 1
         return True
+
+    def undo(self) -> bool:
+        return self._step(self._undo, self._redo)
 
     def redo(self) -> bool:
-        with self._lock:
-            if not self._redo:
-                return False
-            self._undo.append(self.draft)
-            self.draft = self._redo.pop()
-        self._emit("draft")
-        return True
+        return self._step(self._redo, self._undo)
 
-    def load_draft(self, draft: Draft) -> None:
-        """Replace the draft (a loaded session); undoable like any edit."""
-        unknown = sorted(set(draft.assignments) - set(self.keyframe_indices()))
-        if unknown:
-            raise LfdError(f"the draft assigns keyframes {unknown} that this skill does not have")
-        self._change(draft)
-
-    # ---------------------------------------------------------------- rebuild
+    # ---------------------------------------------------------------- model jobs
     @property
     def dirty(self) -> bool:
         """Whether the draft differs from the model on screen."""
         return self.draft != Draft.of(self.model)
 
-    def send_to_robot(self) -> Future[bool]:
-        """Rebuild the model from the draft in the background; newer sends supersede older ones.
+    def _begin(self, kind: str, message: str, demos: Sequence[Any] = ()) -> ModelJob:
+        self.generation += 1
+        self.status.running = True
+        self.status.progress = 0.0
+        self.status.generation = self.generation
+        self.status.message = message
+        return ModelJob(
+            kind,
+            self.generation,
+            self.draft_revision,
+            self.draft,
+            self.model,
+            self.robot,
+            self.scene,
+            tuple(demos),
+        )
 
-        The future resolves to ``True`` when this rebuild's result was installed, ``False`` when
-        it was superseded or failed (then ``status.last_error`` says why).
-        """
-        with self._lock:
-            self._requested += 1
-            generation = self._requested
-            draft = self.draft
-            self.status.running = True
-            self.status.progress = 0.0
-            self.status.generation = generation
-            self.status.message = "rebuilding…"
-        self._emit("rebuild")
-        return self._worker.submit(self._rebuild, draft, generation)
+    def begin_rebuild(self) -> ModelJob:
+        """Start a Send to Robot: the job to run; any job still running is superseded."""
+        return self._begin("rebuild", "rebuilding…")
 
-    def _rebuild(self, draft: Draft, generation: int) -> bool:
-        def progress(stage: str, done: int, total: int) -> None:
-            if generation == self._requested:
-                self.status.progress = done / max(total, 1)
-                self.status.message = f"{stage} {done}/{total}"
-                self._emit("rebuild")
+    def begin_relearn(self, demos: Sequence[Any]) -> ModelJob:
+        """Start learning the skill again from ``demos`` (e.g. with a kept teleoperated one),
+        with the draft's constraints and the model's parameters and seed."""
+        if not demos:
+            raise LfdError("no demonstrations to learn from")
+        self.status.relearn_pending = True  # until a relearn from this set is installed
+        return self._begin("relearn", f"learning from {len(demos)} demonstrations…", demos)
 
-        if generation != self._requested:
-            return False  # superseded before it started
-        try:
-            model = self.model
-            changed = {
-                index: ids
-                for index, ids in draft.assignments.items()
-                if model.keyframe(index).constraint_ids != ids
-            }
-            skill = model.rebuild(
-                constraints=draft.constraints,
-                assignments=changed,
-                robot=self.robot,
-                progress=progress,
+    def is_current(self, job: ModelJob) -> bool:
+        return job.generation == self.generation
+
+    def progress(self, job: ModelJob, stage: str, done: int, total: int) -> None:
+        """A job's progress report (on the owner thread); a stale job's is ignored."""
+        if self.is_current(job):
+            self.status.progress = done / max(total, 1)
+            self.status.message = f"{stage} {done}/{total}"
+
+    def finish(self, outcome: ModelOutcome) -> str:
+        """Install a finished job's outcome if still current; returns what happened:
+        ``"installed"``, ``"failed"``, ``"superseded"`` or ``"edited"`` (a relearn that stood
+        down because the draft changed while it ran)."""
+        job = outcome.job
+        if not self.is_current(job):
+            return "superseded"
+        self.status.running = False
+        self.status.progress = 1.0
+        if outcome.error:
+            self.status.last_error = outcome.error
+            self.status.message = f"{job.kind} failed"
+            return "failed"
+        if job.kind == "relearn" and self.draft_revision != job.draft_revision:
+            self.status.message = "relearn dropped: the skill was edited while it ran"
+            return "edited"
+        model, reconstruction = outcome.model, outcome.reconstruction
+        assert model is not None
+        if job.kind == "relearn":
+            self._undo.append(Revision(self.draft, self.model, self.reconstruction))
+            self._redo.clear()
+            self.draft = Draft.of(model)
+            self.draft_revision += 1
+            self.status.relearn_pending = False
+            before, after = len(job.model.keyframes), len(model.keyframes)
+            self.status.message = (
+                f"relearnt from {len(job.demos)} demonstrations: {before} → {after} keyframes"
             )
-            reconstruction = skill.reconstruct(self.robot, scene=self.scene)
-            if not reconstruction.success:
-                raise LfdError(
-                    f"the rebuilt skill cannot be reconstructed: {reconstruction.reason}"
-                )
-        except ArcEditorError as exc:
-            return self._finish(generation, error=str(exc))
-        except Exception as exc:
-            return self._finish(generation, error=f"{type(exc).__name__}: {exc}")
-        return self._finish(generation, model=skill, reconstruction=reconstruction)
+        else:
+            relearnt = model.timings.get("relearnt_keyframes", 0)
+            self.status.message = f"rebuilt ({relearnt} keyframes relearnt)"
+        self.model = model
+        self.reconstruction = reconstruction
+        self.status.last_error = ""
+        self.status.duration_s = float(model.timings.get("rebuild_s", outcome.duration_s))
+        return "installed"
 
-    def _finish(
-        self,
-        generation: int,
-        *,
-        model: Skill | None = None,
-        reconstruction: Reconstruction | None = None,
-        error: str = "",
-    ) -> bool:
-        with self._lock:
-            if generation != self._requested:
-                return False  # a newer edit was sent meanwhile: drop this result
-            self.status.running = False
-            self.status.progress = 1.0
-            if error:
-                self.status.last_error = error
-                self.status.message = "rebuild failed"
-            else:
-                self.model = model  # type: ignore[assignment]
-                self.reconstruction = reconstruction
-                self.status.last_error = ""
-                timings = model.timings  # type: ignore[union-attr]
-                self.status.duration_s = float(timings.get("rebuild_s", 0.0))
-                relearnt = timings.get("relearnt_keyframes", 0)
-                self.status.message = f"rebuilt ({relearnt} keyframes relearnt)"
-        self._emit("error" if error else "model")
-        return not error
-
-    def relearn(self, demos: list[Any]) -> Future[bool]:
-        """Learn the skill again from ``demos`` (e.g. with a kept teleoperated one) in the
-        background, with the draft's constraints and the model's parameters and seed.
-
-        The keyframes change, so the draft restarts from the new model and the undo history is
-        cleared; a failure leaves everything as it was and reports why.
-        """
-        with self._lock:
-            self._requested += 1
-            generation = self._requested
-            constraints = self.draft.constraints
-            self.status.running = True
-            self.status.message = f"learning from {len(demos)} demonstrations…"
-        self._emit("rebuild")
-
-        def job() -> bool:
-            from arc_editor.lfd.skill import build_skill
-
-            try:
-                skill = build_skill(
-                    demos,
-                    constraints,
-                    robot=self.robot,
-                    params=self.model.params,
-                    seed=self.model.seed,
-                    scene_name=self.model.scene_name,
-                )
-                reconstruction = skill.reconstruct(self.robot, scene=self.scene)
-                if not reconstruction.success:
-                    raise LfdError(
-                        f"the relearnt skill cannot be reconstructed: {reconstruction.reason}"
-                    )
-            except ArcEditorError as exc:
-                return self._finish(generation, error=str(exc))
-            with self._lock:
-                self._undo.clear()
-                self._redo.clear()
-                self.draft = Draft.of(skill)
-            return self._finish(generation, model=skill, reconstruction=reconstruction)
-
-        return self._worker.submit(job)
-
-    def wait(self, timeout: float = 60.0) -> None:
-        """Block until every submitted rebuild has finished (for scripts and tests)."""
-        self._worker.submit(lambda: None).result(timeout)
-
-    def close(self) -> None:
-        self._worker.shutdown(wait=True, cancel_futures=True)
+    def install(self, model: Skill, reconstruction: Reconstruction, draft: Draft) -> None:
+        """Replace model, reconstruction and draft at once (a loaded session): a fresh history,
+        and every job still running is superseded."""
+        draft.check_fits(model)
+        self.model, self.reconstruction, self.draft = model, reconstruction, draft
+        self._undo.clear()
+        self._redo.clear()
+        self.generation += 1
+        self.draft_revision += 1
+        self.status = RebuildStatus(generation=self.generation)
 
 
 def default_constraint(
@@ -373,6 +440,8 @@ def default_constraint(
     quaternion: NDArray[np.float64],
 ) -> Constraint:
     """A new constraint of ``template`` at a tool pose (see :meth:`SkillEditor.add_constraint`)."""
+    from arc_editor.constraints import HeightConstraint, OrientationConstraint, OverUnderConstraint
+
     if template == "height":
         return HeightConstraint(
             id=constraint_id, reference_height=float(position[2]) - 0.05, direction="above"

@@ -1,7 +1,11 @@
 """The viser application: GUI panels wired to the controller, and the render/playback loop.
 
-Every GUI callback calls one :class:`~arc_editor.ui.controller.EditorController` method and then
-asks the renderer to sync; viser's scene is shared, so every open tab sees the same state.
+Every GUI callback only *posts* one command to the editor's owner thread
+(:mod:`arc_editor.ui.owner`) and returns; the owner runs the command, and once its queue is
+drained it renders the scene state and mirrors the GUI state into the widgets. viser calls
+``on_update`` for values the server sets too (with ``client=None``): those echoes of our own
+mirroring are ignored, and every event a user caused is applied exactly once. viser's scene is
+shared, so every open tab sees the same state.
 """
 
 from __future__ import annotations
@@ -10,7 +14,7 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import viser
 
@@ -33,6 +37,30 @@ def short_label(index: int, name: str) -> str:
     """GUI label of a demonstration: its number and a name short enough for the panel."""
     text = name if len(name) <= LABEL_CHARS else name[: LABEL_CHARS - 1] + "…"
     return f"{index + 1}: {text}"
+
+
+class EventValues(NamedTuple):
+    """What a GUI event carried, read when it arrived (the widget may change before the owner
+    runs the command). ``target`` is itself, so handlers read ``event.target.value``."""
+
+    client: Any
+    value: Any = None
+    position: Any = None
+    wxyz: Any = None
+
+    @property
+    def target(self) -> EventValues:
+        return self
+
+    @classmethod
+    def of(cls, event: Any) -> EventValues:
+        target = getattr(event, "target", None)
+        return cls(
+            getattr(event, "client", None),
+            getattr(target, "value", None),
+            getattr(target, "position", None),
+            getattr(target, "wxyz", None),
+        )
 
 
 class EditorApp:
@@ -58,8 +86,9 @@ class EditorApp:
         self.server.initial_camera.look_at = CAMERA_LOOK_AT
         self.renderer = ViserRenderer(self.server, controller.robot)
         self._stop = threading.Event()
-        self._syncing_gui = False
-        self._sync_lock = threading.RLock()
+        self._tick_pending = threading.Event()
+        self.owner = controller.owner
+        self._rendered_revision = -1
         self.panels: SkillPanels | None = None
         self._build_gui()
         self.teleop_panel: TeleopPanel | None = None
@@ -68,10 +97,12 @@ class EditorApp:
 
             self.teleop_panel = TeleopPanel(self.server, controller.teleop, self._action)
         if controller.skill is not None:
-            self.panels = SkillPanels(self.server, controller.skill, self._action)
+            self.panels = SkillPanels(
+                self.server, controller.skill, self._action, workspace=self.workspace
+            )
             self.renderer.pick_handlers["/skill/picker"] = self._picked
-            controller.skill.on_change.append(self.sync)
         controller.notify_hooks.append(self._broadcast_notification)
+        self.owner.after_commands.append(self.render)
         self.sync()
         self._thread = threading.Thread(target=self._loop, name="arc-editor-loop", daemon=True)
         self._thread.start()
@@ -81,9 +112,10 @@ class EditorApp:
         return self.guarded.url
 
     def _picked(self, instance: int, extend: bool) -> None:
-        if self.panels is not None:
-            panels = self.panels
-            self._action(lambda _: panels.pick(instance, extend=extend))(None)
+        """A click on a ghost in the 3D view (viser's thread): post it like any GUI event."""
+        panels = self.panels
+        if panels is not None:
+            self.owner.post(self._safely(lambda: panels.pick(instance, extend=extend), None))
 
     def _broadcast_notification(self, title: str, body: str) -> None:
         color = "red" if "fail" in title.lower() else "yellow"
@@ -91,53 +123,66 @@ class EditorApp:
             client.add_notification(title=title, body=body, color=color, auto_close_seconds=8.0)
 
     def sync(self) -> None:
-        """Draw the controller's scene state and mirror its GUI state into the widgets."""
-        with self._sync_lock:
-            self._sync()
+        """Render now and wait for it (scripts and tests; the owner renders by itself)."""
+        self.owner.call(self.render)
 
-    def _sync(self) -> None:
-        with self.controller.lock:
-            self.renderer.sync(self.controller.state)
-            playback = dict(self.controller.state.gui.get("playback", {}))
-        self._syncing_gui = True
-        try:
-            if self.panels is not None:
-                self.panels.sync()
-            if self.teleop_panel is not None:
-                self.teleop_panel.sync()
-            if self.frame_slider is not None and playback:
-                self.frame_slider.max = max(int(playback["frames"]) - 1, 1)
-                self.frame_slider.value = int(playback["frame"])
-                self.play_button.label = "Pause" if playback["playing"] else "Play"
-                self.play_button.icon = (
-                    viser.Icon.PLAYER_PAUSE if playback["playing"] else viser.Icon.PLAYER_PLAY
-                )
-                self.status.content = (
-                    f"**{playback['demo']}** — frame {playback['frame'] + 1}/"
-                    f"{playback['frames']}, t = {playback['time_s']:.2f} s"
-                )
-        finally:
-            self._syncing_gui = False
+    def render(self) -> None:
+        """Draw the scene state and mirror the GUI state into the widgets (owner thread).
 
-    def _action(self, call: Callable[..., Any]) -> Callable[[Any], None]:
-        """Wrap a GUI callback: run it, sync, and notify the user instead of crashing."""
+        Setting a widget's value makes viser call its ``on_update`` with ``client=None``; the
+        handlers ignore those, so mirroring never re-enters the controller.
+        """
+        controller = self.controller
+        if controller.state.revision == self._rendered_revision:
+            return  # nothing changed since the last render (e.g. an idle tick)
+        self._rendered_revision = controller.state.revision
+        self.renderer.sync(controller.state)
+        playback = dict(controller.state.gui.get("playback", {}))
+        if self.panels is not None:
+            self.panels.sync()
+        if self.teleop_panel is not None:
+            self.teleop_panel.sync()
+        if self.frame_slider is not None and playback:
+            self.frame_slider.max = max(int(playback["frames"]) - 1, 1)
+            self.frame_slider.value = int(playback["frame"])
+            self.play_button.label = "Pause" if playback["playing"] else "Play"
+            self.play_button.icon = (
+                viser.Icon.PLAYER_PAUSE if playback["playing"] else viser.Icon.PLAYER_PLAY
+            )
+            self.status.content = (
+                f"**{playback['demo']}** — frame {playback['frame'] + 1}/"
+                f"{playback['frames']}, t = {playback['time_s']:.2f} s"
+            )
+
+    def _action(self, call: Callable[[Any], Any]) -> Callable[[Any], None]:
+        """Wrap a GUI callback: post it to the owner with the event's values, and return.
+
+        Events without a client are viser echoing a value the server set: ignored.
+        """
 
         def handler(event: Any) -> None:
-            if self._syncing_gui:
+            if getattr(event, "client", None) is None:
                 return
+            values = EventValues.of(event)
+            self.owner.post(self._safely(lambda: call(values), values.client))
+
+        return handler
+
+    def _safely(self, command: Callable[[], Any], client: Any) -> Callable[[], None]:
+        """``command`` as the owner runs it: a failure becomes a notification, never a crash."""
+
+        def run() -> None:
             try:
-                call(event)
-            except Exception as exc:  # a GUI event must never kill the server
-                client = getattr(event, "client", None)
+                command()
+            except Exception as exc:  # a GUI event must never kill the editor
                 if client is not None:
                     client.add_notification(
                         title="Action failed", body=str(exc), color="red", auto_close_seconds=8.0
                     )
                 else:
                     self._broadcast_notification("Action failed", str(exc))
-            self.sync()
 
-        return handler
+        return run
 
     def _build_gui(self) -> None:
         gui = self.server.gui
@@ -197,17 +242,22 @@ class EditorApp:
             self.controller.play()
 
     def _loop(self) -> None:
+        """The frame clock: posts one tick at a time (never a backlog of them)."""
         last = time.perf_counter()
         while not self._stop.wait(FRAME_PERIOD_S):
+            if self._tick_pending.is_set():
+                continue
             now = time.perf_counter()
             dt, last = now - last, now
-            was_playing = self.controller.playback.playing
-            if self.controller.tick(dt) or was_playing != self.controller.playback.playing:
-                self.sync()
+            self._tick_pending.set()
+            self.owner.post(lambda dt=dt: self._tick(dt))
+
+    def _tick(self, dt: float) -> None:
+        self._tick_pending.clear()
+        self.controller.tick(dt)
 
     def stop(self) -> None:
-        if self.controller.teleop is not None:
-            self.controller.teleop.close()
         self._stop.set()
         self._thread.join(timeout=2.0)
+        self.controller.close()
         self.server.stop()

@@ -1,12 +1,13 @@
 """The editor's controller: owns the scene state and turns user intents into core calls.
 
 The viser GUI (:mod:`arc_editor.ui.app`) and headless scripts/tests call the same methods; nothing
-here imports viser. After each call the scene state describes what the browser must show.
+here imports viser. Every method runs on the editor's one owner thread (:mod:`arc_editor.ui.owner`),
+the only thread that touches the scene state and the skill and teleop controllers; after each call
+the scene state describes what the browser must show.
 """
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -16,6 +17,7 @@ import numpy as np
 from arc_editor.demos.model import Demonstration
 from arc_editor.robot import Sawyer
 from arc_editor.scene import Scene
+from arc_editor.ui.owner import Owner, owned
 from arc_editor.ui.playback import Playback
 from arc_editor.ui.scene_nodes import ROBOT_NODE, demo_path_node, robot_node, scene_nodes
 from arc_editor.ui.state import SceneState
@@ -46,7 +48,7 @@ class EditorController:
         self.demos = list(demos)
         self.playback = Playback(self.demos)
         self.state = SceneState()
-        self.lock = threading.RLock()
+        self.owner = Owner()
         for node in scene_nodes(scene):
             self.state.put(node)
         for index, demo in enumerate(self.demos):
@@ -62,7 +64,7 @@ class EditorController:
             from arc_editor.ui.skill_controller import SkillController
 
             self.skill = SkillController(
-                skill_editor, self.state, self.lock, session_path=session_path, notify=self.notify
+                skill_editor, self.state, self.owner, session_path=session_path, notify=self.notify
             )
         self.teleop: TeleopController | None = None
         if teleop_constraints is not None:
@@ -72,7 +74,7 @@ class EditorController:
                 robot,
                 scene,
                 self.state,
-                self.lock,
+                self.owner,
                 teleop_constraints,
                 demo_dir=demo_dir or Path.cwd() / "arc-editor-demos",
                 q_start=q,
@@ -81,17 +83,26 @@ class EditorController:
             )
 
     def _kept(self, demo: Demonstration, path: Path) -> None:
-        """A kept teleoperated demonstration joins the session's demonstrations."""
-        with self.lock:
-            demo.metadata["file"] = str(path)
-            self.demos.append(demo)
-            self.state.put(demo_path_node(demo, len(self.demos) - 1))
-        self.notify("Kept", f"{demo.name}: {demo.n_frames} frames saved to {path}")
+        """A kept teleoperated demonstration joins the session's demonstrations (owner thread)."""
+        demo.metadata["file"] = str(path)
+        self.demos.append(demo)
+        self.state.put(demo_path_node(demo, len(self.demos) - 1))
+        self.notify("Kept", f"{demo.name}: {demo.n_frames} frames saved to {Path(path).resolve()}")
         if self.skill is not None:  # CC-LfD learns again with the new demonstration
-            self.skill.editor.relearn(list(self.demos))
+            self.skill.relearn(list(self.demos))
+
+    def close(self) -> None:
+        """Stop the teleop loop and the owner thread (queued commands finish first)."""
+        if self.teleop is not None:
+            self.owner.call(self.teleop.close)
+        self.owner.stop()
+
+    def snapshot(self) -> SceneState:
+        """A copy of the scene state taken on the owner thread (safe to read anywhere)."""
+        return self.owner.call(self.state.copy)
 
     def notify(self, title: str, body: str) -> None:
-        """Tell the user something (every open tab, through the app's hooks)."""
+        """Tell the user something (every open tab, through the app's hooks; owner thread)."""
         self.notifications.append((title, body))
         for hook in list(self.notify_hooks):
             hook(title, body)
@@ -100,63 +111,63 @@ class EditorController:
     def demo_names(self) -> list[str]:
         return [demo.name for demo in self.demos]
 
+    @owned
     def set_demo_visible(self, index: int, visible: bool) -> None:
         """Show or hide the end-effector path of demonstration ``index``."""
-        with self.lock:
-            name = demo_path_node(self.demos[index], index).name
-            self.state.update(name, visible=bool(visible))
+        name = demo_path_node(self.demos[index], index).name
+        self.state.update(name, visible=bool(visible))
 
     # -- scene ----------------------------------------------------------------------------
+    @owned
     def set_obstacle_enabled(self, name: str, enabled: bool) -> None:
         """Enable/disable an obstacle (drawn and used for collision checks only when enabled)."""
-        with self.lock:
-            self.scene = self.scene.with_obstacle_enabled(name, enabled)
-            if self.skill is not None:  # plans and rebuilds check collisions in this scene too
-                self.skill.editor.scene = self.scene
-            if self.teleop is not None:  # and the live IK avoids what is drawn (~2 ms rebuild)
-                self.teleop.set_scene(self.scene)
-            for node in scene_nodes(self.scene):
-                if node.name.startswith("/scene/obstacles/"):
-                    self.state.put(node)
+        self.scene = self.scene.with_obstacle_enabled(name, enabled)
+        if self.skill is not None:  # plans and rebuilds check collisions in this scene too
+            self.skill.editor.scene = self.scene
+        if self.teleop is not None:  # and the live IK avoids what is drawn (~2 ms rebuild)
+            self.teleop.set_scene(self.scene)
+        for node in scene_nodes(self.scene):
+            if node.name.startswith("/scene/obstacles/"):
+                self.state.put(node)
 
     # -- playback -------------------------------------------------------------------------
+    @owned
     def select_demo(self, index: int) -> None:
-        with self.lock:
-            self.playback.select(index)
-            self._show_frame()
+        self.playback.select(index)
+        self._show_frame()
 
+    @owned
     def play(self) -> None:
-        with self.lock:
-            self.playback.play()
-            self._publish_playback()
+        self.playback.play()
+        self._publish_playback()
 
+    @owned
     def pause(self) -> None:
-        with self.lock:
-            self.playback.pause()
-            self._publish_playback()
+        self.playback.pause()
+        self._publish_playback()
 
+    @owned
     def seek(self, frame: int) -> None:
-        with self.lock:
-            self.playback.seek(frame)
-            self._show_frame()
+        self.playback.seek(frame)
+        self._show_frame()
 
+    @owned
     def set_speed(self, speed: float) -> None:
-        with self.lock:
-            self.playback.speed = float(np.clip(speed, 0.1, 10.0))
-            self._publish_playback()
+        self.playback.speed = float(np.clip(speed, 0.1, 10.0))
+        self._publish_playback()
 
+    @owned
     def tick(self, dt: float) -> bool:
         """Advance playback (and the skill preview) by ``dt`` seconds; True if the robot moved."""
-        with self.lock:
-            was_playing = self.playback.playing
-            moved = self.playback.advance(dt)
-            if moved or was_playing != self.playback.playing:
-                self._show_frame()
-            if self.skill is not None:
-                moved = self.skill.tick(dt) or moved
-            if self.teleop is not None:
-                moved = self.teleop.tick(dt) or moved
-            return moved
+        was_playing = self.playback.playing
+        moved = self.playback.advance(dt)
+        if moved or was_playing != self.playback.playing:
+            self._show_frame()
+        if self.skill is not None:
+            moved = self.skill.tick(dt) or moved
+        if self.teleop is not None:
+            moved = self.teleop.tick(dt) or moved
+        return moved
 
     def _show_frame(self) -> None:
         config = self.playback.configuration()

@@ -1,27 +1,23 @@
-"""The skill-editing half of the editor: selection, constraint edits, rebuilds, preview, sessions.
+"""The skill-editing half of the editor: selection, constraint edits, jobs, preview, sessions.
 
 Every GUI event of the Keyframes, Constraints, Preview and Session folders is one method here;
-headless scripts and tests call the same methods. After each call the scene state holds the
-ghosts, the selected keyframe's holograms, the preview path and the GUI's status.
+headless scripts and tests call the same methods. All of them run on the editor's owner thread
+(:mod:`arc_editor.ui.owner`: the ``@owned`` methods wait for it when called from elsewhere), which
+alone touches the :class:`~arc_editor.lfd.editing.SkillEditor`, the selection, the preview and the
+scene state. After each call the scene state holds the ghosts, the selected keyframe's holograms,
+the preview path and the GUI's status.
 
-**Plan** (IPD-Relaxation, thesis ch. 4) runs on the *model* skill in a daemon thread, one plan at
-a time: a request while one runs is refused with a notification (a running plan cannot be
-interrupted mid-segment, so superseding would only pile up threads). A successful plan becomes
-the preview (same Preview button and Path step slider) and is drawn at ``/skill/plan`` blue
-where its segment's constraints hold and red where not; the reconstructed path is hidden
-meanwhile. A failed plan only notifies and leaves the preview as it was. If the model changes
-while planning (a rebuild, a relearn, a loaded session) the result is dropped, since it belongs
-to constraints that are gone; a model change after a plan was shown returns the preview to the
-new reconstruction and marks the plan summary *stale*. A trajectory file written by
-``arc-editor plan`` is previewed the same way (:meth:`SkillController.load_trajectory_file`).
+Background work — Send to Robot (rebuild), relearn, Plan — runs as jobs on frozen inputs; their
+outcomes come back as commands and are installed only when still current (generations in
+:class:`~arc_editor.lfd.editing.SkillEditor` and :class:`~arc_editor.planning.plan_job.PlanRunner`).
+A newer Plan cancels the running one; a model change cancels a running plan and marks a shown
+plan *stale*. Sessions are saved and loaded as transactions (:mod:`arc_editor.lfd.session`).
 """
 
 from __future__ import annotations
 
 import math
-import threading
-import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from dataclasses import asdict
 from pathlib import Path
@@ -31,17 +27,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from arc_editor.demos.model import Demonstration
-from arc_editor.errors import ArcEditorError, InputFileError, LfdError, TrajectoryFileError
-from arc_editor.fileio import atomic_write_json, read_versioned_json
-from arc_editor.lfd.editing import Draft, SkillEditor
-from arc_editor.lfd.skill import Skill
-from arc_editor.lfd.skill_file import load_skill, save_skill
-from arc_editor.planning.ipd import SAMPLINGS, IpdSettings, plan_ipd
-from arc_editor.planning.omega import METHODS
-from arc_editor.planning.skill_problem import skill_problem
+from arc_editor.errors import ArcEditorError, LfdError, TrajectoryFileError
+from arc_editor.lfd.editing import ModelJob, ModelOutcome, SkillEditor, run_model_job
+from arc_editor.lfd.session import SessionWriter, load_session
+from arc_editor.planning.plan_job import PlanOutcome, PlanRunner, check_settings, run_plan
 from arc_editor.planning.trajectory import Trajectory, load_trajectory
-from arc_editor.robot import Sawyer
 from arc_editor.ui.holograms import hologram_nodes
+from arc_editor.ui.owner import Owner, owned
 from arc_editor.ui.plan_preview import (
     PLAN_NODE,
     PlanSummary,
@@ -62,14 +54,8 @@ from arc_editor.ui.skill_nodes import (
 )
 from arc_editor.ui.state import SceneState
 
-SESSION_SCHEMA = "arc-editor/session"
-SESSION_VERSION = 1
 HOLOGRAM_ROOT = "/holograms"
 PREVIEW_RATE_HZ = 60.0
-
-
-class SessionFileError(InputFileError):
-    """A session file is malformed or from another schema version."""
 
 
 def path_demonstration(editor: SkillEditor) -> Demonstration | None:
@@ -97,14 +83,14 @@ class SkillController:
         self,
         editor: SkillEditor,
         state: SceneState,
-        lock: threading.RLock,
+        owner: Owner,
         *,
         session_path: str | Path | None = None,
         notify: Callable[[str, str], None] | None = None,
     ) -> None:
         self.editor = editor
         self.state = state
-        self.lock = lock
+        self.owner = owner
         self.session_path = Path(session_path) if session_path else None
         self.notify = notify or (lambda title, body: None)
         self.selected: int | None = None
@@ -112,115 +98,216 @@ class SkillController:
         self.preview = Playback([])
         self.warnings: list[str] = []
         self._table: list[Ghost] = []
-        self.on_change: list[Callable[[], None]] = []
         self.plan_summary = PlanSummary()
+        self.planner = PlanRunner()
         self._shown: Shown | None = None
-        self._next_seed = 0
-        editor.listeners.append(self._on_editor_event)
+        self._writer = SessionWriter()
+        self._model_futures: dict[int, Future[bool]] = {}
+        self._plan_futures: dict[int, Future[bool]] = {}
         self._reload_preview()
         self.refresh()
 
-    # ------------------------------------------------------------------ events from the core
-    def _on_editor_event(self, event: str) -> None:
-        if event == "error":
-            self.notify("Rebuild failed", self.editor.status.last_error)
-        if event in ("model", "draft", "error"):
-            if event == "model":
-                self._reload_preview()
-            self.refresh()
-            if event in ("model", "draft"):
-                self.autosave()
-        else:
-            self._publish()
-        for callback in list(self.on_change):
-            callback()
+    # ------------------------------------------------------------------ after every change
+    def _draft_changed(self) -> None:
+        self.refresh()
+        self.autosave()
+
+    def _model_changed(self) -> None:
+        """A new model is on screen: a running plan plans what is gone, a shown one is stale."""
+        if self.planner.cancel("the skill changed while planning") is not None:
+            self.plan_summary.running = False
+            self.plan_summary.message = "plan dropped: the skill changed while planning"
+            self.notify("Plan dropped", "the skill changed while planning; plan again")
+        self._reload_preview()
+        self._draft_changed()
 
     # ------------------------------------------------------------------ keyframes
     def ghost_table(self) -> list[Ghost]:
         return list(self._table)
 
+    @owned
     def select_keyframe(self, index: int | None) -> None:
-        with self.lock:
-            if index is not None and index not in self.editor.keyframe_indices():
-                raise LfdError(f"no keyframe {index}")
-            self.selected = index
-            self.refresh()
+        if index is not None and index not in self.editor.keyframe_indices():
+            raise LfdError(f"no keyframe {index}")
+        self.selected = index
+        self.refresh()
 
     def drawn_keyframes(self) -> list[int]:
         return [g.keyframe for g in self._table]
 
     # ------------------------------------------------------------------ constraints
+    @owned
     def add_constraint(self, template: str) -> str:
-        with self.lock:
-            constraint_id = self.editor.add_constraint(template, near=self.selected)
-            self.editing = constraint_id
-            self.refresh()
-            return constraint_id
+        constraint_id = self.editor.add_constraint(template, near=self.selected)
+        self.editing = constraint_id
+        self._draft_changed()
+        return constraint_id
 
+    @owned
     def edit_constraint(self, constraint_id: str | None) -> None:
         """Choose the constraint whose hologram and sliders the Constraints folder shows."""
-        with self.lock:
-            if constraint_id is not None and constraint_id not in self.editor.draft.constraints:
-                raise LfdError(f"no constraint {constraint_id!r}")
-            self.editing = constraint_id
-            self.refresh()
+        if constraint_id is not None and constraint_id not in self.editor.draft.constraints:
+            raise LfdError(f"no constraint {constraint_id!r}")
+        self.editing = constraint_id
+        self.refresh()
 
+    @owned
     def set_slider(self, constraint_id: str, param: str, value: float) -> float:
         """Set a numeric parameter (clamped into its slider range); returns the value used."""
-        with self.lock:
-            constraint = self.editor.draft.constraints[constraint_id]
-            if not math.isfinite(float(value)):
-                self._warn(f"ignored non-finite {param} = {value} for {constraint_id}")
-                return float(constraint.params()[param])
-            updated, used = constraint.with_slider(param, float(value))
-            self.editor.replace_constraint(updated)
-            return used
+        constraint = self._constraint(constraint_id)
+        if not math.isfinite(float(value)):
+            self._warn(f"ignored non-finite {param} = {value} for {constraint_id}")
+            return float(constraint.params()[param])
+        updated, used = constraint.with_slider(param, float(value))
+        self.editor.replace_constraint(updated)
+        self._draft_changed()
+        return used
 
+    @owned
     def set_choice(self, constraint_id: str, param: str, value: str) -> None:
-        with self.lock:
-            constraint = self.editor.draft.constraints[constraint_id]
-            self.editor.replace_constraint(constraint.with_params(**{param: value}))
+        constraint = self._constraint(constraint_id)
+        self.editor.replace_constraint(constraint.with_params(**{param: value}))
+        self._draft_changed()
 
+    @owned
     def move_constraint(
         self, constraint_id: str, position: ArrayLike, quaternion_wxyz: ArrayLike
     ) -> bool:
         """Apply a transform-gizmo pose; NaN or degenerate poses are ignored with a warning."""
-        with self.lock:
-            constraint = self.editor.draft.constraints[constraint_id]
-            try:
-                moved = constraint.with_gizmo_pose(position, quaternion_wxyz)
-            except ArcEditorError as exc:
-                self._warn(f"ignored gizmo pose for {constraint_id}: {exc}")
-                return False
-            self.editor.replace_constraint(moved)
-            return True
+        constraint = self._constraint(constraint_id)
+        try:
+            moved = constraint.with_gizmo_pose(position, quaternion_wxyz)
+        except ArcEditorError as exc:
+            self._warn(f"ignored gizmo pose for {constraint_id}: {exc}")
+            return False
+        self.editor.replace_constraint(moved)
+        self._draft_changed()
+        return True
 
+    @owned
     def apply_constraint(self, constraint_id: str, first: int, last: int | None = None) -> None:
         self.editor.apply_constraint(constraint_id, first, last)
+        self._draft_changed()
 
+    @owned
     def remove_constraint(self, constraint_id: str, first: int, last: int | None = None) -> None:
         self.editor.remove_constraint(constraint_id, first, last)
+        self._draft_changed()
 
+    @owned
     def delete_constraint(self, constraint_id: str) -> None:
-        with self.lock:
-            self.editor.delete_constraint(constraint_id)
-            if self.editing == constraint_id:
-                self.editing = None
-                self.refresh()
+        self.editor.delete_constraint(constraint_id)
+        if self.editing == constraint_id:
+            self.editing = None
+        self._draft_changed()
+
+    def _constraint(self, constraint_id: str) -> Any:
+        constraint = self.editor.draft.constraints.get(constraint_id)
+        if constraint is None:
+            raise LfdError(f"no constraint {constraint_id!r}")
+        return constraint
 
     def _warn(self, message: str) -> None:
         self.warnings.append(message)
         self.notify("Ignored", message)
 
-    # ------------------------------------------------------------------ rebuild, undo
-    def send_to_robot(self) -> Future[bool]:
-        return self.editor.send_to_robot()
-
+    # ------------------------------------------------------------------ undo / redo
+    @owned
     def undo(self) -> bool:
-        return self.editor.undo()
+        return self._history(self.editor.undo)
 
+    @owned
     def redo(self) -> bool:
-        return self.editor.redo()
+        return self._history(self.editor.redo)
+
+    def _history(self, step: Callable[[], bool]) -> bool:
+        model = self.editor.model
+        if not step():
+            return False
+        if self.editor.model is not model:  # a relearn undone or redone
+            self._model_changed()
+        else:
+            self._draft_changed()
+        return True
+
+    # ------------------------------------------------------------------ model jobs
+    @owned
+    def send_to_robot(self) -> Future[bool]:
+        """Rebuild the model from the draft in the background; newer sends supersede older ones.
+
+        The future resolves to ``True`` when this rebuild's result was installed, ``False`` when
+        it was superseded or failed (then ``editor.status.last_error`` says why).
+        """
+        return self._start(self.editor.begin_rebuild())
+
+    @owned
+    def relearn(self, demos: Sequence[Demonstration]) -> Future[bool]:
+        """Learn the skill again from ``demos`` in the background (see :meth:`send_to_robot`)."""
+        return self._start(self.editor.begin_relearn(demos))
+
+    def _start(self, job: ModelJob) -> Future[bool]:
+        future: Future[bool] = Future()
+        for stale in self._model_futures.values():  # superseded: their results will drop
+            if not stale.done():
+                stale.set_result(False)
+        self._model_futures = {job.generation: future}
+        self._publish()
+
+        def progress(stage: str, done: int, total: int) -> None:
+            self.owner.post(lambda: self._job_progress(job, stage, done, total))
+
+        self.owner.submit(lambda: run_model_job(job, progress), self._job_done)
+        return future
+
+    def _job_progress(self, job: ModelJob, stage: str, done: int, total: int) -> None:
+        self.editor.progress(job, stage, done, total)
+        self._publish()
+
+    def _job_done(self, outcome: ModelOutcome | None, error: BaseException | None) -> None:
+        if outcome is None:  # run_model_job itself never raises; if it did, say so
+            self.notify("Rebuild failed", f"{type(error).__name__}: {error}")
+            self.editor.status.running = False
+            self._publish()
+            return
+        job = outcome.job
+        verdict = self.editor.finish(outcome)
+        try:
+            self._show_verdict(outcome, verdict)
+        finally:  # resolved after the scene state shows the outcome
+            future = self._model_futures.pop(job.generation, None)
+            if future is not None and not future.done():
+                future.set_result(verdict == "installed")
+
+    def _show_verdict(self, outcome: ModelOutcome, verdict: str) -> None:
+        job = outcome.job
+        what = "Relearn" if job.kind == "relearn" else "Rebuild"
+        if verdict == "failed":
+            self.notify(f"{what} failed", outcome.error)
+            self.refresh()
+        elif verdict == "edited":
+            self.notify(
+                "Relearn dropped",
+                "the skill was edited while it relearnt, and your edit is kept; the new "
+                "demonstration set is saved — relearn again to learn from it",
+            )
+            self.refresh()
+        elif verdict == "installed":
+            if job.kind == "relearn":
+                self.notify("Relearnt", self.editor.status.message)
+            self.selected = None if job.kind == "relearn" else self.selected
+            self._model_changed()
+
+    def wait_idle(self, timeout: float = 120.0) -> None:
+        """Block until no rebuild, relearn or plan is running (scripts and tests)."""
+        while True:
+            futures = self.owner.call(
+                lambda: [*self._model_futures.values(), *self._plan_futures.values()]
+            )
+            if not futures:
+                return
+            for future in futures:
+                future.result(timeout)
+            self.owner.drain(timeout)
 
     # ------------------------------------------------------------------ preview
     def _reload_preview(self) -> None:
@@ -232,28 +319,28 @@ class SkillController:
             self.state.remove(PLAN_NODE)
             self.plan_summary.stale = True
 
+    @owned
     def preview_play(self) -> None:
-        with self.lock:
-            self.preview.play()
-            self._show_preview()
+        self.preview.play()
+        self._show_preview()
 
+    @owned
     def preview_pause(self) -> None:
-        with self.lock:
-            self.preview.pause()
-            self._publish()
+        self.preview.pause()
+        self._publish()
 
+    @owned
     def preview_seek(self, frame: int) -> None:
-        with self.lock:
-            self.preview.seek(frame)
-            self._show_preview()
+        self.preview.seek(frame)
+        self._show_preview()
 
+    @owned
     def tick(self, dt: float) -> bool:
-        with self.lock:
-            was = self.preview.playing
-            moved = self.preview.advance(dt)
-            if moved or was != self.preview.playing:
-                self._show_preview()
-            return moved
+        was = self.preview.playing
+        moved = self.preview.advance(dt)
+        if moved or was != self.preview.playing:
+            self._show_preview()
+        return moved
 
     def _show_preview(self) -> None:
         config = self.preview.configuration()
@@ -262,129 +349,83 @@ class SkillController:
         self._publish()
 
     # ------------------------------------------------------------------ planning
+    @owned
     def plan(
         self, method: str = "oo", sampling: str = "biased", seed: int | None = None
     ) -> Future[bool]:
-        """Plan through the model skill with IPD-Relaxation in a background thread.
+        """Plan through the model skill with IPD-Relaxation in the background.
 
         Returns at once; the future resolves to ``True`` when the plan became the preview and to
-        ``False`` when it failed, was dropped (the model changed meanwhile) or was refused (a
-        plan is already running, or bad settings) — the notification says which. ``seed=None``
-        takes the session's next seed (0, 1, 2, …): the first plan is reproducible and planning
-        again tries another one. Never raises.
+        ``False`` when it failed, was superseded by a newer plan, was dropped (the model changed
+        meanwhile) or was refused (bad settings) — the notification says which. A running plan
+        is cancelled by a newer one. Never raises.
         """
         future: Future[bool] = Future()
-        problem = ""
-        if method not in METHODS:
-            problem = f"method must be one of {', '.join(METHODS)}, got {method!r}"
-        elif sampling not in SAMPLINGS:
-            problem = f"sampling must be one of {', '.join(SAMPLINGS)}, got {sampling!r}"
-        with self.lock:
-            if not problem and self.plan_summary.running:
-                self.notify(
-                    "Planning already running",
-                    f"{self.plan_summary.message}; wait for it to finish before planning again",
-                )
-                future.set_result(False)
-                return future
-            if problem:
-                self.notify("Planning refused", problem)
-                future.set_result(False)
-                return future
-            if seed is None:
-                seed = self._next_seed
-                self._next_seed += 1
-            self.plan_summary.running = True
-            self.plan_summary.progress = 0.0
-            self.plan_summary.message = f"planning ({method.upper()}, {sampling}, seed {seed})…"
-            skill, robot, scene = self.editor.model, self.editor.robot, self.editor.scene
-            self._publish()
-        threading.Thread(
-            target=self._plan_job,
-            args=(skill, robot, scene, method, sampling, int(seed), future),
-            name="arc-plan",
-            daemon=True,  # a plan still running never holds up the server's exit
-        ).start()
-        self._changed()
-        return future
-
-    def _plan_job(
-        self,
-        skill: Skill,
-        robot: Sawyer,
-        scene: object | None,
-        method: str,
-        sampling: str,
-        seed: int,
-        future: Future[bool],
-    ) -> None:
-        label = f"{method.upper()}, {sampling}, seed {seed}"
+        problem = check_settings(method, sampling)
+        if problem:
+            self.notify("Planning refused", problem)
+            future.set_result(False)
+            return future
+        editor = self.editor
+        previous = self.planner.running
+        request = self.planner.begin(
+            editor.model, editor.robot, editor.scene, method, sampling, seed
+        )
+        if previous is not None:
+            stale = self._plan_futures.pop(previous.generation, None)
+            if stale is not None and not stale.done():
+                stale.set_result(False)
+        self._plan_futures[request.generation] = future
+        self.plan_summary.running = True
+        self.plan_summary.progress = 0.0
+        self.plan_summary.message = f"planning ({request.label})…"
+        self._publish()
 
         def progress(stage: str, done: int, total: int) -> None:
-            # intersection points are quick next to the segment plans: 20 % / 80 % of the bar
-            share, offset = (0.8, 0.2) if stage == "segments" else (0.2, 0.0)
-            with self.lock:
-                self.plan_summary.progress = offset + share * done / max(total, 1)
-                self.plan_summary.message = f"planning ({label}): {stage} {done}/{total}"
-                self._publish()
-            self._changed()
+            self.owner.post(lambda: self._plan_progress(request.generation, stage, done, total))
 
-        began = time.perf_counter()
-        result = None
-        error = ""
-        try:
-            problem = skill_problem(skill, robot, scene, name="the model skill")
-            result = plan_ipd(
-                problem, IpdSettings(method=method, sampling=sampling), seed=seed, progress=progress
-            )
-        except ArcEditorError as exc:
-            error = str(exc)
-        except Exception as exc:  # a planning bug must not kill the server, only this plan
-            error = f"{type(exc).__name__}: {exc}"
+        self.owner.submit(lambda: run_plan(request, progress), self._plan_done)
+        return future
+
+    def _plan_progress(self, generation: int, stage: str, done: int, total: int) -> None:
+        running = self.planner.running
+        if running is None or running.generation != generation:
+            return
+        # intersection points are quick next to the segment plans: 20 % / 80 % of the bar
+        share, offset = (0.8, 0.2) if stage == "segments" else (0.2, 0.0)
+        self.plan_summary.progress = offset + share * done / max(total, 1)
+        self.plan_summary.message = f"planning ({running.label}): {stage} {done}/{total}"
+        self._publish()
+
+    def _plan_done(self, outcome: PlanOutcome | None, error: BaseException | None) -> None:
+        if outcome is None:  # run_plan itself never raises; if it did, say so
+            self.plan_summary.running = False
+            self.notify("Planning failed", f"{type(error).__name__}: {error}")
+            self._publish()
+            return
+        request = outcome.request
+        future = self._plan_futures.pop(request.generation, None)
         installed = False
-        try:
-            with self.lock:
-                installed = self._finish_plan(
-                    skill, result, error, method, sampling, seed, time.perf_counter() - began
-                )
-        except Exception as exc:
-            with self.lock:
-                self.plan_summary.running = False
-                self._publish()
-            self.notify("Planning failed", f"{type(exc).__name__}: {exc}")
-        finally:
+        if self.planner.finish(outcome):
+            installed = self._show_outcome(outcome)
+        if future is not None and not future.done():
             future.set_result(installed)
-            self._changed()
 
-    def _finish_plan(
-        self,
-        skill: Skill,
-        result: Any,
-        error: str,
-        method: str,
-        sampling: str,
-        seed: int,
-        elapsed: float,
-    ) -> bool:
-        summary = self.plan_summary
-        summary.running = False
-        summary.progress = 1.0
-        label = f"{method.upper()}, {sampling}, seed {seed}"
-        if skill is not self.editor.model:
-            summary.message = f"plan ({label}) dropped: the skill changed while planning"
-            self._publish()
-            self.notify("Plan dropped", f"{label}: the skill changed while planning; plan again")
-            return False
-        if not error and not result.success:
-            error = result.reason or "no reason given"
-        took = result.planning_time_s if result is not None else elapsed
-        settings = {"method": method, "sampling": sampling, "seed": seed}
-        if error:
+    def _show_outcome(self, outcome: PlanOutcome) -> bool:
+        request, result = outcome.request, outcome.result
+        settings = {"method": request.method, "sampling": request.sampling, "seed": request.seed}
+        took = result.planning_time_s if result is not None else outcome.elapsed_s
+        if outcome.error or result is None:
             self.plan_summary = PlanSummary(
-                progress=1.0, source="plan", success=False, reason=error, time_s=took, **settings
+                progress=1.0,
+                source="plan",
+                success=False,
+                reason=outcome.error,
+                time_s=took,
+                **settings,
             )
             self._publish()
-            self.notify("Planning failed", f"{label}: {error}")
+            self.notify("Planning failed", f"{request.label}: {outcome.error}")
             return False
         a2f = float(result.adherence_to_function)
         self._show_planned(result.q, result.state_holds, "plan", "plan")
@@ -397,14 +438,15 @@ class SkillController:
             states=len(result.q),
             **settings,
         )
-        self._publish()
+        self._show_preview()  # the robot at the plan's first state, with the step slider
         self.notify(
-            "Planned", f"{label}: {len(result.q)} states in {took:.2f} s, A2F {100 * a2f:.1f} %"
+            "Planned",
+            f"{request.label}: {len(result.q)} states in {took:.2f} s, A2F {100 * a2f:.1f} %",
         )
         return True
 
     def _show_planned(self, q: ArrayLike, state_holds: ArrayLike, source: str, name: str) -> None:
-        """Make a planned path the preview and draw it (caller holds the lock)."""
+        """Make a planned path the preview and draw it."""
         demo = planned_demonstration(self.editor.robot, q, name=name)
         holds = np.asarray(state_holds, dtype=bool)
         self.preview = Playback([demo])
@@ -413,6 +455,7 @@ class SkillController:
         if PATH_NODE in self.state:
             self.state.update(PATH_NODE, visible=False)
 
+    @owned
     def open_trajectory(self, path: str | Path) -> None:
         """Preview a trajectory file (``arc-editor plan -o``); a bad file raises
         :class:`TrajectoryFileError` naming the file and field, and changes nothing."""
@@ -431,23 +474,22 @@ class SkillController:
         info = trajectory.info
         holds = trajectory.state_holds
         seed = info_number(info, "seed", math.nan)
-        with self.lock:
-            self._show_planned(trajectory.q, holds, "file", Path(path).name)
-            self.plan_summary = PlanSummary(
-                progress=1.0,
-                source="file",
-                success=True,
-                time_s=info_number(info, "planning_time_s", 0.0),
-                a2f=info_number(info, "a2f", float(np.mean(holds))),
-                method=str(info.get("method", "")),
-                sampling=str(info.get("sampling", "")),
-                seed=int(seed) if math.isfinite(seed) else None,
-                states=len(trajectory.q),
-                file=str(path),
-            )
-            self._publish()
-        self._changed()
+        self._show_planned(trajectory.q, holds, "file", Path(path).name)
+        self.plan_summary = PlanSummary(
+            progress=1.0,
+            source="file",
+            success=True,
+            time_s=info_number(info, "planning_time_s", 0.0),
+            a2f=info_number(info, "a2f", float(np.mean(holds))),
+            method=str(info.get("method", "")),
+            sampling=str(info.get("sampling", "")),
+            seed=int(seed) if math.isfinite(seed) else None,
+            states=len(trajectory.q),
+            file=str(path),
+        )
+        self._show_preview()
 
+    @owned
     def load_trajectory_file(self, path: str | Path) -> bool:
         """:meth:`open_trajectory` for the GUI: a bad file is a notification, not an error."""
         try:
@@ -455,74 +497,51 @@ class SkillController:
         except ArcEditorError as exc:
             self.notify("Trajectory not loaded", str(exc))
             return False
-        self.notify("Trajectory loaded", f"{path}: {self.plan_summary.states} states")
+        states = self.plan_summary.states
+        self.notify("Trajectory loaded", f"{Path(path).resolve()}: {states} states")
         return True
 
+    @owned
     def clear_plan(self) -> bool:
         """Back to previewing the reconstruction: the planned path (or loaded trajectory) is
         removed from the scene and the preview; its summary stays. ``False`` if none is shown."""
-        with self.lock:
-            if self._shown is None:
-                return False
-            self._shown = None
-            self.state.remove(PLAN_NODE)
-            self._reload_preview()
-            self.refresh()  # shows the reconstructed path again
-        self._changed()
+        if self._shown is None:
+            return False
+        self._shown = None
+        self.state.remove(PLAN_NODE)
+        self._reload_preview()
+        self.refresh()  # shows the reconstructed path again
         return True
 
-    def _changed(self) -> None:
-        """Tell the GUI (every tab) that something changed outside a GUI callback."""
-        for callback in list(self.on_change):
-            callback()
-
     # ------------------------------------------------------------------ sessions
+    @owned
     def save(self, path: str | Path | None = None) -> Path:
-        """Write the session (model skill files + draft) atomically; returns the session file.
+        """Write the session (model + draft) atomically; returns the session file.
 
         The file saved to becomes the autosave target: every later edit is written there too.
         """
         target = Path(path) if path else self.session_path
         if target is None:
             raise ArcEditorError("no session file: give a path to save to")
-        with self.lock:
-            skill_file = target.with_name(target.name.removesuffix(".json") + ".skill.json")
-            save_skill(self.editor.model, skill_file)
-            payload = {
-                "schema": SESSION_SCHEMA,
-                "version": SESSION_VERSION,
-                "skill": skill_file.name,
-                "draft": self.editor.draft.to_json(),
-            }
-            written = atomic_write_json(target, payload)
-            self.session_path = target
-            return written
+        written = self._writer.save(target, self.editor.model, self.editor.draft)
+        self.session_path = target
+        return written
 
+    @owned
     def load(self, path: str | Path) -> None:
-        """Open a saved session; a bad file raises and leaves the current session untouched."""
-        target = Path(path)
-        payload = read_versioned_json(
-            target,
-            error=SessionFileError,
-            schema=SESSION_SCHEMA,
-            version=SESSION_VERSION,
-            what="a session file",
-        )
-        try:
-            skill = load_skill(target.with_name(str(payload["skill"])))
-            draft = Draft.from_json(payload["draft"])
-        except (KeyError, TypeError, ValueError) as exc:
-            raise SessionFileError(target, "", f"is not a valid session ({exc})") from exc
-        with self.lock:
-            editor = self.editor
-            # Autosaves from here on go to the loaded file, never over the previous session.
-            self.session_path = target
-            editor.model = skill
-            editor.reconstruction = skill.reconstruct(editor.robot, scene=editor.scene)
-            editor.load_draft(draft)
-            self.selected = None
-            self._reload_preview()
-            self.refresh()
+        """Open a saved session: parsed and checked completely first, then model, draft, path
+        and generation are swapped at once. A bad file raises and changes nothing."""
+        loaded = load_session(path, self.editor.robot, self.editor.scene)
+        self.editor.install(loaded.model, loaded.reconstruction, loaded.draft)
+        for future in [*self._model_futures.values()]:  # superseded by the load
+            if not future.done():
+                future.set_result(False)
+        self._model_futures.clear()
+        # Autosaves from here on go to the loaded file, never over the previous session.
+        self.session_path = loaded.path
+        self.selected = None
+        self.editing = None
+        self._model_changed()
 
     def autosave(self) -> None:
         if self.session_path is None:
@@ -535,19 +554,20 @@ class SkillController:
     # ------------------------------------------------------------------ scene state
     def refresh(self) -> None:
         """Recompute ghosts, holograms and the path from the editor into the scene state."""
-        with self.lock:
-            self._table = ghosts(self.editor)
-            if self.selected is not None and self.selected not in self.drawn_keyframes():
-                self.selected = None
-            if SELECTION_NODE in self.state:
-                self.state.remove(SELECTION_NODE)
-            for node in ghost_nodes(self._table, self.selected):
-                self.state.put(node)
-            self.state.put(path_node(self.editor.reconstruction))
-            if self._shown is not None:  # the planned path is the preview: one path at a time
-                self.state.update(PATH_NODE, visible=False)
-            self._refresh_holograms()
-            self._publish()
+        self._table = ghosts(self.editor)
+        if self.selected is not None and self.selected not in self.drawn_keyframes():
+            self.selected = None
+        if self.editing is not None and self.editing not in self.editor.draft.constraints:
+            self.editing = None
+        if SELECTION_NODE in self.state:
+            self.state.remove(SELECTION_NODE)
+        for node in ghost_nodes(self._table, self.selected):
+            self.state.put(node)
+        self.state.put(path_node(self.editor.reconstruction))
+        if self._shown is not None:  # the planned path is the preview: one path at a time
+            self.state.update(PATH_NODE, visible=False)
+        self._refresh_holograms()
+        self._publish()
 
     def _hologram_ids(self) -> list[str]:
         draft = self.editor.draft
@@ -591,11 +611,13 @@ class SkillController:
             "dirty": editor.dirty,
             "can_undo": editor.can_undo,
             "can_redo": editor.can_redo,
+            "session": str(self.session_path.resolve()) if self.session_path else None,
             "rebuild": {
                 "running": status.running,
                 "progress": status.progress,
                 "message": status.message,
                 "error": status.last_error,
+                "relearn_pending": status.relearn_pending,
             },
             "preview": {
                 "frame": self.preview.frame,

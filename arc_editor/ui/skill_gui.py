@@ -8,6 +8,7 @@ tests and docs use them.
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -15,6 +16,7 @@ import viser
 
 from arc_editor.constraints.registry import TEMPLATES
 from arc_editor.ui.skill_controller import SkillController
+from arc_editor.workspace_paths import confine
 
 GIZMO_NODE = "/gizmo"
 NO_SELECTION = "(none)"
@@ -34,10 +36,13 @@ class SkillPanels:
         server: viser.ViserServer,
         skill: SkillController,
         action: Callable[[Callable[[Any], None]], Callable[[Any], None]],
+        *,
+        workspace: Path,
     ) -> None:
         self.server = server
         self.skill = skill
         self.action = action
+        self.workspace = workspace
         self._editing_built: str | None = None
         self._param_handles: dict[str, Any] = {}
         self._gizmo: viser.TransformControlsHandle | None = None
@@ -101,7 +106,7 @@ class SkillPanels:
             self.save_button = gui.add_button("Save", icon=viser.Icon.DEVICE_FLOPPY)
             self.save_button.on_click(action(self._save))
             self.load_button = gui.add_button("Load", icon=viser.Icon.FOLDER_OPEN)
-            self.load_button.on_click(action(lambda _: skill.load(self.session_file.value)))
+            self.load_button.on_click(action(self._load))
             self.session_info = gui.add_markdown("")
 
     # ------------------------------------------------------------------ events
@@ -131,10 +136,20 @@ class SkillPanels:
             raise ValueError("choose a constraint first")
         self.skill.delete_constraint(self.skill.editing)
 
+    def _session_file(self) -> Path:
+        """The typed session file, confined to the workspace (anything outside is refused)."""
+        return confine(str(self.session_file.value), self.workspace)
+
     def _save(self, event: Any) -> None:
-        path = self.skill.save(self.session_file.value)
+        path = self.skill.save(self._session_file())
         target = getattr(event, "client", None) or self.server
-        target.add_notification(title="Saved", body=str(path), auto_close_seconds=3.0)
+        target.add_notification(title="Saved", body=str(path.resolve()), auto_close_seconds=4.0)
+
+    def _load(self, event: Any) -> None:
+        path = self._session_file()
+        self.skill.load(path)
+        target = getattr(event, "client", None) or self.server
+        target.add_notification(title="Loaded", body=str(path), auto_close_seconds=4.0)
 
     def _plan(self) -> None:
         self.skill.plan(METHODS[self.method.value], self.sampling.value)
@@ -205,9 +220,8 @@ class SkillPanels:
 
     def _slider_callback(self, constraint_id: str, param: str) -> Callable[[Any], None]:
         def callback(event: Any) -> None:
-            used = self.skill.set_slider(constraint_id, param, float(event.target.value))
-            if abs(used - float(event.target.value)) > 1e-12:
-                event.target.value = used  # show the clamped value
+            # the clamped value used comes back to the slider with the next mirror (sync)
+            self.skill.set_slider(constraint_id, param, float(event.target.value))
 
         return callback
 
@@ -221,8 +235,8 @@ class SkillPanels:
     def sync(self) -> None:
         """Mirror the controller's GUI state into the widgets.
 
-        The caller (:meth:`EditorApp.sync`) mutes GUI callbacks meanwhile, since viser fires
-        ``on_update`` for values set from the server too.
+        Runs on the owner thread (:meth:`EditorApp.render`); viser's ``on_update`` echoes of
+        the values set here carry no client and are ignored by the handlers.
         """
         state = self.skill.gui_state()
         if True:

@@ -8,7 +8,6 @@ result — the robot tinted green / amber / red by tracking error, with the erro
 from __future__ import annotations
 
 import math
-import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -26,6 +25,7 @@ from arc_editor.teleop.collision_limit import describe_contacts
 from arc_editor.teleop.loop import TeleopLoop
 from arc_editor.teleop.recorder import Recorder
 from arc_editor.teleop.solver import StepResult, TeleopSolver
+from arc_editor.ui.owner import Owner, owned
 from arc_editor.ui.playback import Playback
 from arc_editor.ui.scene_nodes import ROBOT_NODE
 from arc_editor.ui.state import Node, Rgb, SceneState
@@ -66,7 +66,7 @@ class TeleopController:
         robot: Sawyer,
         scene: Any,
         state: SceneState,
-        lock: threading.RLock,
+        owner: Owner,
         constraints: ConstraintSet,
         *,
         demo_dir: str | Path,
@@ -77,7 +77,7 @@ class TeleopController:
         self.robot = robot
         self.scene = scene
         self.state = state
-        self.lock = lock
+        self.owner = owner
         self.constraints = constraints
         self.demo_dir = Path(demo_dir)
         self.on_kept = on_kept
@@ -113,16 +113,17 @@ class TeleopController:
         )
 
     # ------------------------------------------------------------------ user intents
+    @owned
     def enable(self, on: bool) -> None:
         """Start or stop following the tong with the live IK loop."""
-        with self.lock:
-            if on and not self.active:
-                self.loop.start()
-            elif not on and self.active:
-                self.loop.stop()
-            self.active = on
-            self.refresh()
+        if on and not self.active:
+            self.loop.start()
+        elif not on and self.active:
+            self.loop.stop()
+        self.active = on
+        self.refresh()
 
+    @owned
     def set_tong(self, position: ArrayLike, quaternion_wxyz: ArrayLike) -> bool:
         """Move the tong; NaN or degenerate poses are ignored with a warning."""
         p = np.asarray(position, dtype=float)
@@ -134,6 +135,7 @@ class TeleopController:
         self.tong = (p, q / norm)
         return self.loop.set_target(p, q / norm)
 
+    @owned
     def set_scene(self, scene: Any) -> None:
         """Collide with the edited ``scene`` (an obstacle switched on or off) from the next IK
         step on, running or not; ``q``, tong, gripper, assist and recording carry on.
@@ -150,12 +152,15 @@ class TeleopController:
                 "move the tong out.",
             )
 
+    @owned
     def set_gripper(self, open_: bool) -> None:
         self.gripper_open = bool(open_)
 
+    @owned
     def set_assist(self, on: bool) -> None:
         self.solver.assist = bool(on)
 
+    @owned
     def toggle_constraint(self, constraint_id: str) -> bool:
         if constraint_id not in self.constraints:
             raise ArcEditorError(f"no constraint {constraint_id!r} in this task")
@@ -168,28 +173,33 @@ class TeleopController:
         ]
         return on
 
+    @owned
     def record(self) -> None:
         if not self.active:
             raise ArcEditorError("turn Teleop on before recording")
         self.recorder.start(time.monotonic(), applied=set(self.recorder.active))
         self.pending = None
 
+    @owned
     def stop(self) -> Demonstration:
         demo = self.recorder.stop(name=f"teleop_{self.kept + 1:02d}", scene=_scene_name(self.scene))
         self.pending = demo
         self.replay = Playback([demo])
         return demo
 
+    @owned
     def start_replay(self) -> None:
         if self.pending is None:
             raise ArcEditorError("nothing recorded to replay")
         self.enable(False)
         self.replay.play()
 
+    @owned
     def discard(self) -> None:
         self.pending = None
         self.replay = Playback([])
 
+    @owned
     def keep(self) -> Path:
         """Save the recorded demonstration (atomically) and hand it to the session."""
         if self.pending is None:
@@ -203,58 +213,58 @@ class TeleopController:
         return path
 
     # ------------------------------------------------------------------ scene state
+    @owned
     def tick(self, dt: float) -> bool:
-        with self.lock:
-            if self.replay.playing:
-                self.replay.advance(dt)
-                config = self.replay.configuration()
-                if config is not None:
-                    self.state.update(
-                        ROBOT_NODE,
-                        params={"q": config[0], "gripper": config[1], "tint": False},
-                        color=(200, 200, 200),
-                    )
-                return True
-            return self.refresh()
+        if self.replay.playing:
+            self.replay.advance(dt)
+            config = self.replay.configuration()
+            if config is not None:
+                self.state.update(
+                    ROBOT_NODE,
+                    params={"q": config[0], "gripper": config[1], "tint": False},
+                    color=(200, 200, 200),
+                )
+            return True
+        return self.refresh()
 
+    @owned
     def refresh(self) -> bool:
         """Show the latest IK result; returns whether anything changed."""
-        with self.lock:
-            result = self.loop.latest() if self.active else None
-            tong_position, tong_quat = self.tong
-            self.state.put(
-                Node(
-                    TONG_NODE,
-                    "frame",
-                    position=tuple(tong_position),  # type: ignore[arg-type]
-                    quaternion_wxyz=tuple(tong_quat),  # type: ignore[arg-type]
-                    visible=self.active,
-                    params={"axes_length": 0.12, "axes_radius": 0.006},
-                )
+        result = self.loop.latest() if self.active else None
+        tong_position, tong_quat = self.tong
+        self.state.put(
+            Node(
+                TONG_NODE,
+                "frame",
+                position=tuple(tong_position),  # type: ignore[arg-type]
+                quaternion_wxyz=tuple(tong_quat),  # type: ignore[arg-type]
+                visible=self.active,
+                params={"axes_length": 0.12, "axes_radius": 0.006},
             )
-            if result is None or result is self._last:
-                return False
-            self._last = result
-            self._tint = tint_for(result.position_error, self._tint)
-            gripper = GRIPPER_OPEN_M if self.gripper_open else 0.0
-            self.state.update(
-                ROBOT_NODE,
-                params={"q": result.q, "gripper": gripper, "tint": True},
+        )
+        if result is None or result is self._last:
+            return False
+        self._last = result
+        self._tint = tint_for(result.position_error, self._tint)
+        gripper = GRIPPER_OPEN_M if self.gripper_open else 0.0
+        self.state.update(
+            ROBOT_NODE,
+            params={"q": result.q, "gripper": gripper, "tint": True},
+            color=self._tint,
+        )
+        label = f"{result.position_error * 1e3:.0f} mm" + (
+            f" ({result.status})" if result.status != "ok" else ""
+        )
+        self.state.put(
+            Node(
+                ERROR_LABEL,
+                "label",
+                position=tuple(result.position),  # type: ignore[arg-type]
                 color=self._tint,
+                params={"text": label},
             )
-            label = f"{result.position_error * 1e3:.0f} mm" + (
-                f" ({result.status})" if result.status != "ok" else ""
-            )
-            self.state.put(
-                Node(
-                    ERROR_LABEL,
-                    "label",
-                    position=tuple(result.position),  # type: ignore[arg-type]
-                    color=self._tint,
-                    params={"text": label},
-                )
-            )
-            return True
+        )
+        return True
 
     def gui_state(self) -> dict[str, Any]:
         latest = self.loop.latest()
@@ -270,6 +280,7 @@ class TeleopController:
             "kept": self.kept,
         }
 
+    @owned
     def close(self) -> None:
         if self.active:
             self.loop.stop()

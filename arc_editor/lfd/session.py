@@ -1,0 +1,130 @@
+"""Editing sessions on disk: the model skill and the draft, saved and loaded as transactions.
+
+A session is one JSON file (``arc-editor/session`` v2) that embeds the model skill's JSON and the
+draft, plus one content-addressed arrays file beside it (``<session>.<sha16>.npz``, see
+:mod:`arc_editor.lfd.skill_file`). The write order makes the session file the single commit
+point: new arrays under a new name, then the session file (temp file + fsync + rename + directory
+fsync), then the arrays nothing names any more are removed. A kill at any instant leaves a session
+file whose arrays exist and match, so it always resumes with every acknowledged edit.
+
+Loading parses and checks everything — the header, the skill and its arrays, every field of the
+draft, every keyframe and constraint id the draft names, the reconstruction — before returning a
+:class:`LoadedSession`; nothing of the running editor changes until the caller installs it.
+
+Version 1 sessions (``session.json`` naming a sibling ``session.skill.json``) still load; saving
+writes version 2.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from arc_editor.errors import ArcEditorError, InputFileError
+from arc_editor.fileio import atomic_write_json, check_header, read_json
+from arc_editor.lfd.editing import Draft
+from arc_editor.lfd.reconstruction import Reconstruction
+from arc_editor.lfd.skill import Skill
+from arc_editor.lfd.skill_file import (
+    decode_skill,
+    encode_skill,
+    load_skill,
+    remove_unreferenced_arrays,
+    write_arrays,
+)
+from arc_editor.robot import Sawyer
+
+SESSION_SCHEMA = "arc-editor/session"
+SESSION_VERSION = 2
+READABLE_VERSIONS = (1, 2)
+
+
+class SessionFileError(InputFileError):
+    """A session file is malformed, from another schema version, or does not fit its skill."""
+
+
+class LoadedSession(NamedTuple):
+    """A session read and checked completely, ready to install."""
+
+    path: Path
+    model: Skill
+    draft: Draft
+    reconstruction: Reconstruction
+
+
+class SessionWriter:
+    """Saves sessions; remembers the arrays it wrote so an autosave after a draft-only edit
+    does not encode the model's arrays again."""
+
+    def __init__(self) -> None:
+        self._arrays: dict[Path, tuple[Skill, str, str]] = {}
+
+    def save(self, path: str | Path, model: Skill, draft: Draft) -> Path:
+        """Write the session atomically (see the module docstring for the order)."""
+        target = Path(path)
+        cached = self._arrays.get(target)
+        if cached is not None and cached[0] is model and (target.parent / cached[1]).is_file():
+            arrays_file, sha = cached[1], cached[2]
+        else:
+            arrays_file, sha = write_arrays(model, target)
+            self._arrays[target] = (model, arrays_file, sha)
+        payload = {
+            "schema": SESSION_SCHEMA,
+            "version": SESSION_VERSION,
+            "skill": encode_skill(model, arrays_file, sha),
+            "draft": draft.to_json(),
+        }
+        written = atomic_write_json(target, payload)
+        remove_unreferenced_arrays(target, {arrays_file})
+        return written
+
+
+def read_session(path: str | Path) -> tuple[Skill, Draft]:
+    """Parse a session file and its skill; raise :class:`SessionFileError` (or the skill's
+    :class:`~arc_editor.lfd.skill_file.SkillFileError`) naming the file and field."""
+    target = Path(path)
+    payload = read_json(target, error=SessionFileError)
+    version = payload.get("version") if isinstance(payload, dict) else None
+    if version in READABLE_VERSIONS:
+        payload = check_header(
+            payload,
+            target,
+            schema=SESSION_SCHEMA,
+            version=int(version),  # type: ignore[arg-type]
+            error=SessionFileError,
+            what="a session file",
+        )
+    else:
+        check_header(
+            payload,
+            target,
+            schema=SESSION_SCHEMA,
+            version=SESSION_VERSION,
+            error=SessionFileError,
+            what="a session file",
+        )
+    skill_entry: Any = payload.get("skill")
+    if version == 1:
+        if not isinstance(skill_entry, str) or Path(skill_entry).name != skill_entry:
+            raise SessionFileError(target, "skill", "the name of a skill file beside the session")
+        model = load_skill(target.with_name(skill_entry))
+    else:
+        if not isinstance(skill_entry, dict):
+            raise SessionFileError(target, "skill", "the embedded skill (an object)")
+        model = decode_skill(skill_entry, target)
+    draft = Draft.from_json(payload.get("draft"), target)
+    draft.check_fits(model, target)
+    return model, draft
+
+
+def load_session(
+    path: str | Path, robot: Sawyer, scene: object | None = None
+) -> LoadedSession:
+    """Read, check and reconstruct a session; nothing outside this call changes."""
+    target = Path(path)
+    model, draft = read_session(target)
+    try:
+        reconstruction = model.reconstruct(robot, scene=scene)
+    except ArcEditorError as exc:
+        raise SessionFileError(target, "skill", f"a skill that reconstructs ({exc})") from exc
+    return LoadedSession(target, model, draft, reconstruction)
