@@ -19,17 +19,99 @@ Defaults follow what the real cup-pour data taught (``shared/BRIEF.md``):
 
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import asdict, dataclass, fields, replace
-from typing import Any
+from typing import Any, NoReturn
 
 from arc_editor.errors import LfdError
 
 REFERENCE_BANDWIDTH = 0.008
 
+MAX_SAMPLES = 100_000
+"""Most KDE samples per keyframe (relearning, culling, reconstruction): each is drawn, run
+through FK and checked against every constraint and the scene, so 10⁵ (200× the relearning
+default) already takes minutes per keyframe; more is a typo, and 10¹² would not fit in memory."""
+
+MAX_STEPS = 1_000_000
+"""Most aligned steps in a keyframe window or between intermediate keyframes (≈4.6 h of a
+60 Hz recording): a longer one cannot fit any demonstration and is a typo."""
+
+BANDWIDTH_RANGE = (1e-6, 10.0)
+"""KDE bandwidth, rad. Below 1 µrad the KDE only replays the recorded points and the culling
+threshold's ``(0.008/h)²`` scaling overflows; above 10 rad (wider than every Sawyer joint range)
+the kernel is flat over the whole workspace and nothing is learnt."""
+
+INTERPOLATION_STEP_RANGE = (1e-4, 1.0)
+"""Largest joint change between checked configurations of a reconstructed path, rad. The widest
+Sawyer joint range is 9.42 rad (J6), so 10⁻⁴ rad gives at most ~94 000 checked configurations
+per segment (each one FK'd and tested); smaller steps only multiply that (10⁻³⁰⁰ would ask for
+10³⁰⁰). Above 1 rad the tool sweeps up to ~1 m between checks, so the compliance and collision
+checks of the path would mean nothing."""
+
+INTEGER_BOUNDS: dict[str, tuple[int, int, str]] = {
+    "window": (1, MAX_STEPS, "aligned steps"),
+    "interval": (1, MAX_STEPS, "aligned steps"),
+    "relearn_samples": (1, MAX_SAMPLES, "samples"),
+    "culling_samples": (1, MAX_SAMPLES, "samples"),
+    "reconstruction_samples": (1, MAX_SAMPLES, "samples"),
+}
+"""Integer parameters: inclusive range and unit."""
+
+REAL_BOUNDS: dict[str, tuple[float | None, float | None, str]] = {
+    "bandwidth": (*BANDWIDTH_RANGE, "rad"),
+    "culling_threshold": (None, None, "(mean log-likelihood)"),
+    "interpolation_step": (*INTERPOLATION_STEP_RANGE, "rad"),
+}
+"""Real parameters: inclusive range (``None``: only finite) and unit."""
+
+
+def _fail(name: str, expected: str, value: Any) -> NoReturn:
+    shown = repr(value)
+    if len(shown) > 60:  # a pasted megabyte or a 400-digit integer: its start says enough
+        shown = shown[:57] + "..."
+    raise LfdError(f"learning parameter {name}: expected {expected} (got {shown})")
+
+
+def _is_integer(value: Any) -> bool:
+    """A bool is not a count, though Python lets ``True`` be 1."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
+def _integer(name: str, value: Any, low: int, high: int, unit: str) -> int:
+    expected = f"an integer from {low} to {high} ({unit})"
+    if not _is_integer(value) or not low <= value <= high:
+        _fail(name, expected, value)
+    return int(value)
+
+
+def _real(name: str, value: Any, low: float | None, high: float | None, unit: str) -> float:
+    expected = (
+        f"a finite number {unit}".rstrip()
+        if low is None or high is None
+        else f"a number from {low:g} to {high:g} {unit}".rstrip()
+    )
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        _fail(name, expected, value)
+    try:
+        number = float(value)
+    except OverflowError:  # an integer too large for a float
+        _fail(name, expected, value)
+    if not math.isfinite(number) or (low is not None and number < low):
+        _fail(name, expected, value)
+    if high is not None and number > high:
+        _fail(name, expected, value)
+    return number
+
 
 @dataclass(frozen=True)
 class LearningParameters:
-    """Parameters of alignment, keyframing, relearning, culling and reconstruction."""
+    """Parameters of alignment, keyframing, relearning, culling and reconstruction.
+
+    Every field is checked at construction (so also when read from a skill file or the command
+    line) against :data:`INTEGER_BOUNDS` / :data:`REAL_BOUNDS`: a value out of range raises
+    :class:`LfdError` naming the field, instead of an absurd allocation later.
+    """
 
     reference: str | int = "longest"
     window: int = 10
@@ -47,22 +129,23 @@ class LearningParameters:
     """Largest joint change (rad) between two checked configurations of an interpolated path."""
 
     def __post_init__(self) -> None:
-        checks = [
-            (self.window >= 1, "window", "an integer ≥ 1"),
-            (self.interval >= 1, "interval", "an integer ≥ 1"),
-            (self.boundary_rule in ("both", "after"), "boundary_rule", '"both" or "after"'),
-            (self.inherit in ("boundary", "segment"), "inherit", '"boundary" or "segment"'),
-            (self.bandwidth > 0, "bandwidth", "a positive number (rad)"),
-            (self.relearn_samples >= 1, "relearn_samples", "an integer ≥ 1"),
-            (self.culling_samples >= 1, "culling_samples", "an integer ≥ 1"),
-            (self.reconstruction_samples >= 1, "reconstruction_samples", "an integer ≥ 1"),
-            (self.interpolation_step > 0, "interpolation_step", "a positive number (rad)"),
-        ]
-        if not (isinstance(self.reference, int) or self.reference in ("longest", "shortest")):
-            checks.append((False, "reference", '"longest", "shortest" or a demo index'))
-        for ok, name, expected in checks:
-            if not ok:
-                raise LfdError(f"learning parameter {name}: expected {expected}")
+        for name, (low, high, unit) in INTEGER_BOUNDS.items():
+            object.__setattr__(self, name, _integer(name, getattr(self, name), low, high, unit))
+        for name, (low, high, unit) in REAL_BOUNDS.items():
+            object.__setattr__(self, name, _real(name, getattr(self, name), low, high, unit))
+        if not isinstance(self.drop_repeats, bool):
+            _fail("drop_repeats", "true or false", self.drop_repeats)
+        if self.boundary_rule not in ("both", "after"):
+            _fail("boundary_rule", '"both" or "after"', self.boundary_rule)
+        if self.inherit not in ("boundary", "segment"):
+            _fail("inherit", '"boundary" or "segment"', self.inherit)
+        reference = self.reference
+        if _is_integer(reference):
+            if reference < 0:
+                _fail("reference", "a demo index ≥ 0", reference)
+            object.__setattr__(self, "reference", int(reference))
+        elif reference not in ("longest", "shortest"):
+            _fail("reference", '"longest", "shortest" or a demo index', reference)
 
     @property
     def scaled_culling_threshold(self) -> float:
@@ -74,6 +157,9 @@ class LearningParameters:
 
     @classmethod
     def from_json(cls, payload: dict[str, Any]) -> LearningParameters:
+        """Parameters from a skill file; every value is checked as at construction."""
+        if not isinstance(payload, dict):
+            raise LfdError(f"learning parameters: expected a JSON object (got {payload!r})")
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(payload) - known)
         if unknown:
