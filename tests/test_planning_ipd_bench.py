@@ -71,8 +71,11 @@ def test_any_participant_directory_of_the_same_layout_works(tmp_path: Path, caps
 
 
 def test_bad_arguments_are_named(tmp_path: Path, capsys) -> None:
+    with pytest.raises(SystemExit) as stop:
+        main(["bench", "ipd", "--domain", "2", "--trials", "0"])
+    assert stop.value.code == 2
+    assert "argument --trials: expected an integer ≥ 1" in capsys.readouterr().err
     cases = [
-        (["--domain", "2", "--trials", "0"], "--trials must be at least 1"),
         (["--domain", "2", "--demos", str(tmp_path / "missing")], "not a directory"),
         (["--domain", "3", "--demos", str(tmp_path)], "no participant directories"),
         (["--domain", "3", "--plot", str(tmp_path / "x.png")], "--plot draws Domain II"),

@@ -133,17 +133,23 @@ def test_cli_json_has_both_conditions(capsys: pytest.CaptureFixture[str], tmp_pa
 @pytest.mark.parametrize(
     ("extra", "message"),
     [
-        (["--fractions", "0,1.5"], "must lie in [0, 1] (got 1.5)"),
-        (["--fractions", "-0.2"], "must lie in [0, 1]"),
+        (
+            ["--fractions", "0,1.5"],
+            "argument --fractions: expected comma-separated numbers in [0, 1]",
+        ),
+        (["--fractions", "-0.2"], "numbers in [0, 1] (got '-0.2'"),
         (["--fractions", "0,half"], "comma-separated numbers"),
-        (["--count", "0"], "--count must be at least 1"),
-        (["--repeats", "0"], "--repeats must be at least 1"),
+        (["--count", "0"], "argument --count: expected an integer ≥ 1"),
+        (["--repeats", "0"], "argument --repeats: expected an integer ≥ 1"),
     ],
 )
 def test_cli_rejects_bad_arguments(
     extra: list[str], message: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    assert main(["bench", "sampling", *extra, "--json"]) == 1
+    """Bad numbers stop at parsing (usage, exit 2), before any robot or data is loaded."""
+    with pytest.raises(SystemExit) as stop:
+        main(["bench", "sampling", *extra, "--json"])
+    assert stop.value.code == 2
     captured = capsys.readouterr()
     assert message in captured.err and captured.out == ""
 

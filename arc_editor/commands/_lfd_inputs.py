@@ -7,11 +7,25 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from arc_editor.commands._argtypes import bounded_float, bounded_int, non_negative_int
 from arc_editor.constraints import ConstraintSet, load_cairo_config
 from arc_editor.demos import find_demo_files, load_demonstrations
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError
 from arc_editor.lfd import LearningParameters
+from arc_editor.lfd.parameters import BANDWIDTH_RANGE, MAX_SAMPLES, MAX_STEPS
+
+
+def reference_argument(text: str) -> str | int:
+    """``--reference``: ``longest``, ``shortest`` or a demonstration index ≥ 0."""
+    if text in ("longest", "shortest"):
+        return text
+    try:
+        return non_negative_int(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(
+            f"expected longest, shortest or a demonstration index ≥ 0 (got {text!r})"
+        ) from None
 
 
 def add_learning_arguments(parser: argparse.ArgumentParser) -> None:
@@ -19,7 +33,7 @@ def add_learning_arguments(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("learning parameters")
     group.add_argument(
         "--bandwidth",
-        type=float,
+        type=bounded_float(*BANDWIDTH_RANGE, unit="rad"),
         default=defaults.bandwidth,
         help=f"KDE bandwidth in joint space, rad (default {defaults.bandwidth})",
     )
@@ -39,24 +53,25 @@ def add_learning_arguments(parser: argparse.ArgumentParser) -> None:
     )
     group.add_argument(
         "--reference",
+        type=reference_argument,
         default=str(defaults.reference),
         help="DTW reference: longest (default), shortest or a demo index",
     )
     group.add_argument(
         "--window",
-        type=int,
+        type=bounded_int(1, MAX_STEPS),
         default=defaults.window,
         help=f"aligned steps per keyframe window (default {defaults.window})",
     )
     group.add_argument(
         "--interval",
-        type=int,
+        type=bounded_int(1, MAX_STEPS),
         default=defaults.interval,
         help=f"steps between intermediate keyframes (default {defaults.interval})",
     )
     group.add_argument(
         "--samples",
-        type=int,
+        type=bounded_int(1, MAX_SAMPLES),
         default=defaults.reconstruction_samples,
         help="samples per keyframe when reconstructing (default "
         f"{defaults.reconstruction_samples})",

@@ -4,17 +4,18 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 from tqdm import tqdm
 
+from arc_editor.commands._argtypes import fraction_list, positive_float, positive_int, random_seed
 from arc_editor.commands._lfd_inputs import (
     add_learning_arguments,
     label_report,
     learning_parameters,
     warn_label_conflicts,
 )
+from arc_editor.commands._output import dumps, print_json, write_json
 from arc_editor.commands._progress import stage_progress
 
 
@@ -30,7 +31,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "alone. Works on any directory with poor/, constrained/, good/ and config.json[.gz].",
     )
     repair.add_argument("--data", help="data directory (default: the shared cup_pour_repair)")
-    repair.add_argument("--trials", type=int, default=10)
+    repair.add_argument("--trials", type=positive_int, default=10)
     repair.add_argument("--scene", help="scene for collision checks during reconstruction")
     repair.add_argument(
         "--constraints",
@@ -58,7 +59,9 @@ def add_ipd_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser
         "thesis; PL, A2S, A2F and time over successful trials only.",
     )
     ipd.add_argument("--domain", type=int, choices=(2, 3), required=True)
-    ipd.add_argument("--trials", type=int, default=3, help="trials per condition and participant")
+    ipd.add_argument(
+        "--trials", type=positive_int, default=3, help="trials per condition and participant"
+    )
     ipd.add_argument("--demos", metavar="DIR", help="default: the shared real data of the domain")
     ipd.add_argument(
         "--gold",
@@ -66,8 +69,10 @@ def add_ipd_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser
         help="gold demonstration for A2S (default: Domain II gold/, Domain III each "
         "participant's first demonstration)",
     )
-    ipd.add_argument("--seed", type=int, default=0, help="seed of the first trial")
-    ipd.add_argument("--segment-time", type=float, help="s per segment (2 in II, 10 in III)")
+    ipd.add_argument("--seed", type=random_seed, default=0, help="seed of the first trial")
+    ipd.add_argument(
+        "--segment-time", type=positive_float, help="s per segment (2 in II, 10 in III)"
+    )
     ipd.add_argument(
         "--condition",
         action="append",
@@ -88,7 +93,6 @@ def add_ipd_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser
 
 def run_ipd(args: argparse.Namespace) -> int:
     from arc_editor.errors import ArcEditorError
-    from arc_editor.fileio import atomic_write_json
     from arc_editor.paths import data_dir
     from arc_editor.planning import ipd_bench
 
@@ -131,7 +135,7 @@ def run_ipd(args: argparse.Namespace) -> int:
 
         print(f"wrote {plot_domain2_plans(cases[0], trials, args.plot)}", file=sys.stderr)
     if args.output:
-        atomic_write_json(
+        write_json(
             args.output,
             {
                 "domain": args.domain,
@@ -144,7 +148,7 @@ def run_ipd(args: argparse.Namespace) -> int:
             },
         )
     if args.json:
-        print(json.dumps({"domain": args.domain, "participants": participants, "rows": rows}))
+        print_json({"domain": args.domain, "participants": participants, "rows": rows})
         return 0
     table = "4.2" if args.domain == 2 else "4.3"
     print(
@@ -187,18 +191,24 @@ def add_sampling_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentP
         "of the seeds comes from the KDE and the rest is uniform in the joint limits.",
     )
     sampling.add_argument(
-        "--count", type=int, default=THESIS_COUNT, help=f"configurations per run ({THESIS_COUNT})"
+        "--count",
+        type=positive_int,
+        default=THESIS_COUNT,
+        help=f"configurations per run ({THESIS_COUNT})",
     )
-    sampling.add_argument("--repeats", type=int, default=3, help="runs per fraction (3)")
+    sampling.add_argument("--repeats", type=positive_int, default=3, help="runs per fraction (3)")
     sampling.add_argument(
         "--fractions",
+        type=fraction_list,
         default=",".join(f"{f:g}" for f in DEFAULT_FRACTIONS),
         help="comma-separated biased fractions in [0, 1] (%(default)s)",
     )
-    sampling.add_argument("--seed", type=int, default=0, help="base seed of the repeats (0)")
+    sampling.add_argument(
+        "--seed", type=random_seed, default=0, help="base seed of the repeats (0)"
+    )
     sampling.add_argument(
         "--bandwidth",
-        type=float,
+        type=positive_float,
         default=DEFAULT_BANDWIDTH,
         help=f"KDE bandwidth in rad ({DEFAULT_BANDWIDTH}, the thesis's IPD setting)",
     )
@@ -222,28 +232,11 @@ def run(args: argparse.Namespace) -> int:
     return int(args._bench(args))
 
 
-def parse_fractions(text: str) -> list[float]:
-    """``"0,0.2,1"`` → ``[0.0, 0.2, 1.0]``; a bad entry is an :class:`ArcEditorError`."""
-    from arc_editor.errors import ArcEditorError
-
-    values = []
-    for item in text.split(","):
-        try:
-            values.append(float(item))
-        except ValueError:
-            raise ArcEditorError(
-                f"--fractions must be comma-separated numbers in [0, 1] (got {item.strip()!r})"
-            ) from None
-    return values
-
-
 def run_sampling(args: argparse.Namespace) -> int:
     from arc_editor.planning import sampling_bench as bench
     from arc_editor.robot import Sawyer
 
-    fractions = bench.check_arguments(
-        args.count, args.repeats, parse_fractions(args.fractions), args.bandwidth
-    )
+    fractions = bench.check_arguments(args.count, args.repeats, args.fractions, args.bandwidth)
     robot = Sawyer()
     conditions = [bench.upright_condition(args.data), bench.glue_condition(robot)]
     total = len(conditions) * len(fractions) * args.repeats
@@ -270,7 +263,7 @@ def run_sampling(args: argparse.Namespace) -> int:
             "plot": plot,
             "conditions": [bench.result_to_json(r) for r in results],
         }
-        print(json.dumps(payload, indent=1))
+        print_json(payload, indent=1)
         return 0
     print(
         f"Domain I (thesis §4.4.1, Fig. 4.12): biased seeds + Jacobian projection, "
@@ -284,7 +277,6 @@ def run_sampling(args: argparse.Namespace) -> int:
 
 def run_repair(args: argparse.Namespace) -> int:
     from arc_editor.errors import ArcEditorError
-    from arc_editor.fileio import atomic_write_json
     from arc_editor.lfd.repair_bench import THESIS_POURING, load_repair_data, run_repair_benchmark
     from arc_editor.paths import data_dir
     from arc_editor.scene import load_scene
@@ -314,7 +306,7 @@ def run_repair(args: argparse.Namespace) -> int:
     )
     close_progress()
     if args.paths_out:
-        atomic_write_json(
+        write_json(
             args.paths_out,
             {"conditions": [{"name": r.name, "trials": r.trials} for r in results]},
             indent=None,
@@ -333,20 +325,18 @@ def run_repair(args: argparse.Namespace) -> int:
         for r in results
     ]
     if args.json:
-        print(
-            json.dumps(
-                {
-                    "data": directory,
-                    "oracle": oracle.to_json(),
-                    "label_consistency": labels,
-                    "conditions": rows,
-                },
-                indent=1,
-            )
+        print_json(
+            {
+                "data": directory,
+                "oracle": oracle.to_json(),
+                "label_consistency": labels,
+                "conditions": rows,
+            },
+            indent=1,
         )
         return 0
     print(f"skill repair on {directory} ({args.trials} trials per condition)")
-    print(f"oracle: {json.dumps(oracle.to_json())}")
+    print(f"oracle: {dumps(oracle.to_json())}")
     print(f"{'condition':14} {'demos':>5} {'success':>8} {'thesis':>7}  failures")
     for row in rows:
         thesis = f"{row['thesis_percent']}%" if row["thesis_percent"] is not None else "-"

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from typing import Any
 
+from arc_editor.commands._argtypes import random_seed
 from arc_editor.commands._lfd_inputs import (
     add_learning_arguments,
     label_report,
@@ -16,6 +16,7 @@ from arc_editor.commands._lfd_inputs import (
     load_demos_or_fail,
     warn_label_conflicts,
 )
+from arc_editor.commands._output import print_json
 from arc_editor.commands._progress import stage_progress
 
 
@@ -33,7 +34,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     source.add_argument("--cairo-config", metavar="FILE", help="a cairo-lfd config.json[.gz]")
     parser.add_argument("--scene", help="scene for collision checks (name or path)")
     parser.add_argument("-o", "--output", metavar="SKILL", help="write the skill (JSON + NPZ)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=random_seed, default=0)
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_learning_arguments(parser)
     return parser
@@ -140,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
         "output": args.output,
     }
     if args.json:
-        print(json.dumps(summary, indent=1))
+        print_json(summary, indent=1)
         return 0 if reconstruction.success else 1
     print(
         f"{len(demos)} demonstrations, {skill.alignment.length} aligned steps, "

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from arc_editor.commands._argtypes import positive_int, random_seed
 from arc_editor.workspace import builtin_demo_dir
 
 
@@ -19,8 +20,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "arc-editor demonstration format. Deterministic given --seed.",
     )
     parser.add_argument("--scene", default="pouring", help="scene with a 'receptacle' point")
-    parser.add_argument("--count", type=int, default=8, help="number of demonstrations")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--count", type=positive_int, default=8, help="number of demonstrations")
+    parser.add_argument("--seed", type=random_seed, default=0)
     parser.add_argument(
         "--out", help="output directory (default: the scene's built-in scenes/<scene>_demos/)"
     )

@@ -8,11 +8,11 @@ recording does not hide the state of the others.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Any
 
+from arc_editor.commands._output import dumps, print_json
 from arc_editor.demos.inspect import format_report, inspect_demonstration
 from arc_editor.demos.io import default_robot, find_demo_files, load_demonstrations
 
@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
         return _run_quality(args, demos, errors, empty, len(files), robot)
     reports = [inspect_demonstration(demo, robot) for demo in demos]
     if args.json:
-        print(json.dumps(reports, indent=1))
+        print_json(reports, indent=1)
     elif reports:
         print("\n\n".join(format_report(report) for report in reports))
     return _report_errors(errors, empty, len(files))
@@ -128,7 +128,7 @@ def _run_quality(
         print(f"arc-editor inspect: {exc}", file=sys.stderr)
         return 1
     report = quality_report(usable, robot, scene)
-    print(json.dumps(report, indent=1) if args.json else format_quality(report))
+    print(dumps(report, indent=1) if args.json else format_quality(report))
     return status
 
 

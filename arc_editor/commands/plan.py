@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
+from arc_editor.commands._argtypes import positive_float, random_seed
+from arc_editor.commands._output import print_json, strict_json, warn_replaced
 from arc_editor.planning.constrained import PLANNERS
 from arc_editor.planning.ipd import SAMPLINGS
 from arc_editor.planning.omega import METHODS
@@ -26,9 +27,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--method", choices=METHODS, default="oo")
     parser.add_argument("--sampling", choices=SAMPLINGS, default="biased")
     parser.add_argument("--planner", choices=PLANNERS, default="cbirrt")
-    parser.add_argument("--segment-time", type=float, default=10.0, help="s per segment")
-    parser.add_argument("--bandwidth", type=float, default=None, help="KDE bandwidth (rad)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--segment-time", type=positive_float, default=10.0, help="s per segment")
+    parser.add_argument(
+        "--bandwidth", type=positive_float, default=None, help="KDE bandwidth (rad)"
+    )
+    parser.add_argument("--seed", type=random_seed, default=0)
     parser.add_argument("-o", "--output", metavar="FILE", help="write the trajectory (JSON)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     return parser
@@ -108,11 +111,12 @@ def run(args: argparse.Namespace) -> int:
             a2f=round(metrics.a2f, 4),
         )
         if args.output:
-            info = {k: v for k, v in summary.items() if k != "segments"}
+            info, replaced = strict_json({k: v for k, v in summary.items() if k != "segments"})
+            warn_replaced(replaced, args.output)
             save_trajectory(trajectory_from_result(result, info), args.output)
             summary["output"] = args.output
     if args.json:
-        print(json.dumps(summary, indent=1))
+        print_json(summary, indent=1)
     elif result.success:
         print(
             f"planned {label} ({args.method.upper()}, {args.sampling}): {len(result.q)} states in "

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 from typing import Any
 
 from tqdm import tqdm
+
+from arc_editor.commands._argtypes import positive_int, random_seed
+from arc_editor.commands._output import print_json, write_json
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -18,8 +20,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "succeeded (with the reason when not).",
     )
     parser.add_argument("skill", metavar="SKILL", help="skill.json written by `build -o`")
-    parser.add_argument("--trials", type=int, default=1)
-    parser.add_argument("--seed", type=int, default=0, help="seed of the first trial")
+    parser.add_argument("--trials", type=positive_int, default=1)
+    parser.add_argument("--seed", type=random_seed, default=0, help="seed of the first trial")
     parser.add_argument("--scene", help="override the skill's scene for collision checks")
     parser.add_argument("--json", action="store_true", help="print the trials as JSON")
     parser.add_argument("-o", "--output", metavar="PATHS", help="write all trials as JSON")
@@ -53,7 +55,6 @@ def trial_json(reconstruction: Any) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     from arc_editor.errors import ArcEditorError
-    from arc_editor.fileio import atomic_write_json
     from arc_editor.lfd import load_skill
     from arc_editor.robot import Sawyer
     from arc_editor.scene import load_scene
@@ -70,9 +71,9 @@ def run(args: argparse.Namespace) -> int:
         trials.append(trial_json(skill.reconstruct(robot, seed=seed, scene=scene)))
     payload = {"skill": args.skill, "scene": scene_name, "trials": trials}
     if args.output:
-        atomic_write_json(args.output, payload, indent=None)
+        write_json(args.output, payload, indent=None)
     if args.json:
-        print(json.dumps(payload))
+        print_json(payload)
     else:
         for trial in trials:
             state = "ok  " if trial["success"] else "FAIL"

@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+from arc_editor.commands._argtypes import port, random_seed
 from arc_editor.workspace import DEFAULT_SCENE, open_skill_editor, open_workspace
 
 
@@ -34,9 +35,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         metavar="FILE",
         help="preview a planned trajectory (written by `arc-editor plan -o FILE`) at start-up",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the skill's reconstruction")
+    parser.add_argument(
+        "--seed", type=random_seed, default=0, help="seed of the skill's reconstruction"
+    )
     parser.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    parser.add_argument("--port", type=int, default=8080, help="port to try first (default 8080)")
+    parser.add_argument("--port", type=port, default=8080, help="port to try first (default 8080)")
     return parser
 
 

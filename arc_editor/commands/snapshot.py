@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from arc_editor.commands._argtypes import bounded_int, non_negative_int, positive_int
 from arc_editor.workspace import DEFAULT_SCENE, open_skill_editor, open_workspace
 
 
@@ -19,10 +20,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--demos", nargs="+", metavar="FILE", help="demonstration files to open")
     parser.add_argument("--skill", metavar="SKILL", help="a skill.json to show")
     parser.add_argument("--constraints", metavar="FILE", help="build a skill with this set")
-    parser.add_argument("--keyframe", type=int, help="select this keyframe (shows holograms)")
-    parser.add_argument("--demo", type=int, default=1, help="demonstration to play (1-based)")
-    parser.add_argument("--frame", type=int, default=0, help="playback frame to show")
-    parser.add_argument("--decimals", type=int, default=6, help="rounding of floats")
+    parser.add_argument(
+        "--keyframe", type=non_negative_int, help="select this keyframe (shows holograms)"
+    )
+    parser.add_argument(
+        "--demo", type=positive_int, default=1, help="demonstration to play (1-based)"
+    )
+    parser.add_argument("--frame", type=non_negative_int, default=0, help="playback frame to show")
+    parser.add_argument("--decimals", type=bounded_int(0, 15), default=6, help="rounding of floats")
     parser.add_argument("--out", required=True, help="output JSON file")
     return parser
 
@@ -40,6 +45,12 @@ def run(args: argparse.Namespace) -> int:
     if controller.skill is not None and args.keyframe is not None:
         controller.skill.select_keyframe(args.keyframe)
     if workspace.demos:
+        if args.demo > len(workspace.demos):
+            from arc_editor.errors import ArcEditorError
+
+            raise ArcEditorError(
+                f"--demo {args.demo}: there are {len(workspace.demos)} demonstrations (1-based)"
+            )
         controller.select_demo(args.demo - 1)
         controller.seek(args.frame)
     path = controller.state.save(args.out, decimals=args.decimals)

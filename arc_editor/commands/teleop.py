@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 from tqdm import tqdm
+
+from arc_editor.commands._argtypes import positive_float
+from arc_editor.commands._output import print_json
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -24,7 +26,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "--constraints", metavar="FILE", help="task constraints (default: constraints/<scene>.json)"
     )
     parser.add_argument("--assist", action="store_true", help="turn constraint assist on")
-    parser.add_argument("--rate", type=float, default=200.0, help="IK loop rate, Hz")
+    parser.add_argument("--rate", type=positive_float, default=200.0, help="IK loop rate, Hz")
     parser.add_argument("-o", "--output", metavar="DEMO", help="save the recorded demonstration")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     return parser
@@ -72,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         save_demonstration(run_result.demo, args.output)
         summary["output"] = args.output
     if args.json:
-        print(json.dumps(summary, indent=1))
+        print_json(summary, indent=1)
         return 0
     errors = summary["tracking_error_mm"]
     print(
