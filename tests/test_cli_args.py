@@ -145,3 +145,14 @@ def test_bad_learning_parameter_in_a_skill_file_names_file_and_field(
     assert captured.out == ""
     assert str(path) in captured.err and "interpolation_step" in captured.err
     assert "from 0.0001 to 1 rad" in captured.err
+
+
+def test_snapshot_demo_beyond_the_demonstrations_is_named(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """It used to end in an IndexError traceback from the playback."""
+    out = tmp_path / "state.json"
+    assert main(["snapshot", "--demo", "99", "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "arc-editor: error: --demo 99: there are" in err and "Traceback" not in err
+    assert not out.exists()

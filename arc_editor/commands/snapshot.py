@@ -38,6 +38,12 @@ def run(args: argparse.Namespace) -> int:
     workspace = open_workspace(args.scene, args.demos)
     for error in workspace.load_errors:
         print(f"arc-editor: skipped demonstration: {error}", file=sys.stderr)
+    if workspace.demos and args.demo > len(workspace.demos):
+        from arc_editor.errors import ArcEditorError
+
+        raise ArcEditorError(
+            f"--demo {args.demo}: there are {len(workspace.demos)} demonstrations (1-based)"
+        )
     editor = open_skill_editor(workspace, skill_path=args.skill, constraints_path=args.constraints)
     controller = EditorController(
         workspace.robot, workspace.scene, workspace.demos, skill_editor=editor
@@ -45,12 +51,6 @@ def run(args: argparse.Namespace) -> int:
     if controller.skill is not None and args.keyframe is not None:
         controller.skill.select_keyframe(args.keyframe)
     if workspace.demos:
-        if args.demo > len(workspace.demos):
-            from arc_editor.errors import ArcEditorError
-
-            raise ArcEditorError(
-                f"--demo {args.demo}: there are {len(workspace.demos)} demonstrations (1-based)"
-            )
         controller.select_demo(args.demo - 1)
         controller.seek(args.frame)
     path = controller.state.save(args.out, decimals=args.decimals)
