@@ -56,5 +56,12 @@ class PlanningError(ArcEditorError):
     """A planning request that cannot be carried out as asked (unknown constraint, bad input)."""
 
 
+class ParameterError(ArcEditorError, ValueError):
+    """A numeric parameter given in code is out of range (a loop rate of 0, NaN or inf).
+
+    Also a :class:`ValueError`, which is what such checks raised before this class existed.
+    """
+
+
 class TrajectoryFileError(InputFileError):
     """A planned-trajectory file is malformed or from another schema version."""

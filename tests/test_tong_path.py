@@ -15,12 +15,14 @@ from arc_editor.constraints import ConstraintSet
 from arc_editor.demos.inspect import quaternion_angle
 from arc_editor.paths import CONSTRAINTS_DIR
 from arc_editor.scene import load_scene
+from arc_editor.teleop.rates import MAX_RATE_HZ
 from arc_editor.teleop.tong_path import (
     TASKS,
     TongPath,
     TongPathError,
     interpolate,
     load_tong_path,
+    loop_steps,
     save_tong_path,
     scripted_tong_path,
     tong_path_file,
@@ -217,3 +219,78 @@ def test_bad_files_are_rejected_with_the_field(
 def test_good_payload_is_accepted() -> None:
     path = tong_path_from_json(_payload(), "x.json")
     assert path.n_frames == 3 and path.duration == 1.0
+
+
+def _scaled_times(payload: dict[str, Any], factor: float) -> None:
+    payload["frames"]["time"] = [t * factor for t in payload["frames"]["time"]]
+
+
+@pytest.mark.parametrize(
+    ("change", "field", "words"),
+    [
+        # times in ns instead of s: the loop would have allocated 2.9 TiB of step buffers
+        (lambda p: _scaled_times(p, 1e9), "frames.time", "at most 3600 s"),
+        (lambda p: _scaled_times(p, 1e306), "frames.time", "at most 3600 s"),  # span overflows
+        (lambda p: p["frames"]["time"].__setitem__(2, 10**400), "frames.time[2]", "finite"),
+        (lambda p: p["frames"]["time"].__setitem__(1, "0.5"), "frames.time[1]", "finite"),
+        (lambda p: p["frames"]["time"].__setitem__(1, True), "frames.time[1]", "finite"),
+        (lambda p: p["frames"].__setitem__("time", "0 0.5 1"), "frames.time", "a list"),
+        (lambda p: p["frames"]["time"].__setitem__(1, float("inf")), "frames.time[1]", "finite"),
+        (
+            lambda p: p["frames"]["position"].__setitem__(1, [100.0, 200.0, 300.0]),
+            "frames.position[1]",
+            "±10 m",
+        ),
+        (
+            lambda p: p["frames"]["position"].__setitem__(2, [0, 0, 10**400]),
+            "frames.position[2]",
+            "finite",
+        ),
+        (
+            lambda p: p["frames"]["quaternion_wxyz"].__setitem__(1, [0, 0, 0, 0]),
+            "frames.quaternion_wxyz[1]",
+            "unit quaternion",
+        ),
+        (
+            lambda p: p["frames"]["quaternion_wxyz"].__setitem__(1, [1, 0, float("nan"), 0]),
+            "frames.quaternion_wxyz[1]",
+            "finite",
+        ),
+        (lambda p: p.__setitem__("rate_hz", 10**400), "rate_hz", "finite"),
+        (lambda p: p.__setitem__("rate_hz", True), "rate_hz", "positive"),
+        (lambda p: p.__setitem__("rate_hz", "50"), "rate_hz", "positive"),
+    ],
+)
+def test_absurd_files_are_rejected_before_anything_is_expanded(
+    tmp_path: Path, change: Any, field: str, words: str
+) -> None:
+    file = tmp_path / "absurd.json"
+    file.write_text(json.dumps(_broken(change)))
+    with pytest.raises(TongPathError) as info:
+        load_tong_path(file)
+    assert info.value.field == field
+    assert words in info.value.expected
+    assert str(file) in str(info.value)
+
+
+def test_an_hour_is_the_longest_path() -> None:
+    payload = _payload()
+    payload["frames"]["time"] = [0.0, 1800.0, 3600.0]
+    assert tong_path_from_json(payload).duration == 3600.0
+    payload["frames"]["time"][-1] = 3600.5
+    with pytest.raises(TongPathError, match="at most 3600 s"):
+        tong_path_from_json(payload)
+
+
+def test_loop_steps_are_bounded_by_duration_times_rate() -> None:
+    path = _small()  # 1 s
+    assert loop_steps(path, 200.0) == 201
+    assert loop_steps(path, 2.0) == 3
+    long = TongPath(**{**vars(_small()), "time": np.array([0.0, 1000.0, 3000.0])})
+    with pytest.raises(TongPathError) as info:
+        loop_steps(long, MAX_RATE_HZ, "long.json")
+    assert info.value.field == "frames.time" and "10,000,000" in info.value.expected
+    assert str(info.value).startswith("long.json: frames.time:")
+    endless = TongPath(**{**vars(_small()), "time": np.array([0.0, 1.0, math.inf])})
+    with pytest.raises(TongPathError, match="more than the limit"):
+        loop_steps(endless, 200.0)

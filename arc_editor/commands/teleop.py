@@ -7,8 +7,9 @@ import sys
 
 from tqdm import tqdm
 
-from arc_editor.commands._argtypes import positive_float
+from arc_editor.commands._argtypes import bounded_float
 from arc_editor.commands._output import print_json
+from arc_editor.teleop.rates import MAX_RATE_HZ
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -26,7 +27,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "--constraints", metavar="FILE", help="task constraints (default: constraints/<scene>.json)"
     )
     parser.add_argument("--assist", action="store_true", help="turn constraint assist on")
-    parser.add_argument("--rate", type=positive_float, default=200.0, help="IK loop rate, Hz")
+    parser.add_argument(
+        "--rate",
+        type=bounded_float(0.0, MAX_RATE_HZ, low_open=True, unit="Hz"),
+        default=200.0,
+        help="IK loop rate, Hz",
+    )
     parser.add_argument("-o", "--output", metavar="DEMO", help="save the recorded demonstration")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     return parser
@@ -40,11 +46,12 @@ def run(args: argparse.Namespace) -> int:
     from arc_editor.scene import load_scene
     from arc_editor.teleop.headless import run_tong_path
     from arc_editor.teleop.solver import TeleopSolver
-    from arc_editor.teleop.tong_path import load_tong_path
+    from arc_editor.teleop.tong_path import load_tong_path, loop_steps
 
     scene = load_scene(args.scene)
     constraints = ConstraintSet.load(args.constraints or CONSTRAINTS_DIR / f"{scene.name}.json")
     path = load_tong_path(args.tong)
+    loop_steps(path, args.rate, args.tong)  # a path too long for the rate stops here, named
     robot = Sawyer()
     solver = TeleopSolver(
         robot,

@@ -21,9 +21,10 @@ from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError
 from arc_editor.robot import Sawyer
 from arc_editor.robot.ik import PoseIK
+from arc_editor.teleop.rates import check_rate
 from arc_editor.teleop.recorder import Recorder
 from arc_editor.teleop.solver import TeleopSolver
-from arc_editor.teleop.tong_path import TongPath, interpolate
+from arc_editor.teleop.tong_path import TongPath, interpolate, loop_steps
 
 
 class TeleopRun(NamedTuple):
@@ -99,7 +100,12 @@ def run_tong_path(
 
     The robot starts at ``q_start``, by default the IK solution of the path's first pose from
     the lab's ready configuration (as a user would first grab the tong where the robot is).
+    A rate that is not finite and positive raises :class:`~arc_editor.errors.ParameterError`, a
+    path too long for the rate :class:`~arc_editor.teleop.tong_path.TongPathError`.
     """
+    rate_hz = check_rate(rate_hz)
+    record_hz = check_rate(record_hz, "record_hz")
+    loop_steps(path, rate_hz)  # before the step buffers below are allocated
     times = np.asarray(path.time)
     start_position, start_quat, _ = interpolate(path, float(times[0]))
     if q_start is None:

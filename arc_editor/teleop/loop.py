@@ -17,6 +17,7 @@ from typing import NamedTuple
 
 from numpy.typing import ArrayLike
 
+from arc_editor.teleop.rates import check_rate
 from arc_editor.teleop.solver import StepResult, TeleopSolver, check_target
 
 logger = logging.getLogger(__name__)
@@ -36,10 +37,8 @@ class TeleopLoop:
     last target."""
 
     def __init__(self, solver: TeleopSolver, *, rate_hz: float = 200.0) -> None:
-        if rate_hz <= 0.0:
-            raise ValueError(f"rate_hz must be > 0 (got {rate_hz})")
+        self.rate_hz = check_rate(rate_hz)
         self.solver = solver
-        self.rate_hz = float(rate_hz)
         self.period = 1.0 / self.rate_hz
         self.on_step: list[Callable[[StepResult], None]] = []
         self._lock = threading.Lock()

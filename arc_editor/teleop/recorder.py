@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError
 from arc_editor.robot.assets import GRIPPER_MAX_OPENING
+from arc_editor.teleop.rates import check_rate
 
 
 @dataclass
@@ -33,6 +34,9 @@ class Recorder:
     _next_time: float = field(default=0.0, repr=False)
     _start_time: float = field(default=0.0, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+
+    def __post_init__(self) -> None:
+        self.rate_hz = check_rate(self.rate_hz)  # 0 would divide by zero at the first frame
 
     def start(self, time: float, *, applied: set[str] | None = None) -> None:
         """Begin a new recording at ``time`` (seconds on the caller's clock)."""

@@ -78,6 +78,7 @@ from arc_editor.teleop.collision_limit import (
     describe_contacts,
     obstacle_name,
 )
+from arc_editor.teleop.rates import check_time_step
 
 if TYPE_CHECKING:
     from arc_editor.scene import Scene
@@ -188,11 +189,9 @@ class TeleopSolver:
         damping: float = 1e-6,
         solver: str = "daqp",
     ) -> None:
-        if dt <= 0.0:
-            raise ValueError(f"dt must be > 0 (got {dt})")
+        self.dt = check_time_step(dt)
         self.robot = robot
         self.scene = scene
-        self.dt = float(dt)
         self.damping = damping
         self.solver = solver
         self._lock = threading.RLock()

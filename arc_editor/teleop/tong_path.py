@@ -39,6 +39,16 @@ VERSION = 1
 QUATERNION_NORM_TOLERANCE = 1e-3
 """A quaternion further than this from norm 1 is corrupt, not rounded."""
 DEFAULT_RATE_HZ = 50.0
+MAX_DURATION_S = 3600.0
+"""Longest tong path, first to last frame. The thesis's demonstrations last 15–60 s; an hour is
+already 720 000 IK steps at the 200 Hz loop rate, and a longer path is a unit error (times in
+ms or ns: ×10⁹ asked the loop for 2.9 TiB of step buffers)."""
+MAX_LOOP_STEPS = 10_000_000
+"""Most IK steps one run of a tong path may take (duration × loop rate): every step keeps a
+pose, an error and a timing, ~100 bytes, so this is ~1 GB at most."""
+MAX_POSITION_M = 10.0
+"""Largest tong coordinate (m, robot base frame). The Sawyer reaches 1.26 m, so a position
+beyond 10 m is a unit error (mm for m), not a pose to follow."""
 
 
 class TongPathError(InputFileError):
@@ -114,6 +124,15 @@ def _column(frames: dict[str, Any], key: str, n: int | None, path: Path | None) 
     return column
 
 
+def _fits_float(value: int) -> bool:
+    """JSON integers are unbounded; 10**400 would be an ``OverflowError`` in ``float()``."""
+    try:
+        float(value)
+    except OverflowError:
+        return False
+    return True
+
+
 def _numbers(
     rows: list[Any], width: int | None, path: Path | None, key: str
 ) -> NDArray[np.float64]:
@@ -125,6 +144,10 @@ def _numbers(
         for value in values:
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise _fail(path, f"frames.{key}[{index}]", f"finite numbers (got {row!r})")
+            if isinstance(value, int) and not _fits_float(value):
+                raise _fail(
+                    path, f"frames.{key}[{index}]", "finite numbers (got an integer beyond 1e308)"
+                )
     array = np.asarray(rows, dtype=float)
     finite = np.isfinite(array) if width is None else np.isfinite(array).all(axis=1)
     if not finite.all():
@@ -152,8 +175,8 @@ def tong_path_from_json(payload: Any, path: str | Path | None = None) -> TongPat
     rate = payload.get("rate_hz")
     if isinstance(rate, bool) or not isinstance(rate, int | float) or not rate > 0:
         raise _fail(where, "rate_hz", f"a positive number of frames per second (got {rate!r})")
-    if not math.isfinite(rate):
-        raise _fail(where, "rate_hz", f"a finite positive number (got {rate!r})")
+    if (isinstance(rate, int) and not _fits_float(rate)) or not math.isfinite(rate):
+        raise _fail(where, "rate_hz", "a finite positive number (got one beyond 1e308)")
     metadata = payload.get("metadata", {})
     if not isinstance(metadata, dict):
         raise _fail(where, "metadata", "a JSON object")
@@ -176,7 +199,24 @@ def tong_path_from_json(payload: Any, path: str | Path | None = None) -> TongPat
             f"frames.time[{index}]",
             f"strictly increasing times (got {time[index]!r} s after {time[index - 1]!r} s)",
         )
+    duration = float(time[-1] - time[0])
+    if not duration <= MAX_DURATION_S:  # also inf: finite times far apart can overflow
+        raise _fail(
+            where,
+            "frames.time",
+            f"at most {MAX_DURATION_S:g} s from the first to the last frame (got {duration:.6g} s;"
+            " are the times in seconds?)",
+        )
     position = _numbers(_column(frames, "position", n, where), 3, where, "position")
+    far = np.flatnonzero(np.abs(position).max(axis=1) > MAX_POSITION_M)
+    if far.size:
+        index = int(far[0])
+        raise _fail(
+            where,
+            f"frames.position[{index}]",
+            f"coordinates within ±{MAX_POSITION_M:g} m of the robot base (got "
+            f"{position[index].tolist()}; are they in metres?)",
+        )
     quats = _numbers(_column(frames, "quaternion_wxyz", n, where), 4, where, "quaternion_wxyz")
     norms = np.linalg.norm(quats, axis=1)
     bad = np.flatnonzero(np.abs(norms - 1.0) > QUATERNION_NORM_TOLERANCE)
@@ -213,6 +253,21 @@ def tong_path_from_json(payload: Any, path: str | Path | None = None) -> TongPat
         toggles=toggles,
         metadata=dict(metadata),
     )
+
+
+def loop_steps(tong: TongPath, rate_hz: float, source: str | Path | None = None) -> int:
+    """How many IK steps following ``tong`` at ``rate_hz`` takes; :class:`TongPathError` (naming
+    ``source`` and ``frames.time``) beyond :data:`MAX_LOOP_STEPS`, before anything is allocated."""
+    span = tong.duration * rate_hz  # steps after the first
+    if not (math.isfinite(span) and span < MAX_LOOP_STEPS):
+        raise TongPathError(
+            source,
+            "frames.time",
+            f"a path the loop can follow: {tong.duration:.6g} s at {rate_hz:g} Hz is "
+            f"{span:.3g} IK steps, more than the limit of {MAX_LOOP_STEPS:,} (shorten the path "
+            "or lower the rate)",
+        )
+    return int(span + 1e-9) + 1
 
 
 def load_tong_path(path: str | Path) -> TongPath:
