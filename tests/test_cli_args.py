@@ -16,6 +16,8 @@ from skill_fixtures import save_tiny_skill
 from arc_editor.cli import build_parser, main
 from arc_editor.commands import _argtypes
 
+TELEOP = ["teleop", "--scene", "mailbox", "--tong", "t.json"]
+
 BAD_ARGUMENTS = [
     (["serve", "--port", "70000"], "--port", "from 1 to 65535"),
     (["serve", "--port", "0"], "--port", "from 1 to 65535"),
@@ -27,10 +29,10 @@ BAD_ARGUMENTS = [
     (["generate-demos", "--seed", "-1"], "--seed", "≥ 0"),
     (["bench", "ipd", "--domain", "2", "--seed", "-1"], "--seed", "≥ 0"),
     (["bench", "sampling", "--seed", "-1"], "--seed", "≥ 0"),
-    (["teleop", "--scene", "mailbox", "--tong", "t.json", "--rate", "0"], "--rate", "> 0"),
-    (["teleop", "--scene", "mailbox", "--tong", "t.json", "--rate", "-5"], "--rate", "> 0"),
-    (["teleop", "--scene", "mailbox", "--tong", "t.json", "--rate", "nan"], "--rate", "finite"),
-    (["teleop", "--scene", "mailbox", "--tong", "t.json", "--rate", "inf"], "--rate", "finite"),
+    ([*TELEOP, "--rate", "0"], "--rate", "in (0, 10000] Hz"),
+    ([*TELEOP, "--rate", "-5"], "--rate", "in (0, 10000] Hz"),
+    ([*TELEOP, "--rate", "nan"], "--rate", "in (0, 10000] Hz"),
+    ([*TELEOP, "--rate", "inf"], "--rate", "in (0, 10000] Hz"),
     (["reconstruct", "skill.json", "--trials", "0"], "--trials", "≥ 1"),
     (["bench", "repair", "--trials", "0"], "--trials", "≥ 1"),
     (["bench", "ipd", "--domain", "3", "--trials", "-2"], "--trials", "≥ 1"),
