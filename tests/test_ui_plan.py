@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from browser import free_port
 from editor_fixtures import make_controller
 
 from arc_editor import cli
@@ -85,7 +86,7 @@ def held_planner(ctl: EditorController, monkeypatch: pytest.MonkeyPatch) -> thre
 
 
 def preview_q(ctl: EditorController) -> np.ndarray:
-    return ctl.skill.preview.demo.q.copy()
+    return ctl.skill.preview.playback.demo.q.copy()
 
 
 def plan_colors_match(ctl: EditorController, holds: np.ndarray) -> None:
@@ -107,10 +108,10 @@ def test_plan_on_the_builtin_skill_becomes_the_preview(
 
     monkeypatch.setattr(plan_job, "plan_ipd", spy)
     progress: list[float] = []
-    controller.owner.after_commands.append(lambda: progress.append(skill.plan_summary.progress))
+    controller.owner.after_commands.append(lambda: progress.append(skill.preview.summary.progress))
     reconstruction_q = preview_q(controller)
 
-    future = skill.plan()  # OO, biased, the session's first seed (0)
+    future = skill.preview.plan()  # OO, biased, the session's first seed (0)
     assert controller.state.gui["skill"]["plan"]["running"]
     assert future.result(timeout=TIMEOUT_S) is True
     (result,) = results
@@ -122,10 +123,10 @@ def test_plan_on_the_builtin_skill_becomes_the_preview(
     assert q.shape != reconstruction_q.shape or not np.allclose(q, reconstruction_q)
     np.testing.assert_allclose(q[0], result.q[0])
     np.testing.assert_allclose(q[-1], result.q[-1])
-    skill.preview_seek(10**6)
+    skill.preview.seek(10**6)
     np.testing.assert_allclose(controller.state["/robot"].params["q"], result.q[-1])
-    skill.preview_seek(0)
-    skill.preview_play()
+    skill.preview.seek(0)
+    skill.preview.play()
     controller.tick(0.5)
     assert controller.state.gui["skill"]["preview"]["frame"] > 0
 
@@ -155,7 +156,7 @@ def test_planned_path_colours_follow_state_holds(
 ) -> None:
     result = fake_result(controller)
     calls = stand_in(monkeypatch, lambda: result)
-    assert controller.skill.plan("kf", "uniform").result(timeout=TIMEOUT_S)
+    assert controller.skill.preview.plan("kf", "uniform").result(timeout=TIMEOUT_S)
     assert calls[0]["settings"].method == "kf" and calls[0]["settings"].sampling == "uniform"
     assert not result.state_holds.all() and result.state_holds.any()
     plan_colors_match(controller, result.state_holds)
@@ -179,7 +180,7 @@ def test_a_failed_plan_keeps_the_previous_preview_and_says_why(
     skill = controller.skill
     good = fake_result(controller)
     stand_in(monkeypatch, lambda: good)
-    assert skill.plan().result(timeout=TIMEOUT_S)  # a planned preview to keep
+    assert skill.preview.plan().result(timeout=TIMEOUT_S)  # a planned preview to keep
     before_q, before_state = preview_q(controller), controller.state.to_dict()
     reason = "segment 2/3 (upright, keyframes 4→8): no path found within 10.0 s"
 
@@ -189,7 +190,7 @@ def test_a_failed_plan_keeps_the_previous_preview_and_says_why(
         return fake_result(controller, success=False, reason=reason)
 
     stand_in(monkeypatch, fail)
-    assert skill.plan().result(timeout=TIMEOUT_S) is False
+    assert skill.preview.plan().result(timeout=TIMEOUT_S) is False
     np.testing.assert_array_equal(preview_q(controller), before_q)
     after_state = controller.state.to_dict()
     assert after_state["nodes"] == before_state["nodes"]  # the planned path is still drawn
@@ -209,9 +210,9 @@ def test_a_newer_plan_supersedes_and_cancels_the_running_one(
     skill = controller.skill
     gate = threading.Event()
     calls = stand_in(monkeypatch, lambda: (gate.wait(30), fake_result(controller))[1])
-    first = skill.plan()
+    first = skill.preview.plan()
     assert controller.state.gui["skill"]["plan"]["running"]
-    second = skill.plan("kf")
+    second = skill.preview.plan("kf")
     assert first.result(timeout=TIMEOUT_S) is False  # superseded at once
     assert calls[0]["cancel"].cancelled  # its planner was told to stop
     gate.set()
@@ -222,10 +223,10 @@ def test_a_newer_plan_supersedes_and_cancels_the_running_one(
 
 def test_bad_settings_are_refused_without_a_thread(controller: EditorController) -> None:
     before = controller.state.to_dict()
-    assert controller.skill.plan(method="teleport").result(timeout=1) is False
+    assert controller.skill.preview.plan(method="teleport").result(timeout=1) is False
     assert controller.notifications[-1][0] == "Planning refused"
     assert "teleport" in controller.notifications[-1][1]
-    assert controller.skill.plan(sampling="lucky").result(timeout=1) is False
+    assert controller.skill.preview.plan(sampling="lucky").result(timeout=1) is False
     assert controller.state.to_dict() == before
 
 
@@ -242,7 +243,7 @@ def test_a_plan_of_a_skill_that_changed_meanwhile_is_dropped(
 ) -> None:
     skill = controller.skill
     gate = held_planner(controller, monkeypatch)
-    future = skill.plan()
+    future = skill.preview.plan()
     rebuild_with_a_height_plane(controller)  # the model changes while planning
     gate.set()
     assert future.result(timeout=TIMEOUT_S) is False
@@ -259,7 +260,7 @@ def test_a_shown_plan_goes_stale_when_the_skill_is_rebuilt(
     skill = controller.skill
     result = fake_result(controller)
     stand_in(monkeypatch, lambda: result)
-    assert skill.plan().result(timeout=TIMEOUT_S)
+    assert skill.preview.plan().result(timeout=TIMEOUT_S)
     rebuild_with_a_height_plane(controller)
     assert PLAN_NODE not in controller.state and controller.state[PATH_NODE].visible
     np.testing.assert_array_equal(preview_q(controller), skill.editor.reconstruction.path.q)
@@ -282,7 +283,7 @@ def test_a_trajectory_file_round_trips_into_the_preview(
 ) -> None:
     path = tmp_path / "plan.json"
     result = write_trajectory(controller, path)
-    assert controller.skill.load_trajectory_file(path)
+    assert controller.skill.preview.load_trajectory_file(path)
     np.testing.assert_allclose(preview_q(controller), result.q)
     plan_colors_match(controller, result.state_holds)
     gui = controller.state.gui["skill"]
@@ -334,7 +335,7 @@ def test_a_corrupt_trajectory_file_notifies_and_changes_nothing(
     bad = tmp_path / "bad.json"
     bad.write_text(corrupt(json.loads(good.read_text())))
     before, before_q = controller.state.to_dict(), preview_q(controller)
-    assert controller.skill.load_trajectory_file(bad) is False
+    assert controller.skill.preview.load_trajectory_file(bad) is False
     title, body = controller.notifications[-1]
     assert title == "Trajectory not loaded" and "bad.json" in body and field in body, body
     assert controller.state.to_dict() == before
@@ -346,7 +347,7 @@ def test_serve_stops_on_a_bad_trajectory_file(
 ) -> None:
     bad = tmp_path / "broken.json"
     bad.write_text("[]")
-    assert cli.main(["serve", "--port", "0", "--trajectory", str(bad)]) == 1
+    assert cli.main(["serve", "--port", str(free_port()), "--trajectory", str(bad)]) == 1
     assert "broken.json" in capsys.readouterr().err
 
 
@@ -364,7 +365,7 @@ def test_serve_opens_a_trajectory_file(controller: EditorController, tmp_path: P
 @pytest.mark.slow
 @pytest.mark.browser
 def test_plan_button_in_the_browser_previews_the_planned_path() -> None:
-    from browser import browser_page, free_port, require_chromium, wait_until
+    from browser import browser_page, require_chromium, wait_until
 
     from arc_editor.ui.app import EditorApp
 
@@ -383,7 +384,7 @@ def test_plan_button_in_the_browser_previews_the_planned_path() -> None:
             page.get_by_role("button", name="Plan", exact=True).click()
             summary_text = page.get_by_text(re.compile(r"success — plan \(KF"))
             summary_text.wait_for(timeout=60_000)
-            assert wait_until(lambda: not skill.plan_summary.running, 15)
+            assert wait_until(lambda: not skill.preview.summary.running, 15)
             summary_text.scroll_into_view_if_needed()  # the summary shows in the screenshot
             page.wait_for_timeout(2000)  # let the renderer draw the planned path
             page.screenshot(path="/tmp/plan.png")
@@ -408,7 +409,7 @@ def test_obstacle_toggles_reach_the_planner(
 
     monkeypatch.setattr(plan_job, "plan_ipd", planner)
     controller.set_obstacle_enabled("narrow_gap_box", True)
-    assert controller.skill.plan().result(timeout=TIMEOUT_S)
+    assert controller.skill.preview.plan().result(timeout=TIMEOUT_S)
     gap = [o for o in scenes[0].obstacles if o.name == "narrow_gap_box"]
     assert gap and gap[0].enabled
 
@@ -418,11 +419,11 @@ def test_clear_plan_returns_to_the_reconstruction(
 ) -> None:
     skill = controller.skill
     reconstruction_q = preview_q(controller)
-    assert skill.clear_plan() is False  # nothing shown yet
+    assert skill.preview.clear_plan() is False  # nothing shown yet
     stand_in(monkeypatch, lambda: fake_result(controller))
-    assert skill.plan().result(timeout=TIMEOUT_S)
+    assert skill.preview.plan().result(timeout=TIMEOUT_S)
     assert PLAN_NODE in controller.state and not controller.state[PATH_NODE].visible
-    assert skill.clear_plan() is True
+    assert skill.preview.clear_plan() is True
     assert PLAN_NODE not in controller.state and controller.state[PATH_NODE].visible
     np.testing.assert_array_equal(preview_q(controller), reconstruction_q)
     preview = controller.state.gui["skill"]["preview"]

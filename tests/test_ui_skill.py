@@ -201,9 +201,9 @@ def test_preview_animates_the_robot_along_the_reconstructed_path(
 ) -> None:
     skill = controller.skill
     path = skill.editor.reconstruction.path
-    skill.preview_seek(len(path.q) // 2)
+    skill.preview.seek(len(path.q) // 2)
     np.testing.assert_allclose(controller.state["/robot"].params["q"], path.q[len(path.q) // 2])
-    skill.preview_play()
+    skill.preview.play()
     controller.tick(0.5)
     assert controller.state.gui["skill"]["preview"]["frame"] > len(path.q) // 2
     line = controller.state["/skill/path"]

@@ -130,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
     if args.trajectory:
         if controller.skill is None:
             raise ArcEditorError("--trajectory needs a skill to preview it with")
-        controller.skill.open_trajectory(args.trajectory)  # a bad file stops here, named
+        controller.skill.preview.open_trajectory(args.trajectory)  # a bad file stops here, named
         print(f"previewing trajectory {args.trajectory}")
     app = EditorApp(
         controller,

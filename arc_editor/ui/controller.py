@@ -92,7 +92,10 @@ class EditorController:
             self.skill.relearn(list(self.demos))
 
     def close(self) -> None:
-        """Stop the teleop loop and the owner thread (queued commands finish first)."""
+        """Stop the teleop loop and the owner thread (queued commands finish first); again is
+        a no-op."""
+        if self.owner.stopped:
+            return
         if self.teleop is not None:
             self.owner.call(self.teleop.close)
         self.owner.stop()
@@ -164,7 +167,7 @@ class EditorController:
         if moved or was_playing != self.playback.playing:
             self._show_frame()
         if self.skill is not None:
-            moved = self.skill.tick(dt) or moved
+            moved = self.skill.preview.tick(dt) or moved
         if self.teleop is not None:
             moved = self.teleop.tick(dt) or moved
         return moved

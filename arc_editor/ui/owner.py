@@ -60,6 +60,10 @@ class Owner:
 
     # ------------------------------------------------------------------ posting
     @property
+    def stopped(self) -> bool:
+        return self._stopped
+
+    @property
     def on_owner_thread(self) -> bool:
         return threading.get_ident() == self._thread.ident
 

@@ -1,6 +1,8 @@
-"""The skill-editing half of the editor: selection, constraint edits, jobs, preview, sessions.
+"""The skill-editing half of the editor: selection, constraint edits, model jobs, sessions.
 
-Every GUI event of the Keyframes, Constraints, Preview and Session folders is one method here;
+Every GUI event of the Keyframes, Constraints and Session folders is one method here (the
+Preview folder's are :attr:`SkillController.preview`, a
+:class:`~arc_editor.ui.preview_controller.PreviewController`);
 headless scripts and tests call the same methods. All of them run on the editor's owner thread
 (:mod:`arc_editor.ui.owner`: the ``@owned`` methods wait for it when called from elsewhere), which
 alone touches the :class:`~arc_editor.lfd.editing.SkillEditor`, the selection, the preview and the
@@ -19,31 +21,18 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future
-from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from numpy.typing import ArrayLike
 
 from arc_editor.demos.model import Demonstration
-from arc_editor.errors import ArcEditorError, LfdError, TrajectoryFileError
+from arc_editor.errors import ArcEditorError, LfdError
 from arc_editor.lfd.editing import ModelJob, ModelOutcome, SkillEditor, run_model_job
 from arc_editor.lfd.session import SessionWriter, load_session
-from arc_editor.planning.plan_job import PlanOutcome, PlanRunner, check_settings, run_plan
-from arc_editor.planning.trajectory import Trajectory, load_trajectory
 from arc_editor.ui.holograms import hologram_nodes
 from arc_editor.ui.owner import Owner, owned
-from arc_editor.ui.plan_preview import (
-    PLAN_NODE,
-    PlanSummary,
-    Shown,
-    info_number,
-    plan_path_node,
-    planned_demonstration,
-)
-from arc_editor.ui.playback import Playback
-from arc_editor.ui.scene_nodes import ROBOT_NODE
+from arc_editor.ui.preview_controller import PreviewController
 from arc_editor.ui.skill_nodes import (
     PATH_NODE,
     SELECTION_NODE,
@@ -55,25 +44,6 @@ from arc_editor.ui.skill_nodes import (
 from arc_editor.ui.state import SceneState
 
 HOLOGRAM_ROOT = "/holograms"
-PREVIEW_RATE_HZ = 60.0
-
-
-def path_demonstration(editor: SkillEditor) -> Demonstration | None:
-    """The reconstructed path as a demonstration, so the playback machinery can animate it."""
-    reconstruction = editor.reconstruction
-    if reconstruction is None or reconstruction.path is None:
-        return None
-    path = reconstruction.path
-    n = len(path.q)
-    return Demonstration(
-        times=np.arange(n) / PREVIEW_RATE_HZ,
-        q=path.q,
-        positions=path.position,
-        quaternions_wxyz=path.quaternion_wxyz,
-        gripper=np.full(n, 0.03),
-        applied=[frozenset()] * n,
-        metadata={"name": "preview"},
-    )
 
 
 class SkillController:
@@ -95,16 +65,13 @@ class SkillController:
         self.notify = notify or (lambda title, body: None)
         self.selected: int | None = None
         self.editing: str | None = None
-        self.preview = Playback([])
         self.warnings: list[str] = []
         self._table: list[Ghost] = []
-        self.plan_summary = PlanSummary()
-        self.planner = PlanRunner()
-        self._shown: Shown | None = None
         self._writer = SessionWriter()
         self._model_futures: dict[int, Future[bool]] = {}
-        self._plan_futures: dict[int, Future[bool]] = {}
-        self._reload_preview()
+        self.preview = PreviewController(
+            lambda: self.editor, state, owner, notify=self.notify, publish=self._publish
+        )
         self.refresh()
 
     # ------------------------------------------------------------------ after every change
@@ -113,12 +80,8 @@ class SkillController:
         self.autosave()
 
     def _model_changed(self) -> None:
-        """A new model is on screen: a running plan plans what is gone, a shown one is stale."""
-        if self.planner.cancel("the skill changed while planning") is not None:
-            self.plan_summary.running = False
-            self.plan_summary.message = "plan dropped: the skill changed while planning"
-            self.notify("Plan dropped", "the skill changed while planning; plan again")
-        self._reload_preview()
+        """A new model is on screen: the preview follows it (see :class:`PreviewController`)."""
+        self.preview.model_changed()
         self._draft_changed()
 
     # ------------------------------------------------------------------ keyframes
@@ -301,217 +264,13 @@ class SkillController:
         """Block until no rebuild, relearn or plan is running (scripts and tests)."""
         while True:
             futures = self.owner.call(
-                lambda: [*self._model_futures.values(), *self._plan_futures.values()]
+                lambda: [*self._model_futures.values(), *self.preview.pending()]
             )
             if not futures:
                 return
             for future in futures:
                 future.result(timeout)
             self.owner.drain(timeout)
-
-    # ------------------------------------------------------------------ preview
-    def _reload_preview(self) -> None:
-        """Preview the model's reconstruction; a planned path shown until now becomes stale."""
-        demo = path_demonstration(self.editor)
-        self.preview = Playback([demo] if demo is not None else [])
-        if self._shown is not None:
-            self._shown = None
-            self.state.remove(PLAN_NODE)
-            self.plan_summary.stale = True
-
-    @owned
-    def preview_play(self) -> None:
-        self.preview.play()
-        self._show_preview()
-
-    @owned
-    def preview_pause(self) -> None:
-        self.preview.pause()
-        self._publish()
-
-    @owned
-    def preview_seek(self, frame: int) -> None:
-        self.preview.seek(frame)
-        self._show_preview()
-
-    @owned
-    def tick(self, dt: float) -> bool:
-        was = self.preview.playing
-        moved = self.preview.advance(dt)
-        if moved or was != self.preview.playing:
-            self._show_preview()
-        return moved
-
-    def _show_preview(self) -> None:
-        config = self.preview.configuration()
-        if config is not None and ROBOT_NODE in self.state:
-            self.state.update(ROBOT_NODE, params={"q": config[0], "gripper": config[1]})
-        self._publish()
-
-    # ------------------------------------------------------------------ planning
-    @owned
-    def plan(
-        self, method: str = "oo", sampling: str = "biased", seed: int | None = None
-    ) -> Future[bool]:
-        """Plan through the model skill with IPD-Relaxation in the background.
-
-        Returns at once; the future resolves to ``True`` when the plan became the preview and to
-        ``False`` when it failed, was superseded by a newer plan, was dropped (the model changed
-        meanwhile) or was refused (bad settings) — the notification says which. A running plan
-        is cancelled by a newer one. Never raises.
-        """
-        future: Future[bool] = Future()
-        problem = check_settings(method, sampling)
-        if problem:
-            self.notify("Planning refused", problem)
-            future.set_result(False)
-            return future
-        editor = self.editor
-        previous = self.planner.running
-        request = self.planner.begin(
-            editor.model, editor.robot, editor.scene, method, sampling, seed
-        )
-        if previous is not None:
-            stale = self._plan_futures.pop(previous.generation, None)
-            if stale is not None and not stale.done():
-                stale.set_result(False)
-        self._plan_futures[request.generation] = future
-        self.plan_summary.running = True
-        self.plan_summary.progress = 0.0
-        self.plan_summary.message = f"planning ({request.label})…"
-        self._publish()
-
-        def progress(stage: str, done: int, total: int) -> None:
-            self.owner.post(lambda: self._plan_progress(request.generation, stage, done, total))
-
-        self.owner.submit(lambda: run_plan(request, progress), self._plan_done)
-        return future
-
-    def _plan_progress(self, generation: int, stage: str, done: int, total: int) -> None:
-        running = self.planner.running
-        if running is None or running.generation != generation:
-            return
-        # intersection points are quick next to the segment plans: 20 % / 80 % of the bar
-        share, offset = (0.8, 0.2) if stage == "segments" else (0.2, 0.0)
-        self.plan_summary.progress = offset + share * done / max(total, 1)
-        self.plan_summary.message = f"planning ({running.label}): {stage} {done}/{total}"
-        self._publish()
-
-    def _plan_done(self, outcome: PlanOutcome | None, error: BaseException | None) -> None:
-        if outcome is None:  # run_plan itself never raises; if it did, say so
-            self.plan_summary.running = False
-            self.notify("Planning failed", f"{type(error).__name__}: {error}")
-            self._publish()
-            return
-        request = outcome.request
-        future = self._plan_futures.pop(request.generation, None)
-        installed = False
-        if self.planner.finish(outcome):
-            installed = self._show_outcome(outcome)
-        if future is not None and not future.done():
-            future.set_result(installed)
-
-    def _show_outcome(self, outcome: PlanOutcome) -> bool:
-        request, result = outcome.request, outcome.result
-        settings = {"method": request.method, "sampling": request.sampling, "seed": request.seed}
-        took = result.planning_time_s if result is not None else outcome.elapsed_s
-        if outcome.error or result is None:
-            self.plan_summary = PlanSummary(
-                progress=1.0,
-                source="plan",
-                success=False,
-                reason=outcome.error,
-                time_s=took,
-                **settings,
-            )
-            self._publish()
-            self.notify("Planning failed", f"{request.label}: {outcome.error}")
-            return False
-        a2f = float(result.adherence_to_function)
-        self._show_planned(result.q, result.state_holds, "plan", "plan")
-        self.plan_summary = PlanSummary(
-            progress=1.0,
-            source="plan",
-            success=True,
-            time_s=took,
-            a2f=a2f,
-            states=len(result.q),
-            **settings,
-        )
-        self._show_preview()  # the robot at the plan's first state, with the step slider
-        self.notify(
-            "Planned",
-            f"{request.label}: {len(result.q)} states in {took:.2f} s, A2F {100 * a2f:.1f} %",
-        )
-        return True
-
-    def _show_planned(self, q: ArrayLike, state_holds: ArrayLike, source: str, name: str) -> None:
-        """Make a planned path the preview and draw it."""
-        demo = planned_demonstration(self.editor.robot, q, name=name)
-        holds = np.asarray(state_holds, dtype=bool)
-        self.preview = Playback([demo])
-        self._shown = Shown(demo, holds, source)
-        self.state.put(plan_path_node(demo.positions, holds))
-        if PATH_NODE in self.state:
-            self.state.update(PATH_NODE, visible=False)
-
-    @owned
-    def open_trajectory(self, path: str | Path) -> None:
-        """Preview a trajectory file (``arc-editor plan -o``); a bad file raises
-        :class:`TrajectoryFileError` naming the file and field, and changes nothing."""
-        trajectory: Trajectory = load_trajectory(path)
-        robot = self.editor.robot
-        dof = trajectory.q.shape[1]
-        if dof != robot.dof:
-            raise TrajectoryFileError(path, "q", f"{robot.dof} joint angles per state, not {dof}")
-        if len(trajectory.q) < 2:
-            raise TrajectoryFileError(path, "q", "at least 2 states (a path to preview)")
-        outside = np.flatnonzero(~robot.joint_limits.contains(trajectory.q, tolerance=1e-6))
-        if len(outside):
-            raise TrajectoryFileError(
-                path, f"q[{outside[0]}]", "joint angles within the Sawyer's limits"
-            )
-        info = trajectory.info
-        holds = trajectory.state_holds
-        seed = info_number(info, "seed", math.nan)
-        self._show_planned(trajectory.q, holds, "file", Path(path).name)
-        self.plan_summary = PlanSummary(
-            progress=1.0,
-            source="file",
-            success=True,
-            time_s=info_number(info, "planning_time_s", 0.0),
-            a2f=info_number(info, "a2f", float(np.mean(holds))),
-            method=str(info.get("method", "")),
-            sampling=str(info.get("sampling", "")),
-            seed=int(seed) if math.isfinite(seed) else None,
-            states=len(trajectory.q),
-            file=str(path),
-        )
-        self._show_preview()
-
-    @owned
-    def load_trajectory_file(self, path: str | Path) -> bool:
-        """:meth:`open_trajectory` for the GUI: a bad file is a notification, not an error."""
-        try:
-            self.open_trajectory(path)
-        except ArcEditorError as exc:
-            self.notify("Trajectory not loaded", str(exc))
-            return False
-        states = self.plan_summary.states
-        self.notify("Trajectory loaded", f"{Path(path).resolve()}: {states} states")
-        return True
-
-    @owned
-    def clear_plan(self) -> bool:
-        """Back to previewing the reconstruction: the planned path (or loaded trajectory) is
-        removed from the scene and the preview; its summary stays. ``False`` if none is shown."""
-        if self._shown is None:
-            return False
-        self._shown = None
-        self.state.remove(PLAN_NODE)
-        self._reload_preview()
-        self.refresh()  # shows the reconstructed path again
-        return True
 
     # ------------------------------------------------------------------ sessions
     @owned
@@ -564,7 +323,7 @@ class SkillController:
         for node in ghost_nodes(self._table, self.selected):
             self.state.put(node)
         self.state.put(path_node(self.editor.reconstruction))
-        if self._shown is not None:  # the planned path is the preview: one path at a time
+        if self.preview.showing_plan:  # the planned path is the preview: one path at a time
             self.state.update(PATH_NODE, visible=False)
         self._refresh_holograms()
         self._publish()
@@ -619,20 +378,7 @@ class SkillController:
                 "error": status.last_error,
                 "relearn_pending": status.relearn_pending,
             },
-            "preview": {
-                "frame": self.preview.frame,
-                "frames": self.preview.n_frames,
-                "playing": self.preview.playing,
-                "source": self._shown.source if self._shown is not None else "reconstruction",
-                "compliance": (
-                    float(np.mean(self._shown.state_holds))
-                    if self._shown is not None
-                    else editor.reconstruction.compliance
-                    if editor.reconstruction
-                    else 0.0
-                ),
-            },
-            "plan": asdict(self.plan_summary),
+            **self.preview.gui_state(),
         }
 
     def _publish(self) -> None:

@@ -78,7 +78,7 @@ class SkillPanels:
             self.preview_button.on_click(action(lambda _: self._toggle_preview()))
             self.preview_slider = gui.add_slider("Path step", min=0, max=1, step=1, initial_value=0)
             self.preview_slider.on_update(
-                action(lambda event: skill.preview_seek(int(event.target.value)))
+                action(lambda event: skill.preview.seek(int(event.target.value)))
             )
             self.preview_info = gui.add_markdown("")
             self.method = gui.add_dropdown(
@@ -94,7 +94,7 @@ class SkillPanels:
             self.clear_plan_button = gui.add_button(
                 "Clear plan", icon=viser.Icon.X, disabled=True, hint="preview the reconstruction"
             )
-            self.clear_plan_button.on_click(action(lambda _: skill.clear_plan()))
+            self.clear_plan_button.on_click(action(lambda _: skill.preview.clear_plan()))
 
         with gui.add_folder("Session"):
             self.undo_button = gui.add_button("Undo", icon=viser.Icon.ARROW_BACK_UP)
@@ -152,13 +152,13 @@ class SkillPanels:
         target.add_notification(title="Loaded", body=str(path), auto_close_seconds=4.0)
 
     def _plan(self) -> None:
-        self.skill.plan(METHODS[self.method.value], self.sampling.value)
+        self.skill.preview.plan(METHODS[self.method.value], self.sampling.value)
 
     def _toggle_preview(self) -> None:
-        if self.skill.preview.playing:
-            self.skill.preview_pause()
+        if self.skill.preview.playback.playing:
+            self.skill.preview.pause()
         else:
-            self.skill.preview_play()
+            self.skill.preview.play()
 
     def pick(self, instance: int, *, extend: bool = False) -> None:
         """A click on ghost number ``instance``; with shift, extend the From–To range to it."""
