@@ -36,6 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.errors import ConstraintError
+from arc_editor.validation import describe, is_finite_number
 
 if TYPE_CHECKING:
     from arc_editor.constraints.gizmo import Slider
@@ -76,14 +77,17 @@ def check_id(value: Any, field: str = "id") -> str:
     if not isinstance(value, str) or not ID_PATTERN.fullmatch(value) or value in RESERVED_IDS:
         raise fail(
             field,
-            f"an identifier of letters, digits and underscores, not and/or/not (got {value!r})",
+            "an identifier of letters, digits and underscores, not and/or/not "
+            f"(got {describe(value)})",
         )
     return value
 
 
 def check_number(value: Any, field: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise fail(field, f"a finite number (got {value!r})")
+    """A finite JSON number (``true``, ``null``, ``"1"``, NaN, ``1e400`` and integers beyond the
+    float range are refused)."""
+    if not is_finite_number(value):
+        raise fail(field, f"a finite number (got {describe(value)})")
     return float(value)
 
 
@@ -102,8 +106,10 @@ def check_angle_deg(value: Any, field: str) -> float:
 
 
 def check_vector(value: Any, size: int, field: str) -> tuple[float, ...]:
-    if isinstance(value, str) or not isinstance(value, list | tuple | np.ndarray):
-        raise fail(field, f"a list of {size} numbers (got {value!r})")
+    if not isinstance(value, list | tuple | np.ndarray):
+        raise fail(field, f"a list of {size} numbers (got {describe(value)})")
+    if isinstance(value, np.ndarray) and value.ndim != 1:
+        raise fail(field, f"a list of {size} numbers (got an array of shape {value.shape})")
     if len(value) != size:
         raise fail(field, f"a list of {size} numbers (got {len(value)} values)")
     return tuple(check_number(item, f"{field}[{index}]") for index, item in enumerate(value))
@@ -121,14 +127,14 @@ def check_axis(value: Any, field: str) -> Axis:
     """``"x"``, ``"y"``, ``"z"`` (kept as the name) or a unit 3-vector (normalised)."""
     if isinstance(value, str):
         if value not in AXIS_NAMES:
-            raise fail(field, f'"x", "y", "z" or a unit vector [x, y, z] (got {value!r})')
+            raise fail(field, f'"x", "y", "z" or a unit vector [x, y, z] (got {describe(value)})')
         return value
     return check_unit(value, 3, field, "vector")  # type: ignore[return-value]
 
 
 def check_choice(value: Any, choices: tuple[str, ...], field: str) -> str:
-    if value not in choices:
-        raise fail(field, f"one of {', '.join(repr(c) for c in choices)} (got {value!r})")
+    if not isinstance(value, str) or value not in choices:
+        raise fail(field, f"one of {', '.join(repr(c) for c in choices)} (got {describe(value)})")
     return str(value)
 
 
@@ -196,7 +202,7 @@ class Constraint(ABC):
     def __post_init__(self) -> None:
         check_id(self.id)
         if not isinstance(self.name, str):
-            raise fail("name", f"a string (got {self.name!r})")
+            raise fail("name", f"a string (got {describe(self.name)})")
         self._validate()
 
     def _set(self, field: str, value: Any) -> None:
@@ -351,7 +357,7 @@ class Constraint(ABC):
     def from_params(cls, id: str, params: Mapping[str, Any], name: str = "") -> Self:
         """Build from a parameter mapping, rejecting unknown and missing keys."""
         if not isinstance(params, Mapping):
-            raise fail("params", f"a JSON object of parameters (got {params!r})")
+            raise fail("params", f"a JSON object of parameters (got {describe(params)})")
         known = cls.param_names()
         for key in params:
             if key not in known:

@@ -51,6 +51,7 @@ from arc_editor.constraints.over_under import OverUnderConstraint
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ConstraintError
 from arc_editor.fileio import read_json
+from arc_editor.validation import describe, is_finite_number
 
 CONE_AXIS = "x"
 """The tool axis of cairo-lfd's ``ConeConstraint`` (chosen from the data, see the docstring)."""
@@ -73,8 +74,10 @@ class _Reader:
 
     def number(self, key: str, expected: str) -> float:
         value = self.get(key, expected)
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConstraintError(self.path, f"{self.where}.{key}", f"{expected} (got {value!r})")
+        if not is_finite_number(value):
+            raise ConstraintError(
+                self.path, f"{self.where}.{key}", f"{expected} (got {describe(value)})"
+            )
         return float(value)
 
     def wrap(self, build: Callable[[], Constraint]) -> Constraint:
@@ -86,7 +89,7 @@ class _Reader:
 
 def _xyzw_to_wxyz(value: Any, path: Path | None, field: str) -> tuple[float, ...]:
     if not isinstance(value, list | tuple) or len(value) != 4:
-        raise ConstraintError(path, field, f"a quaternion [x, y, z, w] (got {value!r})")
+        raise ConstraintError(path, field, f"a quaternion [x, y, z, w] (got {describe(value)})")
     x, y, z, w = value
     return (w, x, y, z)
 
@@ -118,7 +121,9 @@ def _convert(
         direction = read.get("direction", '"positive" or "negative"')
         if direction not in ("positive", "negative"):
             raise ConstraintError(
-                path, f"{read.where}.direction", f'"positive" or "negative" (got {direction!r})'
+                path,
+                f"{read.where}.direction",
+                f'"positive" or "negative" (got {describe(direction)})',
             )
         axis = read.args.get("axis", "z")
         above = direction == "positive"

@@ -24,6 +24,7 @@ from arc_editor.constraints.expression import Expression, parse_expression
 from arc_editor.constraints.registry import constraint_from_json
 from arc_editor.errors import ConstraintError
 from arc_editor.fileio import atomic_write_json, read_json
+from arc_editor.validation import describe
 
 SCHEMA = "arc-editor/constraints"
 VERSION = 1
@@ -145,15 +146,19 @@ class ConstraintSet(Mapping[str, Constraint]):
         if not isinstance(payload, Mapping):
             raise ConstraintError(path, "", "a JSON object with schema, version, constraints")
         if payload.get("schema") != SCHEMA:
-            raise ConstraintError(path, "schema", f"{SCHEMA!r} (got {payload.get('schema')!r})")
-        if payload.get("version") != VERSION:
-            raise ConstraintError(path, "version", f"{VERSION} (got {payload.get('version')!r})")
+            got = describe(payload.get("schema"))
+            raise ConstraintError(path, "schema", f"{SCHEMA!r} (got {got})")
+        version = payload.get("version")
+        if type(version) is not int or version != VERSION:  # true == 1 in Python, not in JSON
+            raise ConstraintError(path, "version", f"{VERSION} (got {describe(version)})")
         for key in payload:
             if key not in ("schema", "version", "constraints", "expressions"):
                 raise ConstraintError(path, key, "one of schema, version, constraints, expressions")
         entries = payload.get("constraints")
         if not isinstance(entries, list):
-            raise ConstraintError(path, "constraints", f"a list of constraints (got {entries!r})")
+            raise ConstraintError(
+                path, "constraints", f"a list of constraints (got {describe(entries)})"
+            )
         constraints: list[Constraint] = []
         seen: set[str] = set()
         for index, entry in enumerate(entries):
@@ -173,7 +178,7 @@ class ConstraintSet(Mapping[str, Constraint]):
         for name, text in expressions.items():
             if not isinstance(text, str):
                 raise ConstraintError(
-                    path, f"expressions.{name}", f"expression text (got {text!r})"
+                    path, f"expressions.{name}", f"expression text (got {describe(text)})"
                 )
         try:
             return cls(constraints, expressions)

@@ -10,7 +10,10 @@ Grammar (keywords are lower case; precedence ``not`` > ``and`` > ``or``)::
     IDENTIFIER := [A-Za-z0-9_]+  (not a keyword; all-digit ids such as cairo-lfd's "1" allowed)
 
 The text is only ever tokenised and parsed: nothing is evaluated by Python (no ``eval``), so
-``__import__('os')`` is rejected at the first character the tokeniser does not know.
+``__import__('os')`` is rejected at the first character the tokeniser does not know. The parser
+recurses once per ``not`` and per ``(``, so both the text (:data:`MAX_EXPRESSION_LENGTH`) and the
+nesting (:data:`MAX_EXPRESSION_DEPTH`) are bounded: ``not not … x`` ten thousand times is a
+:class:`ExpressionSyntaxError` at the offending character, not a ``RecursionError``.
 """
 
 from __future__ import annotations
@@ -25,8 +28,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.errors import ConstraintError
+from arc_editor.validation import describe
 
 KEYWORDS = ("and", "or", "not")
+MAX_EXPRESSION_LENGTH = 10_000
+"""Longest expression text accepted (characters); real ones are a few dozen."""
+MAX_EXPRESSION_DEPTH = 100
+"""Deepest nesting of ``not`` and parentheses accepted (the tree's methods recurse too)."""
 _TOKEN = re.compile(r"\s*(?:(?P<word>[A-Za-z0-9_]+)|(?P<punct>[()]))")
 
 
@@ -36,7 +44,10 @@ class ExpressionSyntaxError(ConstraintError):
     def __init__(self, text: str, position: int, expected: str, field: str = "expression") -> None:
         self.text = text
         self.position = position
-        pointer = f"{text!r} at character {position}"
+        shown = (
+            text if len(text) <= 80 else "..." + text[max(0, position - 30) : position + 30] + "..."
+        )
+        pointer = f"{shown!r} at character {position}"
         super().__init__(None, field, f"{expected} ({pointer})")
 
 
@@ -165,6 +176,17 @@ class _Parser:
         self.text = text
         self.tokens = tokenize(text)
         self.index = 0
+        self.depth = 0
+
+    def enter(self) -> None:
+        """One more level of ``not`` or ``(``; refused beyond :data:`MAX_EXPRESSION_DEPTH`."""
+        self.depth += 1
+        if self.depth > MAX_EXPRESSION_DEPTH:
+            raise ExpressionSyntaxError(
+                self.text,
+                self.current.position,
+                f"at most {MAX_EXPRESSION_DEPTH} nested 'not's and parentheses",
+            )
 
     @property
     def current(self) -> Token:
@@ -197,8 +219,11 @@ class _Parser:
 
     def not_expr(self) -> Expression:
         if self.current.kind == "not":
+            self.enter()
             self.index += 1
-            return Not(self.not_expr())
+            operand = self.not_expr()
+            self.depth -= 1
+            return Not(operand)
         return self.atom()
 
     def atom(self) -> Expression:
@@ -207,11 +232,13 @@ class _Parser:
             self.index += 1
             return Identifier(token.text)
         if token.kind == "(":
+            self.enter()
             self.index += 1
             inner = self.or_expr()
             if self.current.kind != ")":
                 raise self.error(f"')' closing the '(' at character {token.position}")
             self.index += 1
+            self.depth -= 1
             return inner
         raise self.error("a constraint id, 'not' or '('")
 
@@ -223,5 +250,11 @@ def parse_expression(text: str) -> Expression:
         ExpressionSyntaxError: with the character position of the first problem.
     """
     if not isinstance(text, str):
-        raise ConstraintError(None, "expression", f"a string (got {text!r})")
+        raise ConstraintError(None, "expression", f"a string (got {describe(text)})")
+    if len(text) > MAX_EXPRESSION_LENGTH:
+        raise ExpressionSyntaxError(
+            text,
+            MAX_EXPRESSION_LENGTH,
+            f"an expression of at most {MAX_EXPRESSION_LENGTH} characters (got {len(text)})",
+        )
     return _Parser(text).parse()

@@ -1,13 +1,14 @@
 """Validation helpers shared by the demonstration readers.
 
 Every check raises :class:`DemonstrationError` naming the file and the frame (``frames[12].q``),
-so a user can find the bad value without a debugger. The happy path is vectorised (one numpy
-conversion per column); the slow per-row search only runs to locate an error.
+so a user can find the bad value without a debugger. The numeric columns go through the shared
+:func:`arc_editor.validation.number_array` (vectorised happy path; booleans, ``null``, huge
+integers and NaN refused); what is left here is specific to demonstrations.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -15,77 +16,35 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arc_editor.errors import DemonstrationError
+from arc_editor.validation import FieldOf, describe, is_number, number_array
 
-FieldOf = Callable[[int], str]
-"""Maps a frame index to the key path of the checked value in that frame."""
+__all__ = [
+    "QUATERNION_NORM_TOLERANCE",
+    "FieldOf",
+    "check_times",
+    "check_unit_quaternions",
+    "constraint_ids",
+    "demo_name",
+    "describe",
+    "is_number",
+    "number_column",
+    "vector_column",
+]
 
 QUATERNION_NORM_TOLERANCE = 1e-3
 """A recorded quaternion further than this from unit norm is corrupt (the real data: < 1e-15)."""
 
 
-def describe(value: Any, limit: int = 60) -> str:
-    """A short, readable rendering of a bad value for an error message."""
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def is_number(value: Any) -> bool:
-    """JSON numbers only: ``bool`` is an ``int`` subclass in Python but not a number here."""
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
-def _bad_number(path: Path, field: str, value: Any) -> DemonstrationError:
-    return DemonstrationError(path, field, f"a finite number (got {describe(value)})")
-
-
 def number_column(values: Sequence[Any], path: Path, field_of: FieldOf) -> NDArray[np.float64]:
     """``values`` as a float (N,) array; every entry must be a finite JSON number."""
-    try:
-        array = np.asarray(values)
-    except (TypeError, ValueError):
-        array = np.asarray([None])
-    if array.ndim != 1 or array.dtype.kind not in "iuf" or len(array) != len(values):
-        for index, value in enumerate(values):
-            if not is_number(value):
-                raise _bad_number(path, field_of(index), value)
-        array = np.asarray(values, dtype=float)
-    array = array.astype(np.float64, copy=False)
-    finite = np.isfinite(array)
-    if not finite.all():
-        index = int(np.argmin(finite))
-        raise _bad_number(path, field_of(index), values[index])
-    return array
+    return number_array(values, path, field_of, DemonstrationError)
 
 
 def vector_column(
     rows: Sequence[Any], width: int, path: Path, field_of: FieldOf, what: str = "numbers"
 ) -> NDArray[np.float64]:
     """``rows`` as a float (N, width) array; each row a list of ``width`` finite numbers."""
-    expected = f"a list of {width} finite {what}"
-    try:
-        array = np.asarray(rows)
-    except (TypeError, ValueError):  # ragged rows
-        array = np.asarray([None])
-    if array.ndim != 2 or array.shape != (len(rows), width) or array.dtype.kind not in "iuf":
-        for index, row in enumerate(rows):
-            if not isinstance(row, list | tuple):
-                raise DemonstrationError(path, field_of(index), f"{expected} (got {describe(row)})")
-            if len(row) != width:
-                raise DemonstrationError(
-                    path, field_of(index), f"{expected} (got {len(row)}: {describe(row)})"
-                )
-            for value in row:
-                if not is_number(value):
-                    raise DemonstrationError(
-                        path, field_of(index), f"{expected} (got {describe(row)})"
-                    )
-        array = np.asarray(rows, dtype=float).reshape(len(rows), width)
-    array = array.astype(np.float64, copy=False)
-    finite = np.isfinite(array).all(axis=1)
-    if not finite.all():
-        index = int(np.argmin(finite))
-        raise DemonstrationError(path, field_of(index), f"{expected} (got {describe(rows[index])})")
-    return array
+    return number_array(rows, path, field_of, DemonstrationError, width=width, what=what)
 
 
 def check_unit_quaternions(quats: NDArray[np.float64], path: Path, field_of: FieldOf) -> None:

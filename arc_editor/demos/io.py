@@ -38,6 +38,7 @@ from arc_editor.demos.cairo import demonstration_from_cairo, is_cairo_2d, is_cai
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import DemonstrationError
 from arc_editor.fileio import atomic_write_json, read_json
+from arc_editor.validation import expect_dict, expect_key, expect_list, expect_str
 
 if TYPE_CHECKING:
     from arc_editor.robot import Sawyer
@@ -125,19 +126,45 @@ def save_demonstration(demo: Demonstration, path: str | Path) -> Path:
 # --------------------------------------------------------------------------- loading
 
 
+FRAME_COLUMNS: tuple[str, ...] = (
+    "time",
+    "q",
+    "position",
+    "quaternion_wxyz",
+    "gripper",
+    "applied_constraints",
+    "triggered_constraints",
+)
+"""The columns of ``frames``; any other key is refused (a misspelt ``quaternion_wxzy`` would
+otherwise be silently replaced by FK)."""
+
+TOP_KEYS: tuple[str, ...] = ("schema", "version", "metadata", "frames")
+
+METADATA_STRINGS: tuple[str, ...] = ("name", "source", "format", "robot", "pose_source")
+"""Metadata keys the editor reads as text (``scene`` may also be ``null``)."""
+
+
 def _column(frames: dict[str, Any], key: str, n: int | None, path: Path) -> list[Any]:
-    if key not in frames:
-        raise DemonstrationError(path, f"frames.{key}", "a list with one entry per frame (missing)")
-    column = frames[key]
-    if not isinstance(column, list):
-        raise DemonstrationError(
-            path, f"frames.{key}", f"a list with one entry per frame (got {describe(column)})"
-        )
+    column = expect_list(
+        expect_key(frames, key, path, "frames", DemonstrationError),
+        path,
+        f"frames.{key}",
+        DemonstrationError,
+        what="a list with one entry per frame",
+    )
     if n is not None and len(column) != n:
         raise DemonstrationError(
             path, f"frames.{key}", f"{n} entries, one per time stamp (got {len(column)})"
         )
     return column
+
+
+def _check_metadata(metadata: dict[str, Any], path: Path) -> None:
+    for key in METADATA_STRINGS:
+        if key in metadata:
+            expect_str(metadata[key], path, f"metadata.{key}", DemonstrationError)
+    if metadata.get("scene") is not None:
+        expect_str(metadata["scene"], path, "metadata.scene", DemonstrationError)
 
 
 def demonstration_from_json(
@@ -148,18 +175,27 @@ def demonstration_from_json(
     if not isinstance(payload, dict) or payload.get("schema") != SCHEMA:
         raise DemonstrationError(path, "schema", f"{SCHEMA!r}")
     version = payload.get("version")
-    if version != VERSION:
+    if type(version) is not int or version != VERSION:
         raise DemonstrationError(
             path, "version", f"{VERSION} (this ARC Editor reads version {VERSION}; got {version!r})"
         )
-    metadata = payload.get("metadata", {})
-    if not isinstance(metadata, dict):
-        raise DemonstrationError(path, "metadata", f"a JSON object (got {describe(metadata)})")
-    frames = payload.get("frames")
-    if not isinstance(frames, dict):
-        raise DemonstrationError(
-            path, "frames", f"a JSON object of columns (got {describe(frames)})"
-        )
+    for key in payload:
+        if key not in TOP_KEYS:
+            raise DemonstrationError(path, key, f"one of the keys {', '.join(TOP_KEYS)}")
+    metadata = expect_dict(payload.get("metadata", {}), path, "metadata", DemonstrationError)
+    _check_metadata(metadata, path)
+    frames = expect_dict(
+        expect_key(payload, "frames", path, "", DemonstrationError),
+        path,
+        "frames",
+        DemonstrationError,
+        what="an object of columns",
+    )
+    for key in frames:
+        if key not in FRAME_COLUMNS:
+            raise DemonstrationError(
+                path, f"frames.{key}", f"one of the columns {', '.join(FRAME_COLUMNS)}"
+            )
 
     raw_times = _column(frames, "time", None, path)
     n = len(raw_times)
