@@ -16,6 +16,17 @@ from numpy.typing import NDArray
 
 from arc_editor.errors import TrajectoryFileError
 from arc_editor.fileio import atomic_write_json, read_versioned_json
+from arc_editor.validation import (
+    bool_array,
+    expect,
+    expect_dict,
+    expect_key,
+    expect_list,
+    integer_array,
+    list_of,
+    number_array,
+    string_list,
+)
 
 SCHEMA = "arc-editor/trajectory"
 VERSION = 1
@@ -59,42 +70,63 @@ def save_trajectory(trajectory: Trajectory, path: str | Path) -> Path:
 
 
 def load_trajectory(path: str | Path) -> Trajectory:
-    """Read a trajectory file; anything malformed raises :class:`TrajectoryFileError`."""
+    """Read a trajectory file; anything malformed raises :class:`TrajectoryFileError`.
+
+    Every column is typed before use: ``q`` and ``nodes`` lists of equally long lists of finite
+    numbers, ``segment_of_state`` integers naming a segment, ``state_holds`` JSON booleans (the
+    string ``"no"`` would otherwise be drawn as compliant), one entry per state.
+    """
+    error = TrajectoryFileError
     payload = read_versioned_json(
-        path,
-        error=TrajectoryFileError,
-        schema=SCHEMA,
-        version=VERSION,
-        what="an ARC Editor trajectory",
+        path, error=error, schema=SCHEMA, version=VERSION, what="an ARC Editor trajectory"
     )
+    raw_q = expect_list(
+        expect_key(payload, "q", path, "", error), path, "q", error, what="a list of states"
+    )
+    if not raw_q:
+        raise error(path, "q", "a non-empty list of states (got none)")
+    first = expect_list(raw_q[0], path, "q[0]", error, what="a list of joint values", min_length=1)
+    dof = len(first)
+    q = number_array(raw_q, path, "q", error, width=dof, what="joint values")
+    n = len(q)
+    segments = expect(
+        list_of(string_list(what="a list of constraint ids"), what="a list of segments"),
+        expect_key(payload, "segment_constraints", path, "", error),
+        path,
+        "segment_constraints",
+        error,
+    )
+    if not segments:
+        raise error(path, "segment_constraints", "at least one segment (got none)")
+    owners = integer_array(
+        _states(payload, "segment_of_state", n, path),
+        path,
+        "segment_of_state",
+        error,
+        minimum=0,
+        maximum=len(segments) - 1,
+    )
+    holds = bool_array(_states(payload, "state_holds", n, path), path, "state_holds", error)
+    raw_nodes = expect_list(
+        expect_key(payload, "nodes", path, "", error), path, "nodes", error, what="a list of states"
+    )
+    nodes = number_array(raw_nodes, path, "nodes", error, width=dof, what="joint values")
+    info = expect_dict(payload.get("info", {}), path, "info", error)
+    return Trajectory(q, owners, holds, [list(s) for s in segments], nodes, info)
 
-    def array(key: str, dtype: type, ndim: int) -> NDArray[Any]:
-        try:
-            value = np.asarray(payload[key], dtype=dtype)
-        except KeyError as exc:
-            raise TrajectoryFileError(path, key, "a value (missing)") from exc
-        except (TypeError, ValueError) as exc:
-            raise TrajectoryFileError(path, key, f"an array of {dtype.__name__}") from exc
-        if value.ndim != ndim or (dtype is float and not np.all(np.isfinite(value))):
-            raise TrajectoryFileError(path, key, f"a {ndim}-D array of finite {dtype.__name__}")
-        return value
 
-    q = array("q", float, 2)
-    owners = array("segment_of_state", int, 1)
-    holds = array("state_holds", bool, 1)
-    nodes = array("nodes", float, 2)
-    if len(q) == 0 or q.shape[1] != nodes.shape[1]:
-        raise TrajectoryFileError(path, "q", "a non-empty (N, dof) path matching the nodes' dof")
-    if len(owners) != len(q) or len(holds) != len(q):
-        raise TrajectoryFileError(path, "segment_of_state", f"{len(q)} entries, one per state")
-    segments = payload.get("segment_constraints")
-    if not isinstance(segments, list) or not all(
-        isinstance(s, list) and all(isinstance(c, str) for c in s) for s in segments
-    ):
-        raise TrajectoryFileError(path, "segment_constraints", "a list of lists of constraint ids")
-    if owners.min() < 0 or owners.max() >= len(segments):
-        raise TrajectoryFileError(path, "segment_of_state", f"indices in 0..{len(segments) - 1}")
-    info = payload.get("info", {})
-    if not isinstance(info, dict):
-        raise TrajectoryFileError(path, "info", "a JSON object")
-    return Trajectory(q, owners, holds, segments, nodes, info)
+def _states(payload: dict[str, Any], key: str, n: int, path: str | Path) -> list[Any]:
+    """A per-state column: a list of exactly one entry per state of ``q``."""
+    column = expect_list(
+        expect_key(payload, key, path, "", TrajectoryFileError),
+        path,
+        key,
+        TrajectoryFileError,
+        what="a list with one entry per state",
+    )
+    if len(column) != n:
+        like = " and ".join(other for other in ("q", "segment_of_state") if other != key)
+        raise TrajectoryFileError(
+            path, key, f"{n} entries, one per state like {like} (got {len(column)})"
+        )
+    return column
