@@ -18,16 +18,20 @@ import glob
 import hashlib
 import io
 import re
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from arc_editor.constraints import ConstraintSet
-from arc_editor.errors import ArcEditorError, InputFileError
+from arc_editor.errors import ArcEditorError, ConstraintError, InputFileError, LfdError
 from arc_editor.fileio import (
     atomic_write_bytes,
     atomic_write_json,
+    npz_arrays,
+    read_bytes,
     read_versioned_json,
 )
 from arc_editor.lfd.alignment import Alignment
@@ -35,6 +39,23 @@ from arc_editor.lfd.keyframe_model import LearnedKeyframe
 from arc_editor.lfd.keyframes import KeyframeSpec
 from arc_editor.lfd.parameters import LearningParameters
 from arc_editor.lfd.skill import DemoReference, Skill
+from arc_editor.validation import (
+    Key,
+    Validator,
+    boolean,
+    check_array,
+    expect,
+    integer,
+    list_of,
+    mapping_of,
+    number,
+    object_of,
+    one_of,
+    optional,
+    record,
+    string,
+    string_list,
+)
 
 SCHEMA = "arc-editor/skill"
 VERSION = 1
@@ -148,6 +169,102 @@ def save_skill(skill: Skill, path: str | Path) -> Path:
     return written
 
 
+# --------------------------------------------------------------------------- loading
+
+KEYFRAME_KINDS = ("boundary", "intermediate")
+KEYFRAME_STATUSES = ("ok", "infeasible", "culled")
+DOF = 7
+"""Joints of every configuration in a skill's arrays (the Sawyer arm)."""
+MAX_SAMPLES = 1_000_000
+"""Largest sample count a skill file may ask for (relearning draws ``samples × 7`` floats)."""
+MIN_INTERPOLATION_STEP = 1e-4
+"""Smallest interpolation step (rad) a skill file may ask for: reconstruction checks one
+configuration per step, so a tiny step is an unbounded amount of work."""
+MAX_SEED = 2**64 - 1
+
+_NUMBER_BOUNDS: dict[str, Validator] = {
+    "window": integer(minimum=1, maximum=MAX_SAMPLES),
+    "interval": integer(minimum=1, maximum=MAX_SAMPLES),
+    "relearn_samples": integer(minimum=1, maximum=MAX_SAMPLES),
+    "culling_samples": integer(minimum=1, maximum=MAX_SAMPLES),
+    "reconstruction_samples": integer(minimum=1, maximum=MAX_SAMPLES),
+    "bandwidth": number(positive=True, unit="rad"),
+    "culling_threshold": number(),
+    "interpolation_step": number(minimum=MIN_INTERPOLATION_STEP, unit="rad"),
+}
+"""Bounds of the numeric learning parameters as a file may give them."""
+
+_BY_TYPE: dict[str, Validator] = {
+    "int": integer(),
+    "float": number(),
+    "bool": boolean(),
+    "str": string(what="a string"),
+}
+
+DEMO = record(
+    {
+        "name": Key(string(what="a string")),
+        "source": Key(string(what="a string")),
+        "frames": Key(integer(minimum=1)),
+    },
+    what="a demonstration reference {name, source, frames}",
+    allow_unknown=True,
+)
+ALIGNMENT = record(
+    {
+        "reference": Key(integer(minimum=0)),
+        "iterations": Key(integer(minimum=0)),
+        "applied": Key(
+            list_of(string_list(what="a list of constraint ids"), min_length=1, what="a list")
+        ),
+    },
+    what="the alignment {reference, iterations, applied}",
+    allow_unknown=True,
+)
+KEYFRAME = record(
+    {
+        "index": Key(integer(minimum=0)),
+        "kind": Key(one_of(KEYFRAME_KINDS)),
+        "derived_constraint_ids": Key(string_list(what="a list of constraint ids")),
+        "constraint_ids": Key(string_list(what="a list of constraint ids")),
+        "status": Key(one_of(KEYFRAME_STATUSES)),
+        "feasibility": Key(number(minimum=0.0, maximum=1.0)),
+        "violations": Key(mapping_of(integer(minimum=0))),
+    },
+    what="a keyframe",
+    allow_unknown=True,
+)
+SKILL = record(
+    {
+        "demos": Key(list_of(DEMO, min_length=1, what="a list of demonstrations")),
+        "scene": Key(optional(string(what="a scene name or null")), None),
+        "seed": Key(integer(minimum=0, maximum=MAX_SEED)),
+        "parameters": Key(object_of(what="an object of learning parameters")),
+        "constraints": Key(object_of(what="a constraint set object")),
+        "alignment": Key(ALIGNMENT),
+        "keyframes": Key(list_of(KEYFRAME, min_length=1, what="a list of keyframes")),
+        "arrays": Key(
+            record(
+                {
+                    "file": Key(
+                        string(
+                            pattern=r"[^/\\\x00]+\.npz",
+                            what="the arrays file's name, beside the skill file (no directory)",
+                        )
+                    ),
+                    "sha256": Key(string(pattern=r"[0-9a-f]{64}", what="64 hex digits")),
+                },
+                allow_unknown=True,
+            )
+        ),
+    },
+    what="a skill object",
+    allow_unknown=True,
+)
+"""The JSON layout :func:`encode_skill` writes. Unknown keys are kept out of the result rather
+than refused: the save side may grow a key before this reader learns it."""
+
+
 def load_skill(path: str | Path) -> Skill:
     """Read a skill written by :func:`save_skill`; any problem raises :class:`SkillFileError`."""
     target = Path(path)
@@ -163,61 +280,168 @@ def load_skill(path: str | Path) -> Skill:
 
 def decode_skill(payload: Any, target: Path) -> Skill:
     """A skill from its JSON payload (read from, or embedded in, the file ``target``; its
-    arrays file lies beside ``target``); any problem raises :class:`SkillFileError`."""
+    arrays file lies beside ``target``); any problem raises :class:`SkillFileError`.
+
+    Every value is typed before use and every array checked for shape, dtype and range, so
+    the errors name the key path (``keyframes[3].constraint_ids``) or the array
+    (``keyframe_3_data``); the last-resort wrapper below should never fire.
+    """
     try:
-        return _skill_from(payload, target)
+        return _skill_from(payload, Path(target))
     except SkillFileError:
         raise
-    except (KeyError, TypeError, ValueError, ArcEditorError) as exc:
+    except (KeyError, TypeError, ValueError, IndexError, ArcEditorError) as exc:
         raise SkillFileError(target, "", f"is not a valid skill file ({exc})") from exc
 
 
-def _skill_from(payload: dict[str, Any], target: Path) -> Skill:
-    meta = payload["arrays"]
-    npz_path = target.with_name(str(meta["file"]))
+def _parameters(raw: dict[str, Any], demos: int, target: Path) -> LearningParameters:
+    """Learning parameters typed by their dataclass fields (``"10"``, ``true`` and ``1e9``
+    samples refused) before :class:`LearningParameters` checks how they relate."""
+    error = SkillFileError
+    types = {f.name: str(f.type) for f in fields(LearningParameters)}
+    for key, value in raw.items():
+        where = f"parameters.{key}"
+        if key not in types:
+            known = ", ".join(types)
+            raise error(target, where, f"one of the learning parameters {known}")
+        if key == "reference":
+            if isinstance(value, str):
+                expect(one_of(("longest", "shortest")), value, target, where, error)
+            else:
+                expect(integer(minimum=0, maximum=demos - 1), value, target, where, error)
+            continue
+        check = _NUMBER_BOUNDS.get(key) or _BY_TYPE.get(types[key])
+        if check is not None:
+            expect(check, value, target, where, error)
     try:
-        data = npz_path.read_bytes()
-    except OSError as exc:
-        raise SkillFileError(npz_path, "", f"arrays file missing ({exc.strerror})") from exc
-    if hashlib.sha256(data).hexdigest() != meta["sha256"]:
+        return LearningParameters.from_json(raw)
+    except LfdError as exc:
+        raise error(target, "parameters", str(exc)) from exc
+
+
+def _constraints(raw: dict[str, Any], target: Path) -> ConstraintSet:
+    try:
+        return ConstraintSet.from_json(raw, target)
+    except ConstraintError as exc:
+        field = f"constraints.{exc.field}" if exc.field else "constraints"
+        raise SkillFileError(target, field, exc.expected) from exc
+
+
+def _read_arrays(values: dict[str, Any], target: Path) -> tuple[Path, dict[str, np.ndarray]]:
+    """The arrays file beside ``target``: read (bounded), its SHA-256 checked, then unpacked."""
+    npz_path = target.with_name(values["arrays"]["file"])
+    try:
+        data = read_bytes(npz_path, error=SkillFileError)
+    except SkillFileError as exc:
+        raise SkillFileError(
+            npz_path, "", f"arrays file missing or unreadable: {exc.expected}"
+        ) from exc
+    if hashlib.sha256(data).hexdigest() != values["arrays"]["sha256"]:
         raise SkillFileError(npz_path, "", "does not match its skill file (SHA-256 differs)")
-    with np.load(io.BytesIO(data), allow_pickle=False) as npz:
-        arrays = {name: npz[name] for name in npz.files}
-    demos = tuple(DemoReference(d["name"], d["source"], int(d["frames"])) for d in payload["demos"])
-    alignment_json = payload["alignment"]
-    alignment = Alignment(
-        reference=int(alignment_json["reference"]),
-        indices=tuple(arrays[f"alignment_{i}"] for i in range(len(demos))),
-        applied=tuple(frozenset(ids) for ids in alignment_json["applied"]),
-        iterations=int(alignment_json["iterations"]),
-    )
-    constraints = ConstraintSet.from_json(payload["constraints"], target)
-    keyframes = []
-    for entry in payload["keyframes"]:
+    names = [f"alignment_{i}" for i in range(len(values["demos"]))]
+    for entry in values["keyframes"]:
         prefix = f"keyframe_{entry['index']}"
-        spec = KeyframeSpec(
-            int(entry["index"]),
-            str(entry["kind"]),
+        names += [f"{prefix}_steps", f"{prefix}_data", f"{prefix}_points"]
+    return npz_path, npz_arrays(data, npz_path, names, error=SkillFileError)
+
+
+def _indices(
+    array: np.ndarray, npz: Path, name: str, length: int, upper: int, what: str
+) -> NDArray[np.int64]:
+    """An integer array of ``length`` entries in ``0..upper-1``, non-decreasing."""
+    result = check_array(array, npz, name, SkillFileError, shape=(length,), kinds="iu")
+    if result.size and (result.min() < 0 or result.max() >= upper):
+        raise SkillFileError(npz, name, f"{what} in 0..{upper - 1}")
+    if result.size > 1 and np.any(np.diff(result) < 0):
+        raise SkillFileError(npz, name, f"{what} in increasing order")
+    return result
+
+
+def _skill_from(payload: Any, target: Path) -> Skill:
+    error = SkillFileError
+    values = expect(SKILL, payload, target, "", error)
+    demos = tuple(DemoReference(d["name"], d["source"], d["frames"]) for d in values["demos"])
+    params = _parameters(values["parameters"], len(demos), target)
+    constraints = _constraints(values["constraints"], target)
+    known = set(constraints)
+
+    raw_alignment = values["alignment"]
+    steps = len(raw_alignment["applied"])
+    if raw_alignment["reference"] >= len(demos):
+        raise error(target, "alignment.reference", f"a demonstration index in 0..{len(demos) - 1}")
+    entries = values["keyframes"]
+    for position, entry in enumerate(entries):
+        where = f"keyframes[{position}]"
+        if entry["index"] != position:
+            raise error(target, f"{where}.index", f"{position} (keyframes are numbered in order)")
+        unknown = sorted(set(entry["constraint_ids"]) - known)
+        if unknown:
+            raise error(
+                target,
+                f"{where}.constraint_ids",
+                f"ids of the skill's constraints ({', '.join(sorted(known)) or 'none'}); "
+                f"unknown: {', '.join(unknown)}",
+            )
+
+    npz, arrays = _read_arrays(values, target)
+    indices = tuple(
+        _indices(
+            arrays[f"alignment_{i}"], npz, f"alignment_{i}", steps, demo.frames, "frame indices"
+        )
+        for i, demo in enumerate(demos)
+    )
+    alignment = Alignment(
+        reference=raw_alignment["reference"],
+        indices=indices,
+        applied=tuple(frozenset(ids) for ids in raw_alignment["applied"]),
+        iterations=raw_alignment["iterations"],
+    )
+    keyframes = []
+    for entry in entries:
+        prefix = f"keyframe_{entry['index']}"
+        window = _indices(
             arrays[f"{prefix}_steps"],
-            frozenset(entry["derived_constraint_ids"]),
+            npz,
+            f"{prefix}_steps",
+            len(arrays[f"{prefix}_steps"]),
+            steps,
+            "aligned steps",
+        )
+        if not window.size:
+            raise error(npz, f"{prefix}_steps", "at least one aligned step")
+        data = check_array(
+            arrays[f"{prefix}_data"], npz, f"{prefix}_data", error, shape=(None, DOF), kinds="iuf"
+        )
+        if not len(data):
+            raise error(npz, f"{prefix}_data", f"at least one configuration of {DOF} joints")
+        points = check_array(
+            arrays[f"{prefix}_points"],
+            npz,
+            f"{prefix}_points",
+            error,
+            shape=(None, DOF),
+            kinds="iuf",
+        )
+        spec = KeyframeSpec(
+            entry["index"], entry["kind"], window, frozenset(entry["derived_constraint_ids"])
         )
         keyframes.append(
             LearnedKeyframe(
                 spec=spec,
                 constraint_ids=frozenset(entry["constraint_ids"]),
-                data=arrays[f"{prefix}_data"],
-                points=arrays[f"{prefix}_points"],
-                feasibility=float(entry["feasibility"]),
-                status=str(entry["status"]),
-                violations={str(k): int(v) for k, v in entry["violations"].items()},
+                data=data,
+                points=points,
+                feasibility=entry["feasibility"],
+                status=entry["status"],
+                violations=dict(entry["violations"]),
             )
         )
     return Skill(
         demos=demos,
         constraints=constraints,
-        params=LearningParameters.from_json(payload["parameters"]),
-        seed=int(payload["seed"]),
+        params=params,
+        seed=values["seed"],
         alignment=alignment,
         keyframes=keyframes,
-        scene_name=payload.get("scene"),
+        scene_name=values["scene"],
     )
