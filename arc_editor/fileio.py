@@ -33,8 +33,9 @@ import numpy as np
 from arc_editor.errors import InputFileError
 
 MAX_FILE_BYTES = 256 * 1024 * 1024
-"""Default cap on a file read and on its decompressed size (256 MiB). The largest real file
-(an IPD pouring demonstration) is 1.7 MB decompressed, 180 KB gzipped."""
+"""Default cap on a file read and on its decompressed size (256 MiB), used when a reader passes
+no ``max_bytes`` (looked up at each call, so a test may lower it). The largest real file (an IPD
+pouring demonstration) is 1.7 MB decompressed, 180 KB gzipped."""
 
 MAX_JSON_DEPTH = 64
 """Default cap on JSON nesting. Our deepest legitimate files (skills, the golden UI state) nest
@@ -144,13 +145,14 @@ def read_bytes(
     path: str | Path,
     *,
     error: type[InputFileError] = InputFileError,
-    max_bytes: int = MAX_FILE_BYTES,
+    max_bytes: int | None = None,
 ) -> bytes:
     """The bytes of a regular file of at most ``max_bytes``, or ``error`` naming the file.
 
     Devices, FIFOs and directories are refused (``/dev/zero`` would never end), and the read
     stops one byte past the cap, so a file that grows while being read cannot exceed it either.
     """
+    max_bytes = MAX_FILE_BYTES if max_bytes is None else max_bytes
     target = Path(path)
     try:
         if not stat.S_ISREG(target.stat().st_mode):  # before open(): a FIFO would block it
@@ -176,13 +178,14 @@ def gunzip(
     path: str | Path | None = None,
     *,
     error: type[InputFileError] = InputFileError,
-    max_bytes: int = MAX_FILE_BYTES,
+    max_bytes: int | None = None,
 ) -> bytes:
     """Decompress gzip ``data`` incrementally, refusing output beyond ``max_bytes``.
 
     ``gzip.decompress`` would build the whole output first: a 285 KB file can expand to 800 MB.
     Concatenated members are joined (as ``gzip`` does); trailing zero padding is ignored.
     """
+    max_bytes = MAX_FILE_BYTES if max_bytes is None else max_bytes
     out = bytearray()
     pending = data
     while True:
@@ -244,13 +247,14 @@ def parse_json(
     path: str | Path | None = None,
     *,
     error: type[InputFileError] = InputFileError,
-    max_depth: int = MAX_JSON_DEPTH,
+    max_depth: int | None = None,
 ) -> Any:
     """Parse JSON text (UTF-8, an optional BOM) nesting at most ``max_depth`` levels.
 
     Raises ``error`` naming ``path`` for text that is not UTF-8, not JSON, nested too deeply,
     repeats a key within one object or holds an integer too long to convert.
     """
+    max_depth = MAX_JSON_DEPTH if max_depth is None else max_depth
     depth = json_depth(data)
     if depth > max_depth:
         raise error(path, "", f"nests JSON {depth} levels deep (at most {max_depth} are accepted)")
@@ -273,7 +277,9 @@ def parse_json(
         ) from exc
     except RecursionError:  # the depth scan should make this unreachable; kept as a fallback
         raise error(path, "", "nests JSON too deeply") from None
-    except ValueError as exc:  # e.g. an integer of more than 4,300 digits
+    except ValueError as exc:  # Python refuses integers of more than 4,300 digits
+        if "integer string conversion" in str(exc):
+            raise error(path, "", "holds an integer of more than 4300 digits") from exc
         raise error(path, "", f"is not valid JSON ({exc})") from exc
 
 
@@ -281,8 +287,8 @@ def read_json(
     path: str | Path,
     *,
     error: type[InputFileError] = InputFileError,
-    max_bytes: int = MAX_FILE_BYTES,
-    max_depth: int = MAX_JSON_DEPTH,
+    max_bytes: int | None = None,
+    max_depth: int | None = None,
 ) -> Any:
     """Read a JSON file, transparently gunzipping ``*.gz`` (detected from the content).
 
@@ -369,7 +375,7 @@ def npz_arrays(
     names: Collection[str],
     *,
     error: type[InputFileError] = InputFileError,
-    max_bytes: int = MAX_FILE_BYTES,
+    max_bytes: int | None = None,
 ) -> dict[str, np.ndarray]:
     """The arrays ``names`` of NPZ bytes (as :func:`numpy.savez` writes them), never pickled.
 
@@ -378,6 +384,7 @@ def npz_arrays(
     its member's size). A missing array raises ``error`` naming it; a damaged archive (truncated,
     bad CRC, not a ZIP) raises ``error`` naming the file. Other members are not read.
     """
+    max_bytes = MAX_FILE_BYTES if max_bytes is None else max_bytes
     _check_zip_directory(data, len(names), path, error)
     current = ""
     arrays: dict[str, np.ndarray] = {}

@@ -78,15 +78,18 @@ def json_kind(value: Any) -> str:
 
 
 def shown(value: Any) -> str:
-    """A short rendering of a bad value: short lists, strings and odd numbers as written, the
-    rest by JSON type."""
+    """A short rendering of a bad value: short lists, strings and numbers as written, the rest
+    by JSON type."""
     if isinstance(value, list | tuple) and len(value) <= 8:
         text = str(list(value))
         return text if len(text) <= 80 else json_kind(value)
     if isinstance(value, str) and len(value) <= 40:
         return repr(value)
-    if is_number(value) and not is_finite_number(value):
-        return "an integer too large for a float" if isinstance(value, int) else str(value)
+    if is_number(value):
+        if isinstance(value, int) and not is_finite_number(value):
+            return "an integer too large for a float"
+        text = repr(value)
+        return text if len(text) <= 40 else json_kind(value)
     return json_kind(value)
 
 
@@ -257,6 +260,10 @@ def numbers(*, what: str = "") -> Validator:
     return check
 
 
+def _entries(count: int) -> str:
+    return f"{count} entry" if count == 1 else f"{count} entries"
+
+
 def list_of(item: Validator, *, min_length: int = 0, what: str = "a list") -> Validator:
     """A JSON list whose every entry passes ``item`` → tuple; at least ``min_length`` entries."""
 
@@ -264,7 +271,9 @@ def list_of(item: Validator, *, min_length: int = 0, what: str = "a list") -> Va
         if not isinstance(value, list | tuple):
             raise Invalid(path, f"expected {what}, got {json_kind(value)}")
         if len(value) < min_length:
-            raise Invalid(path, f"expected {what} of at least {min_length}, got {len(value)}")
+            raise Invalid(
+                path, f"expected {what} of at least {_entries(min_length)}, got {len(value)}"
+            )
         return tuple(item(entry, child(path, index)) for index, entry in enumerate(value))
 
     return check
@@ -375,7 +384,9 @@ def list_value(*, what: str = "a list", min_length: int = 0) -> Validator:
         if not isinstance(value, list):
             raise Invalid(path, f"expected {what}, got {json_kind(value)}")
         if len(value) < min_length:
-            raise Invalid(path, f"expected {what} of at least {min_length}, got {len(value)}")
+            raise Invalid(
+                path, f"expected {what} of at least {_entries(min_length)}, got {len(value)}"
+            )
         return value
 
     return check

@@ -125,8 +125,8 @@ def check_unit(value: Any, size: int, field: str, what: str) -> tuple[float, ...
 
 def check_axis(value: Any, field: str) -> Axis:
     """``"x"``, ``"y"``, ``"z"`` (kept as the name) or a unit 3-vector (normalised)."""
-    if isinstance(value, str):
-        if value not in AXIS_NAMES:
+    if isinstance(value, str) or not isinstance(value, list | tuple | np.ndarray):
+        if not isinstance(value, str) or value not in AXIS_NAMES:
             raise fail(field, f'"x", "y", "z" or a unit vector [x, y, z] (got {describe(value)})')
         return value
     return check_unit(value, 3, field, "vector")  # type: ignore[return-value]

@@ -66,8 +66,8 @@ def check_times(times: NDArray[np.float64], path: Path, field_of: FieldOf) -> No
         raise DemonstrationError(
             path,
             field_of(index),
-            f"a time stamp not before the previous frame's ({times[index - 1]!r} s), "
-            f"got {times[index]!r} s",
+            f"a time stamp not before the previous frame's ({float(times[index - 1])!r} s), "
+            f"got {float(times[index])!r} s",
         )
 
 

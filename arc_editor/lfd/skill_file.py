@@ -180,7 +180,6 @@ MAX_SAMPLES = 1_000_000
 MIN_INTERPOLATION_STEP = 1e-4
 """Smallest interpolation step (rad) a skill file may ask for: reconstruction checks one
 configuration per step, so a tiny step is an unbounded amount of work."""
-MAX_SEED = 2**64 - 1
 
 _NUMBER_BOUNDS: dict[str, Validator] = {
     "window": integer(minimum=1, maximum=MAX_SAMPLES),
@@ -238,7 +237,7 @@ SKILL = record(
     {
         "demos": Key(list_of(DEMO, min_length=1, what="a list of demonstrations")),
         "scene": Key(optional(string(what="a scene name or null")), None),
-        "seed": Key(integer(minimum=0, maximum=MAX_SEED)),
+        "seed": Key(integer(minimum=0)),
         "parameters": Key(object_of(what="an object of learning parameters")),
         "constraints": Key(object_of(what="a constraint set object")),
         "alignment": Key(ALIGNMENT),
@@ -373,7 +372,11 @@ def _skill_from(payload: Any, target: Path) -> Skill:
     for position, entry in enumerate(entries):
         where = f"keyframes[{position}]"
         if entry["index"] != position:
-            raise error(target, f"{where}.index", f"{position} (keyframes are numbered in order)")
+            raise error(
+                target,
+                f"{where}.index",
+                f"{position}, the keyframe's place in the list (got {entry['index']})",
+            )
         unknown = sorted(set(entry["constraint_ids"]) - known)
         if unknown:
             raise error(

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from arc_editor.errors import SceneError
-from arc_editor.fileio import atomic_write_bytes, read_json
+from arc_editor.fileio import MAX_FILE_BYTES, atomic_write_bytes, read_json
 from arc_editor.paths import SCENES_DIR
 from arc_editor.scene.model import Obstacle, PointOfInterest, Pose, Scene, SceneObject, Table
 from arc_editor.scene.schema import (
@@ -246,7 +246,16 @@ def _build_obstacle(raw: dict[str, Any], path: str, mesh_dir: Path) -> Obstacle:
 
 
 def _check_mesh(path: Path, key_path: str) -> None:
-    """Load the mesh now, so a broken file fails at load time rather than mid-planning."""
+    """Load the mesh now, so a broken file fails at load time rather than mid-planning.
+
+    Bounded like every other file read (:data:`~arc_editor.fileio.MAX_FILE_BYTES`): trimesh
+    would read whatever it is given.
+    """
+    size = path.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise Invalid(
+            key_path, f"expected a mesh file of at most {MAX_FILE_BYTES} bytes ({path}: {size})"
+        )
     try:
         mesh = Obstacle("mesh", "mesh", Pose(), mesh=path).trimesh()
     except Exception as exc:  # trimesh raises many types for unreadable files
