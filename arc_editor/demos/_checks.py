@@ -49,7 +49,8 @@ def vector_column(
 
 def check_unit_quaternions(quats: NDArray[np.float64], path: Path, field_of: FieldOf) -> None:
     """Reject quaternions that are not unit length (a corrupt recording, not a rounding error)."""
-    norms = np.linalg.norm(quats, axis=1)
+    with np.errstate(over="ignore"):  # 1e300 components: an inf norm, refused below
+        norms = np.linalg.norm(quats, axis=1)
     bad = np.flatnonzero(np.abs(norms - 1.0) > QUATERNION_NORM_TOLERANCE)
     if bad.size:
         index = int(bad[0])
