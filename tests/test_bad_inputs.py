@@ -83,6 +83,8 @@ def reader_of(group: str, name: str) -> str:
         return "sim2d"
     if group == "constraints" and name.startswith("cairo_config_"):
         return "cairo_config"
+    if group == "constraints" and name.startswith("constraints_2d_"):
+        return "constraints_2d"
     return group
 
 
@@ -209,6 +211,29 @@ FILE_CASES: dict[str, list[Case]] = {
             "quaternion",
         ),
         Case("cairo_config_duplicate_ids.json", "constraints[1].id", "repeats"),
+        Case("constraints_2d_constraints_is_object.json", "constraints", "a list of constraints"),
+        Case("constraints_2d_duplicate_ids.json", "constraints[1].id", "'c1' twice"),
+        Case(
+            "constraints_2d_heading_target_is_string.json",
+            "constraints[1].heading_target_px",
+            "a list of 2 numbers",
+        ),
+        Case(
+            "constraints_2d_segment_coordinates_are_strings.json",
+            "constraints[0].segments_px[0][1]",
+            "['405', '805']",
+        ),
+        Case(
+            "constraints_2d_segment_has_bool.json",
+            "constraints[0].segments_px[0][0]",
+            "[True, 105.0]",
+        ),
+        Case(
+            "constraints_2d_segments_is_string.json",
+            "constraints[2].segments_px",
+            "a list of segments",
+        ),
+        Case("constraints_2d_tolerance_bool.json", "constraints[0].tolerance_px", "got True"),
     ],
     "scene": [
         Case("null_top_level.json", "", "a scene object"),
@@ -421,6 +446,7 @@ def test_every_corpus_file_is_a_case_and_listed_in_the_readme() -> None:
         ("cairo_demo", "sim2d_valid_reference.json"),
         ("constraints", "valid_reference.json"),
         ("constraints", "cairo_config_valid_reference.json"),
+        ("constraints", "constraints_2d_valid_reference.json"),
         ("scene", "valid_reference.json"),
         ("trajectory", "valid_reference.json"),
     ],

@@ -65,6 +65,7 @@ from arc_editor.planning.space import (
     TermRows,
     select_constraints,
 )
+from arc_editor.validation import expect, list_of, vector
 
 __all__ = [
     "BANDWIDTH_PX",
@@ -383,6 +384,14 @@ class LineConstraint2D:
         }
         if unknown:
             raise ConstraintError(path, f"{prefix}{sorted(unknown)[0]}", "no unknown keys")
+        # Typed before numpy sees them: np.asarray turns [true, "5"] into [1.0, 5.0].
+        point = vector(2, what="x, y in px")
+        segment = list_of(point, min_length=2, what="two endpoints [[x, y], [x, y]]")
+        segments = list_of(segment, min_length=1, what="a list of segments")
+        expect(segments, data["segments_px"], path, f"{prefix}segments_px", ConstraintError)
+        if data.get("heading_target_px") is not None:
+            target = data["heading_target_px"]
+            expect(point, target, path, f"{prefix}heading_target_px", ConstraintError)
         try:
             return cls(
                 id=data["id"],
@@ -391,8 +400,12 @@ class LineConstraint2D:
                 heading_target=data.get("heading_target_px"),
                 heading_tolerance_deg=data.get("heading_tolerance_deg", HEADING_TOLERANCE_DEG),
             )
-        except ConstraintError as exc:
-            raise ConstraintError(path, f"{prefix}{exc.field}", exc.expected) from None
+        except ConstraintError as exc:  # its fields are the dataclass's: name the file's keys
+            inner = exc.field.removeprefix(f"constraints[{data['id']}].")
+            for key in ("segments", "heading_target"):
+                if inner.startswith(key):
+                    inner = f"{key}_px{inner[len(key) :]}"
+            raise ConstraintError(path, f"{prefix}{inner}", exc.expected) from None
 
 
 def domain2_constraints(
