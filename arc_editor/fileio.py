@@ -292,8 +292,9 @@ def read_json(
 ) -> Any:
     """Read a JSON file, transparently gunzipping ``*.gz`` (detected from the content).
 
-    The file and its decompressed text are each at most ``max_bytes`` and nest at most
-    ``max_depth`` levels. Any failure (missing file, truncated gzip, invalid JSON, too large or
+    The file and its decompressed text are each at most ``max_bytes`` (default
+    :data:`MAX_FILE_BYTES`) and nest at most ``max_depth`` levels (default
+    :data:`MAX_JSON_DEPTH`). Any failure (missing file, truncated gzip, invalid JSON, too large or
     too deep) raises ``error`` naming the file, so callers never see a bare ``OSError``,
     ``JSONDecodeError`` or ``RecursionError``.
     """
