@@ -10,6 +10,10 @@ from pathlib import Path
 from arc_editor.commands._argtypes import port, random_seed
 from arc_editor.workspace import DEFAULT_SCENE, open_skill_editor, open_workspace
 
+STALE_TEMP_AGE_S = 10.0
+"""Temp files younger than this may belong to a write in progress (another editor); older ones
+are what a killed write left."""
+
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser = subparsers.add_parser(
@@ -82,6 +86,7 @@ def workspace_dir(args: argparse.Namespace) -> Path:
 def run(args: argparse.Namespace) -> int:
     from arc_editor.constraints import ConstraintSet
     from arc_editor.errors import ArcEditorError
+    from arc_editor.fileio import remove_stale_temp_files
     from arc_editor.paths import CONSTRAINTS_DIR
     from arc_editor.ui.app import EditorApp
     from arc_editor.ui.controller import EditorController
@@ -94,6 +99,10 @@ def run(args: argparse.Namespace) -> int:
         validate_token(args.token)
     gui_workspace = workspace_dir(args)
     find_bindable_port(args.host, args.port)
+    # a write killed mid-way leaves its temp file; the saved files themselves are intact
+    for folder in {gui_workspace, *([Path(args.session).resolve().parent] if args.session else [])}:
+        for stale in remove_stale_temp_files(folder, older_than_s=STALE_TEMP_AGE_S):
+            print(f"removed the temp file of an interrupted write: {stale}", file=sys.stderr)
 
     workspace = open_workspace(args.scene, args.demos)
     for error in workspace.load_errors:

@@ -41,6 +41,7 @@ from arc_editor.errors import ArcEditorError, InputFileError, LfdError
 from arc_editor.lfd.reconstruction import Reconstruction
 from arc_editor.lfd.skill import Skill, build_skill
 from arc_editor.robot import Sawyer
+from arc_editor.validation import expect_dict, expect_key, expect_str_list
 
 
 class DraftError(InputFileError):
@@ -67,21 +68,25 @@ class Draft:
     @classmethod
     def from_json(cls, payload: Any, path: str | Path | None = None) -> Draft:
         """Parse a saved draft, checking every type (``"6": "upright"`` is not a list of ids)."""
-        if not isinstance(payload, dict):
-            raise DraftError(path, "draft", "an object with constraints and assignments")
-        if "constraints" not in payload:
-            raise DraftError(path, "draft.constraints", "the draft's constraint set (missing)")
-        constraints = ConstraintSet.from_json(payload["constraints"], path)
-        raw = payload.get("assignments")
-        if not isinstance(raw, dict):
-            raise DraftError(path, "draft.assignments", "an object: keyframe index → list of ids")
+        payload = expect_dict(
+            payload, path, "draft", DraftError, what="an object with constraints and assignments"
+        )
+        constraints = ConstraintSet.from_json(
+            expect_key(payload, "constraints", path, "draft", DraftError), path
+        )
+        raw = expect_dict(
+            payload.get("assignments"),
+            path,
+            "draft.assignments",
+            DraftError,
+            what="an object: keyframe index → list of constraint ids",
+        )
         assignments: dict[int, frozenset[str]] = {}
-        for key, ids in raw.items():
+        for key, value in raw.items():
             where = f"draft.assignments.{key}"
-            if not (isinstance(key, str) and key.isdecimal() and len(key) <= 9):
+            if not (key.isdecimal() and len(key) <= 9):
                 raise DraftError(path, where, "a keyframe index (a whole number ≥ 0)")
-            if not isinstance(ids, list) or not all(isinstance(i, str) for i in ids):
-                raise DraftError(path, where, "a list of constraint ids (strings)")
+            ids = expect_str_list(value, path, where, DraftError, what="a list of constraint ids")
             unknown = sorted(set(ids) - set(constraints))
             if unknown:
                 raise DraftError(

@@ -10,14 +10,16 @@ ghosts are one batched mesh: a rebuild changes only poses and colours.
 
 from __future__ import annotations
 
+import weakref
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from arc_editor.lfd.editing import SkillEditor
-from arc_editor.lfd.keyframe_model import check_configurations
+from arc_editor.lfd.keyframe_model import LearnedKeyframe
 from arc_editor.lfd.reconstruction import Reconstruction
+from arc_editor.lfd.skill import Skill
 from arc_editor.ui.state import Node, Rgb
 
 GHOSTS_NODE = "/skill/ghosts"
@@ -69,39 +71,66 @@ def order_colors(count: int) -> NDArray[np.int64]:
     return np.round((1 - t) * np.array(GREEN) + t * np.array(GRAY)).astype(np.int64)
 
 
+_FALLBACK: weakref.WeakKeyDictionary[Skill, dict[int, NDArray[np.float64]]] = (
+    weakref.WeakKeyDictionary()
+)
+"""Per model: the most likely demonstration configuration of each keyframe without a waypoint
+(a KDE evaluation per keyframe, the same for every redraw of that model)."""
+
+
+def _fallback_q(model: Skill, keyframe: LearnedKeyframe) -> NDArray[np.float64]:
+    cache = _FALLBACK.setdefault(model, {})
+    if keyframe.index not in cache:
+        scores = keyframe.kde(model.params.bandwidth).score_samples(keyframe.data)
+        cache[keyframe.index] = keyframe.data[int(np.argmax(scores))]
+    return cache[keyframe.index]
+
+
 def ghosts(editor: SkillEditor) -> list[Ghost]:
-    """Every non-culled keyframe with its waypoint (or fallback pose) and violations."""
+    """Every non-culled keyframe with its waypoint (or fallback pose) and violations.
+
+    One FK batch for all ghosts and one constraint check per distinct constraint set: this runs
+    after every edit.
+    """
     model, draft, robot = editor.model, editor.draft, editor.robot
     reconstruction = editor.reconstruction
     by_keyframe = {w.keyframe: w for w in reconstruction.waypoints} if reconstruction else {}
+    drawn = [k for k in model.keyframes if k.status != "culled"]
+    if not drawn:
+        return []
+    waypoints = [by_keyframe.get(k.index) for k in drawn]
+    qs = np.array(
+        [
+            w.q if w is not None else _fallback_q(model, k)
+            for k, w in zip(drawn, waypoints, strict=True)
+        ]
+    )
+    known = set(draft.constraints)
+    id_sets = [draft.assignments.get(k.index, k.constraint_ids) & known for k in drawn]
+    positions, quaternions = robot.fk_pose(qs)
+    within = robot.joint_limits.contains(qs)
+    violations: list[list[str]] = [[] if ok else ["joint_limits"] for ok in within]
+    for ids in set(id_sets):  # the constraints' own tests, one call per distinct set
+        rows = np.array([i for i, row_ids in enumerate(id_sets) if row_ids == ids])
+        for name in sorted(ids):
+            holds = draft.constraints[name].test(positions[rows], quaternions[rows])
+            for row in rows[~np.asarray(holds, dtype=bool)]:
+                violations[row].append(name)
     result = []
-    for keyframe in model.keyframes:
-        if keyframe.status == "culled":
-            continue
-        waypoint = by_keyframe.get(keyframe.index)
-        if waypoint is not None:
-            q = waypoint.q
-        else:
-            scores = keyframe.kde(model.params.bandwidth).score_samples(keyframe.data)
-            q = keyframe.data[int(np.argmax(scores))]
-        ids = draft.assignments.get(keyframe.index, keyframe.constraint_ids) & set(
-            draft.constraints
-        )
-        validity = check_configurations(robot, draft.constraints, ids, q[None, :])
-        violates = [name for name, count in validity.violations.items() if count]
+    for row, (keyframe, waypoint) in enumerate(zip(drawn, waypoints, strict=True)):
+        violates = violations[row]
         if waypoint is None:
             violates.append("no valid sample")
-        position, quaternion = robot.fk_pose(q)
         result.append(
             Ghost(
                 keyframe.index,
                 keyframe.kind,
                 keyframe.status,
-                tuple(sorted(ids)),
+                tuple(sorted(id_sets[row])),
                 keyframe.feasibility,
-                q,
-                position,
-                quaternion,
+                qs[row],
+                positions[row],
+                quaternions[row],
                 waypoint is not None,
                 tuple(violates),
             )
