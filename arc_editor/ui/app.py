@@ -21,6 +21,7 @@ import viser
 from arc_editor import __version__
 from arc_editor.ui.controller import EditorController
 from arc_editor.ui.guard import open_server
+from arc_editor.ui.pending import PendingEvents
 from arc_editor.ui.render import ViserRenderer
 from arc_editor.ui.skill_gui import SkillPanels
 
@@ -89,16 +90,23 @@ class EditorApp:
         self._tick_pending = threading.Event()
         self.owner = controller.owner
         self._rendered_revision = -1
+        self.pending = PendingEvents()
         self.panels: SkillPanels | None = None
         self._build_gui()
         self.teleop_panel: TeleopPanel | None = None
         if controller.teleop is not None:
             from arc_editor.ui.teleop_gui import TeleopPanel
 
-            self.teleop_panel = TeleopPanel(self.server, controller.teleop, self._action)
+            self.teleop_panel = TeleopPanel(
+                self.server, controller.teleop, self._action, mirror=self.pending
+            )
         if controller.skill is not None:
             self.panels = SkillPanels(
-                self.server, controller.skill, self._action, workspace=self.workspace
+                self.server,
+                controller.skill,
+                self._action,
+                workspace=self.workspace,
+                mirror=self.pending,
             )
             self.renderer.pick_handlers["/skill/picker"] = self._picked
         controller.notify_hooks.append(self._broadcast_notification)
@@ -144,7 +152,7 @@ class EditorApp:
             self.teleop_panel.sync()
         if self.frame_slider is not None and playback:
             self.frame_slider.max = max(int(playback["frames"]) - 1, 1)
-            self.frame_slider.value = int(playback["frame"])
+            self.pending.set(self.frame_slider, "value", int(playback["frame"]))
             self.play_button.label = "Pause" if playback["playing"] else "Play"
             self.play_button.icon = (
                 viser.Icon.PLAYER_PAUSE if playback["playing"] else viser.Icon.PLAYER_PLAY
@@ -164,7 +172,17 @@ class EditorApp:
             if getattr(event, "client", None) is None:
                 return
             values = EventValues.of(event)
-            self.owner.post(self._safely(lambda: call(values), values.client))
+            widget = getattr(event, "target", None)
+            self.pending.begin(widget)
+
+            def command() -> None:
+                try:
+                    call(values)
+                finally:
+                    self.pending.end(widget)
+                    self._rendered_revision = -1  # mirror this widget again, changed or not
+
+            self.owner.post(self._safely(command, values.client))
 
         return handler
 

@@ -15,6 +15,7 @@ import numpy as np
 import viser
 
 from arc_editor.constraints.registry import TEMPLATES
+from arc_editor.ui.pending import PendingEvents
 from arc_editor.ui.skill_controller import SkillController
 from arc_editor.workspace_paths import confine
 
@@ -38,11 +39,13 @@ class SkillPanels:
         action: Callable[[Callable[[Any], None]], Callable[[Any], None]],
         *,
         workspace: Path,
+        mirror: PendingEvents,
     ) -> None:
         self.server = server
         self.skill = skill
         self.action = action
         self.workspace = workspace
+        self.mirror = mirror
         self._editing_built: str | None = None
         self._param_handles: dict[str, Any] = {}
         self._gizmo: viser.TransformControlsHandle | None = None
@@ -249,15 +252,13 @@ class SkillPanels:
             chosen = next(
                 (o for o in options[1:] if o.split(" ")[0] == str(state["selected"])), NO_SELECTION
             )
-            if self.keyframe.value != chosen:
-                self.keyframe.value = chosen
+            self.mirror.set(self.keyframe, "value", chosen)
             self.keyframe_info.content = state["selected_info"] or HINT
             constraint_options = [NO_SELECTION, *state["constraints"]]
             if tuple(self.constraint.options) != tuple(constraint_options):
                 self.constraint.options = constraint_options
             editing = state["editing"] or NO_SELECTION
-            if self.constraint.value != editing:
-                self.constraint.value = editing
+            self.mirror.set(self.constraint, "value", editing)
             if state["editing"] != self._editing_built:
                 self._build_params()
             elif state["editing"] is not None:
@@ -272,7 +273,9 @@ class SkillPanels:
             self.rebuild_info.content = f"{rebuild['message']}{timing}{problem}{dirty}"
             preview = state["preview"]
             self.preview_slider.max = max(preview["frames"] - 1, 1)
-            self.preview_slider.value = min(preview["frame"], self.preview_slider.max)
+            self.mirror.set(
+                self.preview_slider, "value", min(preview["frame"], self.preview_slider.max)
+            )
             self.preview_button.label = "Pause" if preview["playing"] else "Preview"
             source = "planned path" if preview["source"] != "reconstruction" else "path"
             self.preview_info.content = (
@@ -296,9 +299,9 @@ class SkillPanels:
         params = constraint.params()
         for param, handle in self._param_handles.items():
             value = params.get(param)
-            if value is not None and handle.value != value:
-                handle.value = value
-        if self._gizmo is not None:
+            if value is not None:
+                self.mirror.set(handle, "value", value)
+        if self._gizmo is not None and not self.mirror.busy(self._gizmo):
             position, wxyz = constraint.gizmo_pose_near(self._anchor())
             self._gizmo.position = tuple(position)
             self._gizmo.wxyz = tuple(wxyz)

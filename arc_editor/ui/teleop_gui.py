@@ -12,6 +12,7 @@ from typing import Any
 
 import viser
 
+from arc_editor.ui.pending import PendingEvents
 from arc_editor.ui.teleop_controller import TeleopController
 
 TONG_GIZMO = "/teleop/gizmo"
@@ -25,9 +26,12 @@ class TeleopPanel:
         server: viser.ViserServer,
         teleop: TeleopController,
         action: Callable[[Callable[[Any], None]], Callable[[Any], None]],
+        *,
+        mirror: PendingEvents,
     ) -> None:
         self.server = server
         self.teleop = teleop
+        self.mirror = mirror
         gui = server.gui
         with gui.add_folder("Teleop", expand_by_default=False):
             self.enabled = gui.add_checkbox("Teleop", False, hint="the robot follows the tong")
@@ -66,12 +70,9 @@ class TeleopPanel:
     def sync(self) -> None:
         state = self.teleop.gui_state()
         self.gizmo.visible = state["active"]
-        if self.enabled.value != state["active"]:
-            self.enabled.value = state["active"]
+        self.mirror.set(self.enabled, "value", state["active"])
         for cid, box in self.annotations.items():
-            on = cid in state["applied"]
-            if box.value != on:
-                box.value = on
+            self.mirror.set(box, "value", cid in state["applied"])
         recording = state["recording"]
         self.record.disabled = recording or not state["active"]
         self.stop.disabled = not recording
