@@ -70,3 +70,6 @@ class PlanningCancelled(PlanningError):  # noqa: N818 -- a stop on request, not 
     def __init__(self, reason: str = "") -> None:
         self.reason = reason
         super().__init__(f"planning cancelled: {reason}" if reason else "planning cancelled")
+
+    def __reduce__(self) -> tuple[type[PlanningCancelled], tuple[str]]:
+        return type(self), (self.reason,)  # pickles (to another process) with its own reason

@@ -4,13 +4,19 @@ Driven by events, not sleeps: a counting wrapper around the planning space runs 
 N-th work call (projection terms, Boolean tests, collision checks); the hook either cancels the
 token itself or lets the main thread cancel it while the planner thread waits. The assertions
 count work calls after the cancel, never seconds.
+
+The OMPL plans run in a fresh interpreter: OMPL's random stream is process-wide and cannot be
+re-seeded, so OMPL plans made here would change what the OMPL tests that follow in this process
+draw (``test_planning_constrained``'s ``ompl:RRT`` case solves its segment only on some streams).
 """
 
 from __future__ import annotations
 
+import multiprocessing
+import pickle
 import threading
 from collections.abc import Callable
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -83,21 +89,14 @@ def cancel_from_main_thread(
     return future
 
 
-@pytest.fixture(scope="module")
-def robot() -> Sawyer:
-    return Sawyer()
-
-
-@pytest.fixture(scope="module")
-def problem(robot: Sawyer) -> PlanningProblem:
+def builtin_problem(robot: Sawyer) -> PlanningProblem:
     workspace = open_workspace(robot=robot)
     editor = open_skill_editor(workspace)
     assert editor is not None
     return skill_problem(editor.model, robot, workspace.scene, name="built-in pouring")
 
 
-@pytest.fixture(scope="module")
-def blocked(robot: Sawyer, problem: PlanningProblem):
+def blocked_segment(robot: Sawyer, problem: PlanningProblem):
     """An upright segment of the built-in skill with a ball on its straight walk (as the
     timeout test in test_planning_ipd): no direct walk, the planners have to sample."""
     space = problem.space
@@ -118,6 +117,58 @@ def blocked(robot: Sawyer, problem: PlanningProblem):
     return SawyerSpace(robot, space.constraints, Ball()), ids, start, goal
 
 
+@pytest.fixture(scope="module")
+def robot() -> Sawyer:
+    return Sawyer()
+
+
+@pytest.fixture(scope="module")
+def problem(robot: Sawyer) -> PlanningProblem:
+    return builtin_problem(robot)
+
+
+@pytest.fixture(scope="module")
+def blocked(robot: Sawyer, problem: PlanningProblem):
+    return blocked_segment(robot, problem)
+
+
+def ompl_scenarios() -> dict[str, Any]:
+    """The OMPL cancels, in the interpreter this runs in: what each plan raised (type name,
+    message) and how many work calls it made. Plain data, to come back from a child process."""
+    robot = Sawyer()
+    space, ids, start, goal = blocked_segment(robot, builtin_problem(robot))
+
+    def plan(on: Any, token: CancelToken | None = None) -> Any:
+        return plan_segment(on, ids, start, goal, planner="ompl", time_limit=60.0, cancel=token)
+
+    def outcome(error: BaseException | None, counting: CountingSpace) -> tuple[str, str, int]:
+        return type(error).__name__, str(error), counting.calls
+
+    results: dict[str, Any] = {"inside": {}}
+    token, reached = CancelToken(), threading.Event()
+    at = 20  # constraint/validity callbacks: the segment needs hundreds to be solved
+    counting = CountingSpace(space, at, wait_for_cancel(token, reached))
+    future = cancel_from_main_thread(lambda: plan(counting, token), token, reached)
+    results["thread"] = (at, *outcome(future.exception(), counting))
+    for at in (7, 9, 31, 64):  # from call 7 on, OMPL calls back: validity, constraint
+        token = CancelToken()
+        counting = CountingSpace(space, at, lambda token=token: token.cancel("again"))
+        try:
+            plan(counting, token)
+            results["inside"][at] = outcome(None, counting)
+        except PlanningError as exc:
+            results["inside"][at] = outcome(exc, counting)
+    after = plan(space)  # the exceptions crossed OMPL's C++ planner loop: OMPL still plans
+    results["after"] = (after.success, after.reason)
+    return results
+
+
+@pytest.fixture(scope="module")
+def ompl_results() -> dict[str, Any]:
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        return pool.submit(ompl_scenarios).result(timeout=600)
+
+
 def test_a_token_is_a_one_way_thread_safe_flag() -> None:
     token = CancelToken()
     assert not token.cancelled and token.reason == ""
@@ -131,6 +182,8 @@ def test_a_token_is_a_one_way_thread_safe_flag() -> None:
     assert isinstance(caught.value, PlanningError) and isinstance(caught.value, ArcEditorError)
     assert caught.value.reason == "model changed"
     assert str(PlanningCancelled()) == "planning cancelled"
+    copy = pickle.loads(pickle.dumps(caught.value))
+    assert copy.reason == "model changed" and str(copy) == str(caught.value)
 
 
 def test_never_is_the_default_and_cannot_be_cancelled() -> None:
@@ -257,33 +310,18 @@ def test_cbirrt_cancelled_from_another_thread_while_sampling(blocked) -> None:
     assert len(drawn) == 1 and counting.calls - drawn[0] <= AFTER_CANCEL
 
 
-def test_ompl_cancelled_from_another_thread_stops_within_one_callback(blocked) -> None:
-    space, ids, start, goal = blocked
-    token, reached = CancelToken(), threading.Event()
-    at = 20  # constraint/validity callbacks: the segment needs hundreds to be solved
-    counting = CountingSpace(space, at, wait_for_cancel(token, reached))
-    future = cancel_from_main_thread(
-        lambda: plan_segment(
-            counting, ids, start, goal, planner="ompl", time_limit=60.0, cancel=token
-        ),
-        token,
-        reached,
-    )
-    assert isinstance(future.exception(), PlanningCancelled), future.exception()
-    assert at <= counting.calls <= at + AFTER_CANCEL
-    # the exception crossed OMPL's C++ planner loop: OMPL still plans afterwards
-    after = plan_segment(space, ids, start, goal, planner="ompl", time_limit=30.0)
-    assert after.success, after.reason
+def test_ompl_cancelled_from_another_thread_stops_within_one_callback(ompl_results) -> None:
+    at, raised, message, calls = ompl_results["thread"]
+    assert raised == "PlanningCancelled" and "superseded" in message, message
+    assert at <= calls <= at + AFTER_CANCEL
 
 
-def test_ompl_cancelled_inside_a_callback_repeatedly_raises_every_time(blocked) -> None:
-    space, ids, start, goal = blocked
-    for at in (7, 9, 31, 64):  # from call 7 on, OMPL calls back: validity, constraint
-        token = CancelToken()
-        counting = CountingSpace(space, at, lambda token=token: token.cancel("again"))
-        with pytest.raises(PlanningCancelled, match="again"):
-            plan_segment(counting, ids, start, goal, planner="ompl", time_limit=60.0, cancel=token)
-        assert at <= counting.calls <= at + AFTER_CANCEL
+def test_ompl_cancelled_inside_a_callback_raises_every_time(ompl_results) -> None:
+    for at, (raised, message, calls) in ompl_results["inside"].items():
+        assert raised == "PlanningCancelled" and "again" in message, (at, message)
+        assert at <= calls <= at + AFTER_CANCEL
+    success, reason = ompl_results["after"]  # and OMPL still plans in that process
+    assert success, reason
 
 
 def test_omega_optimisation_is_cancelled_inside_lbfgsb(problem: PlanningProblem) -> None:
