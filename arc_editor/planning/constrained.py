@@ -173,7 +173,7 @@ def ompl_tree(
     setup.setStartAndGoalStates(start_state, goal_state)
     setup.setPlanner(getattr(og, planner)(information))
     stop = ob.plannerOrTerminationCondition(
-        ob.timedPlannerTerminationCondition(float(time_limit)),  # what solve(time_limit) builds
+        ob.timedPlannerTerminationCondition(float(time_limit)),  # the limit solve(time) sets
         ob.PlannerTerminationCondition(lambda: token.cancelled),
     )
     solved = setup.solve(stop)
