@@ -78,6 +78,8 @@ class PlanningCancelled(PlanningError):  # noqa: N818 -- a stop on request, not 
         self.reason = reason
         super().__init__(f"planning cancelled: {reason}" if reason else "planning cancelled")
 
+    def __reduce__(self) -> tuple[type[PlanningCancelled], tuple[str]]:
+        return type(self), (self.reason,)  # pickles (to another process) with its own reason
 
 class ServeError(ArcEditorError):
     """``serve`` cannot start as asked: the address cannot be bound, or an option is malformed."""
