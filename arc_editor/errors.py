@@ -81,6 +81,7 @@ class PlanningCancelled(PlanningError):  # noqa: N818 -- a stop on request, not 
     def __reduce__(self) -> tuple[type[PlanningCancelled], tuple[str]]:
         return type(self), (self.reason,)  # pickles (to another process) with its own reason
 
+
 class ServeError(ArcEditorError):
     """``serve`` cannot start as asked: the address cannot be bound, or an option is malformed."""
 
