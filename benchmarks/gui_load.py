@@ -4,7 +4,8 @@ Two raw viser-protocol clients (``tests/viser_client.py``, what a browser tab se
 **Add constraint** every ``--period`` seconds for ``--seconds``; a third client watches the
 *Constraint* dropdown. Measured: clicks applied per second (every click must be applied exactly
 once), and per click the time from sending it to the watcher seeing the constraint it added
-(median, p95, worst; the i-th click sent is paired with the i-th constraint seen). Baseline in the same run: one client clicking alone at the same period.
+(median, p95, worst; the i-th click sent is paired with the i-th constraint seen). Baseline in
+the same run: one client clicking alone at the same period.
 
     python benchmarks/gui_load.py [--seconds 5] [--period 0.02]
 """
@@ -49,7 +50,8 @@ def run(app: EditorApp, clickers: int, seconds: float, period: float) -> dict[st
             while time.monotonic() < deadline and not (done.is_set() and len(seen) >= len(sent)):
                 try:
                     now_options = watcher.wait_for(
-                        lambda: len(options()) != last and options(), timeout=0.5
+                        lambda seen_length=last: len(options()) != seen_length and options(),
+                        timeout=0.5,
                     )
                 except TimeoutError:
                     continue
