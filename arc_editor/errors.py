@@ -52,6 +52,14 @@ class LfdError(ArcEditorError):
     """Learning or reconstructing a skill failed (the message says which keyframe and why)."""
 
 
+class LearningParameterError(LfdError):
+    """A learning parameter is missing its type or bounds; ``name`` says which one."""
+
+    def __init__(self, name: str, message: str) -> None:
+        self.name = name
+        super().__init__(message)
+
+
 class PlanningError(ArcEditorError):
     """A planning request that cannot be carried out as asked (unknown constraint, bad input)."""
 

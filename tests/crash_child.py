@@ -47,6 +47,11 @@ def main() -> None:
     editor = SkillEditor(loaded.model, robot, scene, reconstruction=loaded.reconstruction)
     editor.install(loaded.model, loaded.reconstruction, loaded.draft)
     cid = editor.add_constraint("height", near=6)
+    # the plane just below the waypoint, so relearning rejects some samples: new arrays
+    waypoint_z = float(editor.waypoint_pose(6)[0][2])
+    editor.replace_constraint(
+        editor.draft.constraints[cid].with_params(reference_height=waypoint_z - 0.005)
+    )
     editor.apply_constraint(cid, 6)
     SessionWriter().save(session, editor.model, editor.draft)  # the acknowledged edit
     outcome = run_model_job(editor.begin_rebuild())

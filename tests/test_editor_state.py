@@ -186,14 +186,17 @@ def write_session_with(path: Path, source: Path, change: Callable[[dict], None])
         ),
         (
             lambda p: p["draft"]["assignments"].update({"6": "upright"}),
-            "draft.assignments.6: a list of constraint ids",
+            "draft.assignments.6: expected a list of constraint ids",
         ),
         (
             lambda p: p["draft"]["assignments"].update({"6": ["no_such_constraint"]}),
             "unknown: no_such_constraint",
         ),
-        (lambda p: p.update(draft=[]), "draft: an object"),
-        (lambda p: p["skill"].update(keyframes="many"), "not a valid skill file"),
+        (lambda p: p.update(draft=[]), "draft: expected an object"),
+        (
+            lambda p: p["skill"].update(keyframes="many"),
+            "bad.json: skill.keyframes: expected a list",
+        ),
         (lambda p: p.update(version=9), "version"),
     ],
     ids=["unknown-keyframe", "string-for-list", "unknown-id", "draft-list", "skill", "version"],

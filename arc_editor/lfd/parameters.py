@@ -24,7 +24,7 @@ import numbers
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any, NoReturn
 
-from arc_editor.errors import LfdError
+from arc_editor.errors import LearningParameterError, LfdError
 
 REFERENCE_BANDWIDTH = 0.008
 
@@ -70,7 +70,9 @@ def _fail(name: str, expected: str, value: Any) -> NoReturn:
     shown = repr(value)
     if len(shown) > 60:  # a pasted megabyte or a 400-digit integer: its start says enough
         shown = shown[:57] + "..."
-    raise LfdError(f"learning parameter {name}: expected {expected} (got {shown})")
+    raise LearningParameterError(
+        name, f"learning parameter {name}: expected {expected} (got {shown})"
+    )
 
 
 def _is_integer(value: Any) -> bool:
@@ -163,7 +165,9 @@ class LearningParameters:
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(payload) - known)
         if unknown:
-            raise LfdError(f"unknown learning parameters {unknown}; known: {sorted(known)}")
+            raise LearningParameterError(
+                unknown[0], f"unknown learning parameters {unknown}; known: {sorted(known)}"
+            )
         return cls(**payload)
 
     def with_changes(self, **changes: Any) -> LearningParameters:

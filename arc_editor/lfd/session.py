@@ -26,6 +26,7 @@ from arc_editor.lfd.editing import Draft
 from arc_editor.lfd.reconstruction import Reconstruction
 from arc_editor.lfd.skill import Skill
 from arc_editor.lfd.skill_file import (
+    SkillFileError,
     decode_skill,
     encode_skill,
     load_skill,
@@ -111,7 +112,13 @@ def read_session(path: str | Path) -> tuple[Skill, Draft]:
     else:
         if not isinstance(skill_entry, dict):
             raise SessionFileError(target, "skill", "the embedded skill (an object)")
-        model = decode_skill(skill_entry, target)
+        try:
+            model = decode_skill(skill_entry, target)
+        except SkillFileError as exc:
+            if exc.path is None or exc.path.resolve() != target.resolve():
+                raise  # the arrays file: named as it is
+            field = f"skill.{exc.field}" if exc.field else "skill"
+            raise SessionFileError(target, field, exc.expected) from exc
     draft = Draft.from_json(payload.get("draft"), target)
     draft.check_fits(model, target)
     return model, draft

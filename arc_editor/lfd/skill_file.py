@@ -18,7 +18,6 @@ import glob
 import hashlib
 import io
 import re
-from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +25,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arc_editor.constraints import ConstraintSet
-from arc_editor.errors import ArcEditorError, ConstraintError, InputFileError, LfdError
+from arc_editor.errors import (
+    ArcEditorError,
+    ConstraintError,
+    InputFileError,
+    LearningParameterError,
+    LfdError,
+)
 from arc_editor.fileio import (
     atomic_write_bytes,
     atomic_write_json,
@@ -41,8 +46,6 @@ from arc_editor.lfd.parameters import LearningParameters
 from arc_editor.lfd.skill import DemoReference, Skill
 from arc_editor.validation import (
     Key,
-    Validator,
-    boolean,
     check_array,
     expect,
     integer,
@@ -175,31 +178,6 @@ KEYFRAME_KINDS = ("boundary", "intermediate")
 KEYFRAME_STATUSES = ("ok", "infeasible", "culled")
 DOF = 7
 """Joints of every configuration in a skill's arrays (the Sawyer arm)."""
-MAX_SAMPLES = 1_000_000
-"""Largest sample count a skill file may ask for (relearning draws ``samples × 7`` floats)."""
-MIN_INTERPOLATION_STEP = 1e-4
-"""Smallest interpolation step (rad) a skill file may ask for: reconstruction checks one
-configuration per step, so a tiny step is an unbounded amount of work."""
-
-_NUMBER_BOUNDS: dict[str, Validator] = {
-    "window": integer(minimum=1, maximum=MAX_SAMPLES),
-    "interval": integer(minimum=1, maximum=MAX_SAMPLES),
-    "relearn_samples": integer(minimum=1, maximum=MAX_SAMPLES),
-    "culling_samples": integer(minimum=1, maximum=MAX_SAMPLES),
-    "reconstruction_samples": integer(minimum=1, maximum=MAX_SAMPLES),
-    "bandwidth": number(positive=True, unit="rad"),
-    "culling_threshold": number(),
-    "interpolation_step": number(minimum=MIN_INTERPOLATION_STEP, unit="rad"),
-}
-"""Bounds of the numeric learning parameters as a file may give them."""
-
-_BY_TYPE: dict[str, Validator] = {
-    "int": integer(),
-    "float": number(),
-    "bool": boolean(),
-    "str": string(what="a string"),
-}
-
 DEMO = record(
     {
         "name": Key(string(what="a string")),
@@ -294,28 +272,23 @@ def decode_skill(payload: Any, target: Path) -> Skill:
 
 
 def _parameters(raw: dict[str, Any], demos: int, target: Path) -> LearningParameters:
-    """Learning parameters typed by their dataclass fields (``"10"``, ``true`` and ``1e9``
-    samples refused) before :class:`LearningParameters` checks how they relate."""
-    error = SkillFileError
-    types = {f.name: str(f.type) for f in fields(LearningParameters)}
-    for key, value in raw.items():
-        where = f"parameters.{key}"
-        if key not in types:
-            known = ", ".join(types)
-            raise error(target, where, f"one of the learning parameters {known}")
-        if key == "reference":
-            if isinstance(value, str):
-                expect(one_of(("longest", "shortest")), value, target, where, error)
-            else:
-                expect(integer(minimum=0, maximum=demos - 1), value, target, where, error)
-            continue
-        check = _NUMBER_BOUNDS.get(key) or _BY_TYPE.get(types[key])
-        if check is not None:
-            expect(check, value, target, where, error)
+    """The learning parameters, checked by :class:`LearningParameters` itself (types and bounds
+    have one home, :mod:`arc_editor.lfd.parameters`); the file adds that a numeric reference
+    names one of its own demonstrations."""
     try:
-        return LearningParameters.from_json(raw)
+        params = LearningParameters.from_json(raw)
+    except LearningParameterError as exc:
+        raise SkillFileError(target, f"parameters.{exc.name}", str(exc)) from exc
     except LfdError as exc:
-        raise error(target, "parameters", str(exc)) from exc
+        raise SkillFileError(target, "parameters", str(exc)) from exc
+    reference = params.reference
+    if not isinstance(reference, str) and reference >= demos:
+        raise SkillFileError(
+            target,
+            "parameters.reference",
+            f"a demonstration index from 0 to {demos - 1}, or longest/shortest",
+        )
+    return params
 
 
 def _constraints(raw: dict[str, Any], target: Path) -> ConstraintSet:
