@@ -132,14 +132,10 @@ def number(
     """
     if positive:
         expected = "a positive number"
-    elif minimum is not None and maximum is not None:
-        expected = f"a number from {minimum:g} to {maximum:g}"
-    elif minimum is not None:
-        expected = f"a number ≥ {minimum:g}"
-    elif maximum is not None:
-        expected = f"a number ≤ {maximum:g}"
-    else:
+    elif minimum is None and maximum is None:
         expected = "a finite number" if finite else "a number"
+    else:
+        expected = in_range("a number", minimum, maximum)
     if unit:
         expected += f" ({unit})"
 
@@ -165,16 +161,25 @@ def _float_or_nan(value: int | float) -> float:
         return math.inf if value > 0 else -math.inf
 
 
+def in_range(
+    what: str, low: float | None, high: float | None, *, exclusive_low: bool = False
+) -> str:
+    """How a bounded value is described in every error: ``an integer from 1 to 65535``,
+    ``a number ≥ 0.0001``, ``a number > 0``."""
+    if low is not None and high is not None and not exclusive_low:
+        return f"{what} from {low:g} to {high:g}"
+    if low is not None and high is not None:
+        return f"{what} in ({low:g}, {high:g}]"
+    if low is not None:
+        return f"{what} {'>' if exclusive_low else '≥'} {low:g}"
+    if high is not None:
+        return f"{what} ≤ {high:g}"
+    return what
+
+
 def integer(*, minimum: int | None = None, maximum: int | None = None) -> Validator:
     """A JSON integer (``1``, not ``1.0`` or ``true``), within the inclusive bounds given."""
-    if minimum is not None and maximum is not None:
-        expected = f"an integer from {minimum} to {maximum}"
-    elif minimum is not None:
-        expected = f"an integer ≥ {minimum}"
-    elif maximum is not None:
-        expected = f"an integer ≤ {maximum}"
-    else:
-        expected = "an integer"
+    expected = in_range("an integer", minimum, maximum)
 
     def check(value: Any, path: str) -> int:
         if not isinstance(value, int) or isinstance(value, bool):

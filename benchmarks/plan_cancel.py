@@ -14,12 +14,16 @@ main thread cancels it and waits for the thread to end. Goal: under 0.2 s.
 from __future__ import annotations
 
 import argparse
+import sys
 import threading
 import time
-from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from _common import save, summary
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from planning_fixtures import CountingSpace
 
 from arc_editor.errors import PlanningCancelled
 from arc_editor.planning.cancel import CancelToken
@@ -29,32 +33,10 @@ from arc_editor.planning.space import PlanningProblem
 from arc_editor.robot import Sawyer
 from arc_editor.workspace import open_skill_editor, open_workspace
 
-WORK = frozenset({"terms", "holds", "collides", "candidate_distance"})
 SETTINGS = {
     "cbirrt": IpdSettings(method="oo", sampling="biased", planner="cbirrt"),
     "ompl": IpdSettings(method="oo", sampling="uniform", planner="ompl"),
 }
-
-
-class CountingSpace:
-    """The problem's space, counting work calls; runs ``hook`` once, at call ``hook_at``."""
-
-    def __init__(self, inner: Any, hook_at: int = 0, hook: Callable[[], None] | None = None):
-        self._inner, self._hook_at, self._hook = inner, hook_at, hook
-        self.calls = 0
-
-    def __getattr__(self, name: str) -> Any:
-        value = getattr(self._inner, name)
-        if name not in WORK:
-            return value
-
-        def counted(*args: Any, **kwargs: Any) -> Any:
-            self.calls += 1
-            if self.calls == self._hook_at and self._hook is not None:
-                self._hook()
-            return value(*args, **kwargs)
-
-        return counted
 
 
 def one_run(problem: PlanningProblem, settings: IpdSettings, seed: int, fraction: float) -> dict:

@@ -47,7 +47,7 @@ BAD_ARGUMENTS = [
     (["plan", "--segment-time", "-1"], "--segment-time", "> 0"),
     (["plan", "--segment-time", "inf"], "--segment-time", "finite"),
     (["plan", "--bandwidth", "0"], "--bandwidth", "> 0"),
-    (["build", "demo.json", "--bandwidth", "0"], "--bandwidth", "in [1e-06, 10] rad"),
+    (["build", "demo.json", "--bandwidth", "0"], "--bandwidth", "from 1e-06 to 10 rad"),
     (["build", "demo.json", "--window", "0"], "--window", "from 1 to"),
     (["build", "demo.json", "--interval", "-3"], "--interval", "from 1 to"),
     (["build", "demo.json", "--samples", "1000000000000"], "--samples", "from 1 to 100000"),
@@ -124,7 +124,7 @@ def test_edge_values_are_accepted() -> None:
         (_argtypes.positive_float, "-inf", "> 0"),
         (_argtypes.finite_float, "nan", "finite"),
         (_argtypes.finite_float, "1e999", "finite"),
-        (_argtypes.fraction, "1.0001", "[0, 1]"),
+        (_argtypes.fraction, "1.0001", "from 0 to 1"),
         (_argtypes.fraction_list, "0,,1", "[0, 1]"),
     ],
 )

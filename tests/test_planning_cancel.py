@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from planning_fixtures import CountingSpace
 
 from arc_editor.errors import ArcEditorError, PlanningCancelled, PlanningError
 from arc_editor.planning import ipd as ipd_module
@@ -35,34 +36,8 @@ from arc_editor.planning.space import PlanningProblem, SawyerSpace
 from arc_editor.robot import CollisionShape, Sawyer
 from arc_editor.workspace import open_skill_editor, open_workspace
 
-WORK = frozenset({"terms", "holds", "collides", "candidate_distance"})
 AFTER_CANCEL = 2
 """Work calls a planner may still make once cancelled: the one in flight and its step's end."""
-
-
-class CountingSpace:
-    """A planning space counting its work calls; runs ``hook`` just before call ``hook_at``."""
-
-    def __init__(
-        self, inner: Any, hook_at: int | None = None, hook: Callable[[], None] | None = None
-    ) -> None:
-        self._inner = inner
-        self._hook_at = hook_at
-        self._hook = hook
-        self.calls = 0
-
-    def __getattr__(self, name: str) -> Any:
-        value = getattr(self._inner, name)
-        if name not in WORK:
-            return value
-
-        def counted(*args: Any, **kwargs: Any) -> Any:
-            self.calls += 1
-            if self.calls == self._hook_at and self._hook is not None:
-                self._hook()
-            return value(*args, **kwargs)
-
-        return counted
 
 
 def wait_for_cancel(token: CancelToken, reached: threading.Event) -> Callable[[], None]:

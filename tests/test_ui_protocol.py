@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -49,20 +49,31 @@ def hammer(client: ViserClient, label: str, clicks: int, period: float) -> None:
         time.sleep(period)
 
 
+def hammer_together(
+    clients: tuple[ViserClient, ...], label: str, clicks: int, period: float
+) -> None:
+    """Every client clicks ``label`` ``clicks`` times at once, each from its own thread."""
+    threads = [
+        threading.Thread(target=hammer, args=(client, label, clicks, period)) for client in clients
+    ]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(TIMEOUT_S)
+
+
+def wait_for_count(app: EditorApp, done: Callable[[int], bool]) -> None:
+    deadline = time.monotonic() + TIMEOUT_S
+    while not done(constraint_count(app)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    app.controller.owner.drain()
+
+
 def test_two_clients_hammering_add_constraint_lose_nothing(app: EditorApp) -> None:
     before = constraint_count(app)
     with ViserClient(app.url) as first, ViserClient(app.url) as second:
-        threads = [
-            threading.Thread(target=hammer, args=(client, "Add constraint", CLICKS, PERIOD_S))
-            for client in (first, second)
-        ]
-        for thread in threads:
-            thread.start()
-        for thread in threads:
-            thread.join(TIMEOUT_S)
-        deadline = time.monotonic() + TIMEOUT_S
-        while constraint_count(app) < before + 2 * CLICKS and time.monotonic() < deadline:
-            time.sleep(0.05)
+        hammer_together((first, second), "Add constraint", CLICKS, PERIOD_S)
+        wait_for_count(app, lambda count: count >= before + 2 * CLICKS)
         assert constraint_count(app) == before + 2 * CLICKS  # every click, exactly once
         # and the editor still answers: a third client gets the whole GUI, the new constraints
         # included in the Constraint dropdown
@@ -82,18 +93,8 @@ def test_undo_from_two_clients_is_applied_once_per_click(app: EditorApp) -> None
     with ViserClient(app.url) as first, ViserClient(app.url) as second:
         before = constraint_count(app)
         assert before >= 10
-        threads = [
-            threading.Thread(target=hammer, args=(client, "Undo", 5, 0.0))
-            for client in (first, second)
-        ]
-        for thread in threads:
-            thread.start()
-        for thread in threads:
-            thread.join(TIMEOUT_S)
-        deadline = time.monotonic() + TIMEOUT_S
-        while constraint_count(app) > before - 10 and time.monotonic() < deadline:
-            time.sleep(0.05)
-        app.controller.owner.drain()
+        hammer_together((first, second), "Undo", 5, 0.0)
+        wait_for_count(app, lambda count: count <= before - 10)
         assert constraint_count(app) == before - 10
 
 

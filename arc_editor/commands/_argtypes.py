@@ -12,6 +12,8 @@ import argparse
 import math
 from collections.abc import Callable
 
+from arc_editor.validation import in_range
+
 PORT_RANGE = (1, 65535)
 """TCP ports a server can bind (0 would mean "any free port", which ``serve`` does not offer)."""
 
@@ -35,14 +37,7 @@ def _real(text: str) -> float:
 
 def bounded_int(low: int | None = None, high: int | None = None) -> Callable[[str], int]:
     """An integer in ``[low, high]`` (either end open when ``None``)."""
-    if low is not None and high is not None:
-        expected = f"an integer from {low} to {high}"
-    elif low is not None:
-        expected = f"an integer ≥ {low}"
-    elif high is not None:
-        expected = f"an integer ≤ {high}"
-    else:
-        expected = "an integer"
+    expected = in_range("an integer", low, high)
 
     def parse(text: str) -> int:
         value = _integer(text)
@@ -63,14 +58,7 @@ def bounded_float(
 ) -> Callable[[str], float]:
     """A finite number in ``[low, high]`` (``(low, high]`` with ``low_open``)."""
     suffix = f" {unit}" if unit else ""
-    if low is not None and high is not None:
-        expected = f"a number in {'(' if low_open else '['}{low:g}, {high:g}]{suffix}"
-    elif low is not None:
-        expected = f"a finite number {'>' if low_open else '≥'} {low:g}{suffix}"
-    elif high is not None:
-        expected = f"a finite number ≤ {high:g}{suffix}"
-    else:
-        expected = f"a finite number{suffix}"
+    expected = in_range("a finite number", low, high, exclusive_low=low_open) + suffix
 
     def parse(text: str) -> float:
         try:
