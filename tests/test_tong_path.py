@@ -207,7 +207,11 @@ def _broken(change: Any) -> dict[str, Any]:
 def test_bad_files_are_rejected_with_the_field(
     tmp_path: Path, change: Any, field: str, words: str
 ) -> None:
-    file = tmp_path / "bad.json"
+    assert_rejected(tmp_path / "bad.json", change, field, words)
+
+
+def assert_rejected(file: Path, change: Any, field: str, words: str) -> None:
+    """The changed payload, written to ``file``, is refused naming the file and ``field``."""
     file.write_text(json.dumps(_broken(change)))
     with pytest.raises(TongPathError) as info:
         load_tong_path(file)
@@ -264,13 +268,7 @@ def _scaled_times(payload: dict[str, Any], factor: float) -> None:
 def test_absurd_files_are_rejected_before_anything_is_expanded(
     tmp_path: Path, change: Any, field: str, words: str
 ) -> None:
-    file = tmp_path / "absurd.json"
-    file.write_text(json.dumps(_broken(change)))
-    with pytest.raises(TongPathError) as info:
-        load_tong_path(file)
-    assert info.value.field == field
-    assert words in info.value.expected
-    assert str(file) in str(info.value)
+    assert_rejected(tmp_path / "absurd.json", change, field, words)
 
 
 def test_an_hour_is_the_longest_path() -> None:
