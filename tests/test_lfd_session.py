@@ -72,7 +72,7 @@ def test_missing_arrays_and_foreign_files_are_named(robot: Sawyer, tmp_path: Pat
 def test_a_draft_is_checked_against_its_skill(robot: Sawyer) -> None:
     skill = small_skill(robot)
     draft = Draft.of(skill)
-    with pytest.raises(DraftError, match="draft.assignments.999"):
+    with pytest.raises(DraftError, match=r"draft\.assignments\.999"):
         Draft(draft.constraints, {**draft.assignments, 999: frozenset()}).check_fits(skill)
     with pytest.raises(DraftError, match="a list of constraint ids"):
         Draft.from_json({**draft.to_json(), "assignments": {"0": "upright"}})
