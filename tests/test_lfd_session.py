@@ -10,6 +10,7 @@ from skill_fixtures import small_skill
 
 from arc_editor.lfd.editing import Draft, DraftError
 from arc_editor.lfd.session import SessionFileError, SessionWriter, load_session, read_session
+from arc_editor.lfd.skill_file import SkillFileError
 from arc_editor.robot import Sawyer
 
 
@@ -58,9 +59,8 @@ def test_missing_arrays_and_foreign_files_are_named(robot: Sawyer, tmp_path: Pat
     payload = json.loads(path.read_text())
     for npz in tmp_path.glob("*.npz"):
         npz.unlink()
-    with pytest.raises(Exception, match="npz") as info:
-        read_session(path)
-    assert "arrays" in str(info.value) or "missing" in str(info.value)
+    with pytest.raises(SkillFileError, match=r"s\.[0-9a-f]{16}\.npz"):
+        read_session(path)  # names the arrays file it needs
     path.write_text(json.dumps({**payload, "schema": "arc-editor/skill"}))
     with pytest.raises(SessionFileError, match="schema"):
         read_session(path)
