@@ -121,7 +121,6 @@ def main() -> None:
             f"{payload['planners'][planner]['max_calls_after_cancel']}); uncancelled plan "
             f"median {baseline['median']:.2f} s"
         )
-    editor.close()
     print(f"saved {save('plan_cancel', payload)}")
 
 
