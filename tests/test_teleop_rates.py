@@ -115,4 +115,4 @@ def test_teleop_rate_above_the_limit_is_an_argparse_error(
     with pytest.raises(SystemExit) as stop:
         main(_teleop(tong_path_file("mailbox"), "--rate", "1e6"))
     assert stop.value.code == 2
-    assert "argument --rate: expected a number in (0, 10000] Hz" in capsys.readouterr().err
+    assert "argument --rate: expected a finite number in (0, 10000] Hz" in capsys.readouterr().err

@@ -13,12 +13,16 @@ import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 from browser import free_port
 from editor_fixtures import make_controller
+from scipy.spatial.transform import Rotation
 from viser_client import ViserClient
 
 from arc_editor.ui.app import EditorApp
+from arc_editor.ui.skill_controller import HOLOGRAM_ROOT
+from arc_editor.ui.skill_nodes import GHOSTS_NODE, bounding_sphere
 
 CLICKS = 40
 PERIOD_S = 0.020
@@ -131,3 +135,83 @@ def test_save_inside_the_workspace_names_the_full_path(app: EditorApp, workspace
     target = workspace.resolve() / "sessions" / "mine.json"
     assert note.body == str(target)
     assert json.loads(target.read_text())["schema"] == "arc-editor/session"
+
+
+def ghost_centre(app: EditorApp, row: int) -> np.ndarray:
+    """Where a ghost's pick sphere is centred (as the editor computes it)."""
+    table = app.controller.owner.call(app.controller.skill.ghost_table)
+    centre, _ = bounding_sphere(app.renderer.gripper_mesh()[0])
+    ghost = table[row]
+    scale = 1.3 if ghost.kind == "boundary" else 1.0
+    rotation = Rotation.from_quat(np.roll(ghost.quaternion_wxyz, -1)).as_matrix()
+    return ghost.position + scale * rotation @ centre
+
+
+def isolated_rows(app: EditorApp, count: int) -> tuple[int, int]:
+    """The two ghosts farthest from any other (overlapping ghosts make an ambiguous target),
+    in keyframe order."""
+    centres = np.array([ghost_centre(app, row) for row in range(count)])
+    gaps = np.linalg.norm(centres[:, None] - centres[None], axis=2)
+    np.fill_diagonal(gaps, np.inf)
+    first, last = sorted(int(r) for r in np.argsort(gaps.min(axis=1))[-2:])
+    return first, last
+
+
+def click_ghost(client: ViserClient, app: EditorApp, row: int, modifier: str | None) -> None:
+    """Click the ghost mesh itself: a camera ray towards that ghost from just in front of it
+    (ghosts behind one another along a longer ray: the nearest is picked, as it is drawn)."""
+    target = ghost_centre(app, row)
+    direction = target - np.array([1.6, 1.2, 1.2])
+    direction /= np.linalg.norm(direction)
+    client.click_scene(
+        GHOSTS_NODE,
+        ray_origin=(target - 0.02 * direction).tolist(),
+        ray_direction=direction.tolist(),
+        modifier=modifier,
+    )
+
+
+def test_clicking_a_ghost_selects_its_keyframe_and_shift_extends(app: EditorApp) -> None:
+    skill = app.controller.skill
+    table = app.controller.owner.call(skill.ghost_table)
+    first, last = isolated_rows(app, len(table))
+    with ViserClient(app.url) as client:
+        click_ghost(client, app, first, None)
+        client.wait_for(
+            lambda: app.controller.owner.call(lambda: skill.selected) == table[first].keyframe,
+            timeout=TIMEOUT_S,
+            what="the clicked keyframe selected",
+        )
+        click_ghost(client, app, last, "shift")
+        client.wait_for(
+            lambda: client.gui_value("To") == table[last].keyframe,
+            timeout=TIMEOUT_S,
+            what=f"shift-click extends From–To to {table[last].keyframe}",
+        )
+        assert client.gui_value("From") == table[first].keyframe
+        assert app.controller.owner.call(lambda: skill.selected) == table[first].keyframe
+        # a ray that passes no ghost changes nothing
+        client.click_scene(GHOSTS_NODE, ray_origin=(0, 0, 3), ray_direction=(0, 0, 1))
+        app.controller.owner.drain()
+        assert app.controller.owner.call(lambda: skill.selected) == table[first].keyframe
+
+
+def test_clicking_a_hologram_selects_its_constraint(app: EditorApp) -> None:
+    skill = app.controller.skill
+    owner = app.controller.owner
+    keyframe = next(g.keyframe for g in owner.call(skill.ghost_table) if g.constraints)
+    owner.call(lambda: (skill.select_keyframe(keyframe), skill.edit_constraint(None)))
+    app.sync()
+    shown = owner.call(
+        lambda: sorted(n for n in app.controller.state.nodes if n.startswith(HOLOGRAM_ROOT + "/"))
+    )
+    assert shown, "the selected keyframe shows its constraints' holograms"
+    constraint_id = shown[0].split("/")[2]
+    with ViserClient(app.url) as client:
+        client.click_scene(shown[0])
+        client.wait_for(
+            lambda: client.gui_value("Constraint") == constraint_id,
+            timeout=TIMEOUT_S,
+            what="the clicked hologram's constraint chosen for editing",
+        )
+    assert owner.call(lambda: skill.editing) == constraint_id

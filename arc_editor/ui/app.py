@@ -22,8 +22,15 @@ from arc_editor import __version__
 from arc_editor.ui.controller import EditorController
 from arc_editor.ui.guard import open_server
 from arc_editor.ui.pending import PendingEvents
-from arc_editor.ui.render import ViserRenderer
+from arc_editor.ui.render import Pick, ViserRenderer
+from arc_editor.ui.skill_controller import HOLOGRAM_ROOT
 from arc_editor.ui.skill_gui import SkillPanels
+from arc_editor.ui.skill_nodes import (
+    GHOSTS_NODE,
+    PICKER_NODE,
+    bounding_sphere,
+    ghost_under_ray,
+)
 
 if TYPE_CHECKING:
     from arc_editor.ui.teleop_gui import TeleopPanel
@@ -108,7 +115,9 @@ class EditorApp:
                 workspace=self.workspace,
                 mirror=self.pending,
             )
-            self.renderer.pick_handlers["/skill/picker"] = self._picked
+            self.renderer.pick_handlers[PICKER_NODE] = self._picked
+            self.renderer.pick_handlers[GHOSTS_NODE] = self._picked
+            self.renderer.pick_handlers[f"{HOLOGRAM_ROOT}/"] = self._picked_hologram
         controller.notify_hooks.append(self._broadcast_notification)
         self.owner.after_commands.append(self.render)
         self.sync()
@@ -119,11 +128,31 @@ class EditorApp:
     def url(self) -> str:
         return self.guarded.url
 
-    def _picked(self, instance: int, extend: bool) -> None:
-        """A click on a ghost in the 3D view (viser's thread): post it like any GUI event."""
+    def _picked(self, name: str, pick: Pick) -> None:
+        """A click on a ghost (or its axes) in the 3D view (viser's thread): post it."""
         panels = self.panels
-        if panels is not None:
-            self.owner.post(self._safely(lambda: panels.pick(instance, extend=extend), None))
+        if panels is None:
+            return
+
+        def command() -> None:
+            row = pick.instance
+            if row is None:  # the ghost mesh itself: find the ghost under the ray
+                sphere = bounding_sphere(self.renderer.gripper_mesh()[0])
+                table = panels.skill.ghost_table()
+                row = ghost_under_ray(table, pick.ray_origin, pick.ray_direction, sphere)
+            if row is not None:
+                panels.pick(row, extend=pick.extend)
+
+        self.owner.post(self._safely(command, None))
+
+    def _picked_hologram(self, name: str, pick: Pick) -> None:
+        """A click on a constraint's hologram selects that constraint for editing."""
+        panels = self.panels
+        constraint_id = name[len(HOLOGRAM_ROOT) + 1 :].split("/")[0]
+        if panels is not None and constraint_id:
+            self.owner.post(
+                self._safely(lambda: panels.skill.edit_constraint(constraint_id), None)
+            )
 
     def _broadcast_notification(self, title: str, body: str) -> None:
         color = "red" if "fail" in title.lower() else "yellow"

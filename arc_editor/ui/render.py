@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import viser
@@ -30,6 +30,15 @@ POSE_PARAMS: dict[str, tuple[str, ...]] = {
 """Per kind, the params a redraw applies to the existing handle instead of replacing it."""
 
 
+class Pick(NamedTuple):
+    """A click in the 3D view: the batch instance (for batched axes), the camera ray, shift."""
+
+    instance: int | None
+    ray_origin: tuple[float, ...]
+    ray_direction: tuple[float, ...]
+    extend: bool
+
+
 class ViserRenderer:
     """Keeps a viser server's scene equal to a scene state."""
 
@@ -41,9 +50,9 @@ class ViserRenderer:
         self._urdfs: dict[str, ViserUrdf] = {}
         self._lock = threading.Lock()
         self.draw_count = 0
-        self.pick_handlers: dict[str, Callable[[int, bool], None]] = {}
-        """Node name → called with (instance index, shift held) when that batched node is
-        clicked."""
+        self.pick_handlers: dict[str, Callable[[str, Pick], None]] = {}
+        """Node name, or a prefix ending in ``/`` → called with (node name, :class:`Pick`) when
+        that node (or one below the prefix) is clicked in the 3D view."""
         self._gripper: tuple[np.ndarray, np.ndarray] | None = None
 
     def sync(self, state: SceneState) -> int:
@@ -64,10 +73,36 @@ class ViserRenderer:
                     if old is not None:
                         self._remove(name)
                     self._create(node)
+                    self._clickable(name)
                 self._drawn[name] = node
                 touched += 1
             self.draw_count += touched
             return touched
+
+    def _clickable(self, name: str) -> None:
+        """Route clicks on node ``name`` to its pick handler (exact name, else longest prefix)."""
+        prefixes = [k for k in self.pick_handlers if k.endswith("/") and name.startswith(k)]
+        key = name if name in self.pick_handlers else max(prefixes, key=len, default=None)
+        handle = self._handles.get(name)
+        if key is None or handle is None or not hasattr(handle, "on_click"):
+            return
+        callback = self.pick_handlers[key]
+
+        def clicked(event: Any) -> None:
+            modifier = str(event.modifier or "")
+            callback(
+                name,
+                Pick(
+                    None if event.instance_index is None else int(event.instance_index),
+                    tuple(float(v) for v in event.ray_origin),
+                    tuple(float(v) for v in event.ray_direction),
+                    "shift" in modifier.split("+"),
+                ),
+            )
+
+        handle.on_click(clicked)
+        # viser matches modifiers exactly: a plain callback never sees a shift-click
+        handle.on_click(modifier="shift")(clicked)
 
     @staticmethod
     def _same_shape(old: Node, new: Node) -> bool:
@@ -228,13 +263,6 @@ class ViserRenderer:
                 axes_radius=0.003,
                 visible=node.visible,
             )
-            callback = self.pick_handlers.get(node.name)
-            if callback is not None:
-                handle.on_click(
-                    lambda event, cb=callback: (
-                        cb(int(event.instance_index)) if event.instance_index is not None else None
-                    )
-                )
             self._handles[node.name] = handle
         elif node.kind == "frame":
             self._handles[node.name] = scene.add_frame(

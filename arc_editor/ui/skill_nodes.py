@@ -138,6 +138,52 @@ def ghosts(editor: SkillEditor) -> list[Ghost]:
     return result
 
 
+def bounding_sphere(vertices: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
+    """Centre (of the bounding box) and radius of a mesh, in its own frame: a ghost's pick
+    volume."""
+    vertices = np.asarray(vertices, dtype=float)
+    centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
+    return centre, float(np.linalg.norm(vertices - centre, axis=1).max())
+
+
+def ghost_under_ray(
+    table: list[Ghost],
+    origin: NDArray[np.float64],
+    direction: NDArray[np.float64],
+    sphere: tuple[NDArray[np.float64], float],
+) -> int | None:
+    """Row of the nearest ghost whose pick sphere the camera ray through the click passes
+    (viser reports no instance for a batched mesh, only the ray), or ``None``.
+
+    Sphere ``i`` has centre ``p_i + R_i c s_i`` and radius ``r s_i`` (``c``, ``r`` from
+    :func:`bounding_sphere`, ``s_i`` the ghost's scale); the ray hits it where the distance from
+    the centre to the ray is at most the radius, in front of the camera.
+    """
+    if not table:
+        return None
+    d = np.asarray(direction, dtype=float)
+    d = d / max(float(np.linalg.norm(d)), 1e-12)
+    centre_local, radius = sphere
+    scales = np.array([BOUNDARY_SCALE if g.kind == "boundary" else 1.0 for g in table])
+    rotations = _rotations(np.array([g.quaternion_wxyz for g in table]))
+    centres = np.array([g.position for g in table]) + scales[:, None] * (
+        rotations @ np.asarray(centre_local, dtype=float)
+    )
+    offset = centres - np.asarray(origin, dtype=float)
+    along = offset @ d
+    miss = np.linalg.norm(offset - along[:, None] * d, axis=1)
+    hit = (along > 0) & (miss <= radius * scales)
+    if not hit.any():
+        return None
+    return int(np.flatnonzero(hit)[np.argmin(along[hit])])
+
+
+def _rotations(wxyz: NDArray[np.float64]) -> NDArray[np.float64]:
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_quat(wxyz[:, [1, 2, 3, 0]]).as_matrix()
+
+
 def ghost_nodes(table: list[Ghost], selected: int | None) -> list[Node]:
     """The batched ghost mesh, its click picker and the selected keyframe's marker."""
     colors = order_colors(len(table))
