@@ -23,7 +23,8 @@ def test_the_nearest_ghost_on_the_ray_is_picked() -> None:
     assert ghost_under_ray(table, origin, along_x, SPHERE) == 0  # 0 hides 1 behind it
     assert ghost_under_ray(table[1:], origin, along_x, SPHERE) == 0  # row of ghost 1 now
     assert ghost_under_ray(table, origin, -along_x, SPHERE) is None  # behind the camera
-    assert ghost_under_ray(table, origin + np.array([0, 0.5, 0]), along_x, SPHERE) is None  # between
+    between = origin + np.array([0.0, 0.5, 0.0])  # the ray passes between the ghosts
+    assert ghost_under_ray(table, between, along_x, SPHERE) is None
     assert ghost_under_ray([], origin, along_x, SPHERE) is None
 
 
