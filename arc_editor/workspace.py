@@ -1,7 +1,8 @@
 """What a command opens: the robot, a scene and its demonstrations, with load problems listed.
 
 ``serve`` and ``snapshot`` share this so they show exactly the same thing. With no ``--demos``,
-the scene's built-in demonstrations (``scenes/<scene>_demos/``) are opened.
+the scene's built-in demonstrations (``scenes/<scene>_demos/``) are opened, and a skill built
+from them is learnt with :func:`builtin_learning_parameters`.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from arc_editor.scene import Scene, load_scene
 
 if TYPE_CHECKING:
     from arc_editor.lfd.editing import SkillEditor
+    from arc_editor.lfd.parameters import LearningParameters
 
 DEFAULT_SCENE = "pouring"
 
@@ -32,6 +34,26 @@ def builtin_demo_dir(scene_name: str) -> Path:
 def builtin_constraints(scene_name: str) -> Path:
     """The constraint set that goes with a built-in scene's own demonstrations."""
     return CONSTRAINTS_DIR / f"{scene_name}_builtin.json"
+
+
+def builtin_learning_parameters() -> LearningParameters:
+    """How a skill is learnt from the built-in demonstrations: the defaults, except that
+    intermediate keyframes take the constraints of their own segment (``inherit="segment"``).
+
+    Why: under the default ``boundary_rule="both"`` the keyframe where ``upright`` ends (the pour
+    starts) must satisfy ``upright`` and ``over_receptacle``, and with the default
+    ``inherit="boundary"`` the intermediate keyframes of the pour inherit ``upright`` too. Every
+    built-in demonstration tilts the cup 110–150° there (and is labelled ``over_receptacle``
+    only, correctly), so those keyframes had no valid sample: infeasible, skipped by the
+    reconstruction, drawn red, and the path cut from the last upright pose straight to the end.
+    Inheriting the boundary is kept as the default because it is what repairs the cup-pour data
+    (there the skipped keyframes are the poor demonstrations' spills); the built-in
+    demonstrations are all good, so their pour keyframes are waypoints to keep. Only
+    intermediates after a transition that ends a constraint differ between the two rules.
+    """
+    from arc_editor.lfd.parameters import LearningParameters
+
+    return LearningParameters(inherit="segment")
 
 
 @dataclass
@@ -55,7 +77,9 @@ def open_skill_editor(
     """The skill to edit: a saved one, or one built now from the workspace's demonstrations.
 
     With neither a skill nor a constraint file, the scene's built-in constraint set is used when
-    the built-in demonstrations are open; otherwise there is no skill to edit (``None``).
+    the built-in demonstrations are open; otherwise there is no skill to edit (``None``). A skill
+    built from the built-in demonstrations (with any constraint set) uses
+    :func:`builtin_learning_parameters`, others the defaults.
     """
     from arc_editor.constraints import ConstraintSet
     from arc_editor.lfd import build_skill, load_skill
@@ -75,6 +99,7 @@ def open_skill_editor(
             workspace.demos,
             ConstraintSet.load(constraints_path),
             robot=workspace.robot,
+            params=builtin_learning_parameters() if workspace.builtin_demos else None,
             seed=seed,
             scene_name=workspace.scene.name,
         )
