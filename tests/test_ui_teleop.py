@@ -19,7 +19,7 @@ from arc_editor.robot import Sawyer
 from arc_editor.scene import Obstacle, Pose, load_scene
 from arc_editor.teleop import StepResult
 from arc_editor.ui.controller import EditorController
-from arc_editor.ui.scene_nodes import ROBOT_NODE
+from arc_editor.ui.scene_nodes import ROBOT_NODE, robot_node
 from arc_editor.ui.teleop_controller import ERROR_LABEL, RED, TINTS, tint_for
 
 GREEN, AMBER = TINTS[0][1], TINTS[1][1]
@@ -71,6 +71,15 @@ def test_tong_moves_the_robot_and_tints_it(controller: EditorController) -> None
     assert controller.state[ERROR_LABEL].params["text"].endswith("mm")
     reached = controller.robot.fk(robot.params["q"])[:3, 3]
     np.testing.assert_allclose(reached, position + np.array([0.0, 0.05, 0.03]), atol=1e-3)
+
+    teleop.enable(False)  # leaving teleop restores the arm's look where the IK left it
+    robot = controller.state[ROBOT_NODE]
+    assert not robot.params.get("tint") and robot.color == robot_node(np.zeros(7), 0.0).color
+    np.testing.assert_allclose(controller.robot.fk(robot.params["q"])[:3, 3], reached)
+    assert ERROR_LABEL not in controller.state
+    teleop.refresh()
+    assert ERROR_LABEL not in controller.state
+    assert not controller.state[ROBOT_NODE].params.get("tint")
 
 
 def test_bad_tong_poses_are_ignored(controller: EditorController) -> None:

@@ -27,7 +27,7 @@ from arc_editor.teleop.recorder import Recorder
 from arc_editor.teleop.solver import StepResult, TeleopSolver
 from arc_editor.ui.owner import Owner, owned
 from arc_editor.ui.playback import Playback
-from arc_editor.ui.scene_nodes import ROBOT_NODE
+from arc_editor.ui.scene_nodes import ROBOT_NODE, robot_node
 from arc_editor.ui.state import Node, Rgb, SceneState
 
 TONG_NODE = "/teleop/tong"
@@ -120,8 +120,19 @@ class TeleopController:
             self.loop.start()
         elif not on and self.active:
             self.loop.stop()
+            self._restore_look()
         self.active = on
         self.refresh()
+
+    def _restore_look(self) -> None:
+        """Leaving teleop: the arm stays where the IK left it, in its own colours, and the
+        tracking-error label goes."""
+        if ROBOT_NODE in self.state:
+            current = self.state[ROBOT_NODE].params
+            self.state.put(robot_node(current["q"], float(current.get("gripper", 0.0))))
+        self.state.remove(ERROR_LABEL)
+        self._tint = None
+        self._last = None
 
     @owned
     def set_tong(self, position: ArrayLike, quaternion_wxyz: ArrayLike) -> bool:
