@@ -6,6 +6,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from arc_editor.commands._argtypes import bounded_float, bounded_int, non_negative_int
 from arc_editor.constraints import ConstraintSet, load_cairo_config
@@ -137,15 +138,29 @@ def label_report(constraints: ConstraintSet, demos: Sequence[Demonstration]) -> 
     return totals
 
 
+def _short_params(params: dict[str, Any]) -> str:
+    """``key=value`` pairs with floats to 4 significant digits (a warning, not a file)."""
+
+    def short(value: Any) -> str:
+        if isinstance(value, float):
+            return f"{value:.4g}"
+        if isinstance(value, list | tuple):
+            return "[" + ", ".join(short(v) for v in value) + "]"
+        return str(value)
+
+    return ", ".join(f"{key}={short(value)}" for key, value in params.items())
+
+
 def warn_label_conflicts(report: dict[str, dict], constraints: ConstraintSet) -> None:
     """Tell the user when the demonstrations' own labels contradict a constraint."""
     for cid, counts in report.items():
         labelled, violating = counts["labelled_frames"], counts["violating_frames"]
         if labelled and violating / labelled > 0.05:
             name = constraints[cid].name or cid
+            params = _short_params(constraints[cid].params())
             print(
                 f"arc-editor: warning: {violating} of {labelled} frames labelled with constraint "
-                f"{cid} ({name}) violate it as defined ({constraints[cid].params()}); the "
-                "recording behaved differently — edit the constraint if the labels are right",
+                f"{cid} ({name}) violate it as defined ({params}); the recording behaved "
+                "differently — edit the constraint if the labels are right",
                 file=sys.stderr,
             )

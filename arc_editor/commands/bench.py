@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-
-from tqdm import tqdm
+from collections.abc import Sequence
+from typing import Any
 
 from arc_editor.commands._argtypes import fraction_list, positive_float, positive_int, random_seed
 from arc_editor.commands._lfd_inputs import (
@@ -15,8 +15,8 @@ from arc_editor.commands._lfd_inputs import (
     learning_parameters,
     warn_label_conflicts,
 )
-from arc_editor.commands._output import dumps, print_json, write_json
-from arc_editor.commands._progress import stage_progress
+from arc_editor.commands._output import print_json, write_json
+from arc_editor.commands._progress import Progress
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -112,12 +112,7 @@ def run_ipd(args: argparse.Namespace) -> int:
         root = args.demos or str(data_dir() / "cairo_lfd" / "ipd_pouring")
         cases = ipd_bench.domain3_cases(root, robot=Sawyer(), gold=args.gold, seed=args.seed)
         unit = "m"
-    with tqdm(desc=f"domain {args.domain}", unit="plan", leave=False, disable=args.json) as bar:
-
-        def progress(done: int, total: int) -> None:
-            bar.total = total
-            bar.update(done - bar.n)
-
+    with Progress("plans", quiet=args.json) as progress:
         trials = ipd_bench.run_trials(
             args.domain,
             cases,
@@ -125,7 +120,7 @@ def run_ipd(args: argparse.Namespace) -> int:
             seed=args.seed,
             segment_time=args.segment_time,
             only=args.condition,
-            progress=progress,
+            progress=lambda done, total: progress(f"domain {args.domain}", done, total),
             keep_paths=bool(args.plot),
         )
     rows = ipd_bench.summarise(args.domain, trials)
@@ -240,7 +235,7 @@ def run_sampling(args: argparse.Namespace) -> int:
     robot = Sawyer()
     conditions = [bench.upright_condition(args.data), bench.glue_condition(robot)]
     total = len(conditions) * len(fractions) * args.repeats
-    with tqdm(total=total, desc="sampling", unit="run", leave=False, disable=args.json) as bar:
+    with Progress("runs", quiet=args.json) as progress:
         results = [
             bench.run_condition(
                 robot,
@@ -250,7 +245,7 @@ def run_sampling(args: argparse.Namespace) -> int:
                 fractions=fractions,
                 bandwidth=args.bandwidth,
                 seed=args.seed,
-                progress=lambda: bar.update(1),
+                progress=lambda: progress.tick("sampling", total),
             )
             for condition in conditions
         ]
@@ -275,6 +270,29 @@ def run_sampling(args: argparse.Namespace) -> int:
     return 0
 
 
+def _vector(values: Sequence[float], digits: int = 3) -> str:
+    return "(" + ", ".join(f"{v:.{digits}f}" for v in values) + ")"
+
+
+def oracle_summary(oracle: Any) -> str:
+    """The repair oracle (:class:`~arc_editor.lfd.oracle.RepairOracle`) in one sentence;
+    ``--json`` has every number and the evidence behind it."""
+    good = oracle.evidence.get("n_good")
+    source = f"{good} good demos" if good is not None else "the good demos"
+    if oracle.pour_center is None:
+        region = "anywhere (the good demos never tilt that far)"
+    else:
+        region = (
+            f"outside the pour region (x/y centre {_vector(oracle.pour_center)} m, radius "
+            f"{oracle.pour_radius:.3f} m)"
+        )
+    return (
+        f"oracle (from {source}): a spill is the cup's {oracle.tool_axis_name} axis tilted "
+        f"over {oracle.spill_angle_deg:g}° from {_vector(oracle.upright_axis)} {region}; "
+        f"the goal is {_vector(oracle.goal)} m ± {oracle.goal_tolerance:.3f} m"
+    )
+
+
 def run_repair(args: argparse.Namespace) -> int:
     from arc_editor.errors import ArcEditorError
     from arc_editor.lfd.repair_bench import THESIS_POURING, load_repair_data, run_repair_benchmark
@@ -294,17 +312,16 @@ def run_repair(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene) if args.scene else None
     labels = label_report(data.constraints, [*data.poor, *data.constrained, *data.good])
     warn_label_conflicts(labels, data.constraints)
-    progress, close_progress = stage_progress(not args.json, unit="trial")
-    oracle, results = run_repair_benchmark(
-        data,
-        trials=args.trials,
-        params=learning_parameters(args),
-        scene=scene,
-        keep_paths=bool(args.paths_out),
-        progress=progress,
-        only=args.condition,
-    )
-    close_progress()
+    with Progress("trials", quiet=args.json) as progress:
+        oracle, results = run_repair_benchmark(
+            data,
+            trials=args.trials,
+            params=learning_parameters(args),
+            scene=scene,
+            keep_paths=bool(args.paths_out),
+            progress=progress,
+            only=args.condition,
+        )
     if args.paths_out:
         write_json(
             args.paths_out,
@@ -336,7 +353,6 @@ def run_repair(args: argparse.Namespace) -> int:
         )
         return 0
     print(f"skill repair on {directory} ({args.trials} trials per condition)")
-    print(f"oracle: {dumps(oracle.to_json())}")
     print(f"{'condition':14} {'demos':>5} {'success':>8} {'thesis':>7}  failures")
     for row in rows:
         thesis = f"{row['thesis_percent']}%" if row["thesis_percent"] is not None else "-"
@@ -344,6 +360,7 @@ def run_repair(args: argparse.Namespace) -> int:
             f"{row['name']:14} {row['demos']:>5} {row['success_percent']:7.0f}% {thesis:>7}  "
             f"{', '.join(row['failures']) or '-'}"
         )
+    print(oracle_summary(oracle))
     if args.paths_out:
         print(f"wrote {args.paths_out}", file=sys.stderr)
     return 0

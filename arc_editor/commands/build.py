@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from typing import Any
 
@@ -17,7 +16,7 @@ from arc_editor.commands._lfd_inputs import (
     warn_label_conflicts,
 )
 from arc_editor.commands._output import print_json
-from arc_editor.commands._progress import stage_progress
+from arc_editor.commands._progress import Progress
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -105,8 +104,7 @@ def run(args: argparse.Namespace) -> int:
     warn_label_conflicts(labels, constraints)
     robot = Sawyer()
     scene = load_scene(args.scene) if args.scene else None
-    update, close = stage_progress(sys.stderr.isatty() and not args.json, unit="keyframe")
-    try:
+    with Progress("keyframes", quiet=args.json) as progress:
         skill = build_skill(
             demos,
             constraints,
@@ -114,10 +112,8 @@ def run(args: argparse.Namespace) -> int:
             params=params,
             seed=args.seed,
             scene_name=scene.name if scene is not None else None,
-            progress=update,
+            progress=progress,
         )
-    finally:
-        close()
     mark = time.perf_counter()
     reconstruction = skill.reconstruct(robot, scene=scene)
     timings = {**skill.timings, "reconstruct_s": time.perf_counter() - mark}

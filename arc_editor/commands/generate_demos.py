@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from tqdm import tqdm
-
 from arc_editor.commands._argtypes import positive_int, random_seed
+from arc_editor.commands._progress import Progress
 from arc_editor.workspace import builtin_demo_dir
 
 
@@ -41,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
     receptacle = scene.points["receptacle"].position
     out = Path(args.out) if args.out else builtin_demo_dir(scene.name)
     robot = Sawyer()
-    with tqdm(total=args.count, desc="demonstrations", unit="demo") as bar:
+    with Progress("demos") as progress:
         demos = generate_pouring_demos(
             robot,
             scene,
@@ -49,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
             seed=args.seed,
             receptacle_xy=(receptacle[0], receptacle[1]),
             scene_name=scene.name,
-            progress=lambda done: bar.update(done - bar.n),
+            progress=lambda done: progress("demonstrations", done, args.count),
         )
     for demo in demos:
         path = save_demonstration(demo, out / f"{demo.name}.json")

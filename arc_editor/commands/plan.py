@@ -38,7 +38,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from arc_editor.commands._progress import stage_progress
+    from arc_editor.commands._progress import Progress
     from arc_editor.errors import ArcEditorError
     from arc_editor.planning.ipd import IpdSettings, plan_ipd
     from arc_editor.planning.metrics import path_metrics
@@ -74,9 +74,8 @@ def run(args: argparse.Namespace) -> int:
         planner=args.planner,
         segment_time_limit=args.segment_time,
     )
-    progress, close_progress = stage_progress(not args.json)
-    result = plan_ipd(problem, settings, seed=args.seed, progress=progress)
-    close_progress()
+    with Progress(quiet=args.json) as progress:
+        result = plan_ipd(problem, settings, seed=args.seed, progress=progress)
     summary = {
         "skill": label,
         "method": args.method,

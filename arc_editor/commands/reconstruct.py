@@ -5,10 +5,9 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from tqdm import tqdm
-
 from arc_editor.commands._argtypes import positive_int, random_seed
 from arc_editor.commands._output import print_json, write_json
+from arc_editor.commands._progress import Progress
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -67,8 +66,10 @@ def run(args: argparse.Namespace) -> int:
     robot = Sawyer()
     trials = []
     seeds = range(args.seed, args.seed + args.trials)
-    for seed in tqdm(seeds, desc="reconstructions", disable=args.json or args.trials < 3):
-        trials.append(trial_json(skill.reconstruct(robot, seed=seed, scene=scene)))
+    with Progress("trials", enabled=args.trials >= 3, quiet=args.json) as progress:
+        for done, seed in enumerate(seeds, 1):
+            trials.append(trial_json(skill.reconstruct(robot, seed=seed, scene=scene)))
+            progress("reconstructions", done, args.trials)
     payload = {"skill": args.skill, "scene": scene_name, "trials": trials}
     if args.output:
         write_json(args.output, payload, indent=None)

@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import sys
-
-from tqdm import tqdm
 
 from arc_editor.commands._argtypes import bounded_float
 from arc_editor.commands._output import print_json
+from arc_editor.commands._progress import Progress
 from arc_editor.teleop.rates import MAX_RATE_HZ
 
 
@@ -60,17 +58,16 @@ def run(args: argparse.Namespace) -> int:
         assist=args.assist,
         dt=1.0 / args.rate,
     )
-    with tqdm(
-        total=100, desc="teleop", unit="%", disable=args.json or not sys.stderr.isatty()
-    ) as bar:
+    with Progress("%", quiet=args.json) as progress:
         run_result = run_tong_path(
             solver,
             path,
             constraints,
             rate_hz=args.rate,
             scene_name=scene.name,
-            progress=lambda fraction: bar.update(int(fraction * 100) - bar.n),
+            progress=lambda fraction: progress("teleop", int(fraction * 100), 100),
         )
+        progress("teleop", 100, 100)
     summary = {
         "scene": scene.name,
         "tong": args.tong,
