@@ -125,6 +125,72 @@ def load_constraints(args: argparse.Namespace) -> ConstraintSet:
     return ConstraintSet()
 
 
+CAIRO_CONFIG_NAMES = ("config.json", "config.json.gz")
+"""What a cairo-lfd experiment calls its constraint configuration."""
+
+CONFIG_SEARCH_LEVELS = 3
+"""Directories searched for it: each demonstration's own and this many minus one above it."""
+
+
+def find_cairo_config(items: Sequence[str | Path]) -> Path | None:
+    """The nearest ``config.json[.gz]`` in or above the demonstrations' directories, if any."""
+    for path in expand_demo_paths([str(item) for item in items]):
+        folder = path.parent.resolve()
+        for candidate in [folder, *folder.parents][:CONFIG_SEARCH_LEVELS]:
+            for name in CAIRO_CONFIG_NAMES:
+                if (candidate / name).is_file():
+                    return candidate / name
+    return None
+
+
+def _id_list(ids: Sequence[str]) -> str:
+    return ", ".join(ids) if ids else "none"
+
+
+def missing_constraint_ids(
+    constraints: ConstraintSet, demos: Sequence[Demonstration]
+) -> list[str]:
+    """Constraint ids the demonstrations are labelled with that ``constraints`` lacks, sorted."""
+    used = {cid for demo in demos for cid in demo.constraint_ids}
+    return sorted(used - set(constraints))
+
+
+def check_constraint_ids(
+    constraints: ConstraintSet,
+    demos: Sequence[Demonstration],
+    items: Sequence[str | Path],
+    source: str | Path | None,
+) -> None:
+    """Stop, naming the fix, when the demos are labelled with ids ``constraints`` lacks.
+
+    ``source`` is where the constraints came from (``None``: none given). The fix is a
+    constraint set that defines the ids: ``--cairo-config`` (the experiment's ``config.json``,
+    shown when one lies in or above the demonstrations) or ``--constraints``.
+    """
+    missing = missing_constraint_ids(constraints, demos)
+    if not missing:
+        return
+    config = find_cairo_config(items)
+    if config is None:
+        cairo_hint = "--cairo-config FILE (the cairo-lfd experiment's config.json)"
+    else:
+        cairo_hint = f"--cairo-config {config} (the experiment's config, found with the demos)"
+    if source is not None:
+        problem = (
+            f"the demonstrations are labelled with constraint ids {_id_list(missing)} that "
+            f"{source} does not define (it defines {_id_list(sorted(constraints))})"
+        )
+    else:
+        problem = (
+            f"the demonstrations are labelled with constraint ids {_id_list(missing)}, but no "
+            "constraint set was given"
+        )
+    raise ArcEditorError(
+        f"{problem}; give one that defines them: {cairo_hint}, or --constraints FILE (an "
+        "arc-editor constraint set)"
+    )
+
+
 def label_report(constraints: ConstraintSet, demos: Sequence[Demonstration]) -> dict[str, dict]:
     """Per constraint, over all demos: labelled frames and how many violate the constraint."""
     from arc_editor.constraints import label_consistency

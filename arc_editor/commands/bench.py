@@ -13,6 +13,7 @@ from arc_editor.commands._lfd_inputs import (
     add_learning_arguments,
     label_report,
     learning_parameters,
+    missing_constraint_ids,
     warn_label_conflicts,
 )
 from arc_editor.commands._output import print_json, write_json
@@ -309,6 +310,16 @@ def run_repair(args: argparse.Namespace) -> int:
         from arc_editor.constraints import ConstraintSet
 
         data = replace(data, constraints=ConstraintSet.load(args.constraints))
+        missing = missing_constraint_ids(
+            data.constraints, [*data.poor, *data.constrained, *data.good]
+        )
+        if missing:
+            raise ArcEditorError(
+                f"--constraints {args.constraints} does not define constraint ids "
+                f"{', '.join(missing)}, which the demonstrations in {directory} are labelled "
+                "with; give a set that defines them (edit a copy of constraints/cup_pour.json, "
+                "the cup-pour config converted, as constraints/cup_pour_upright20.json is)"
+            )
     scene = load_scene(args.scene) if args.scene else None
     labels = label_report(data.constraints, [*data.poor, *data.constrained, *data.good])
     warn_label_conflicts(labels, data.constraints)

@@ -9,6 +9,7 @@ from typing import Any
 from arc_editor.commands._argtypes import random_seed
 from arc_editor.commands._lfd_inputs import (
     add_learning_arguments,
+    check_constraint_ids,
     label_report,
     learning_parameters,
     load_constraints,
@@ -100,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
     params = learning_parameters(args)
     constraints = load_constraints(args)
     demos = load_demos_or_fail(args.demos)
+    check_constraint_ids(constraints, demos, args.demos, args.constraints or args.cairo_config)
     labels = label_report(constraints, demos)
     warn_label_conflicts(labels, constraints)
     robot = Sawyer()

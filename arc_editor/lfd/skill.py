@@ -122,7 +122,7 @@ def _check_known(ids: frozenset[str], constraints: ConstraintSet, where: str) ->
     unknown = sorted(ids - set(constraints))
     if unknown:
         raise LfdError(
-            f"{where} uses constraint ids {unknown} that the constraint set does not define "
+            f"constraint ids {unknown} of {where}: the constraint set does not define them "
             f"(it defines {sorted(constraints) or 'none'})"
         )
 
