@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Iterable, Mapping
+from typing import Any
 
 from arc_editor.commands._argtypes import positive_float, random_seed
 from arc_editor.commands._output import print_json, strict_json, warn_replaced
@@ -35,6 +37,61 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("-o", "--output", metavar="FILE", help="write the trajectory (JSON)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     return parser
+
+
+def constraint_names(ids: Iterable[str], constraints: Mapping[str, Any]) -> list[str | None]:
+    """The human name (``Constraint.name``) of each id; ``None`` when unnamed or unknown."""
+    names: list[str | None] = []
+    for cid in ids:
+        constraint = constraints.get(cid)
+        names.append(getattr(constraint, "name", "") or None)
+    return names
+
+
+def _ids_and_names(ids: Iterable[str], constraints: Mapping[str, Any]) -> dict[str, list]:
+    ordered = sorted(ids)
+    return {"constraints": ordered, "constraint_names": constraint_names(ordered, constraints)}
+
+
+def constraint_label(row: Mapping[str, Any]) -> str:
+    """``upright+over_receptacle (2+3)`` from a row's ids and names (ids where unnamed)."""
+    ids = row["constraints"]
+    if not ids:
+        return "unconstrained"
+    names = [name or cid for cid, name in zip(ids, row["constraint_names"], strict=True)]
+    label = "+".join(names)
+    return label if names == ids else f"{label} ({'+'.join(ids)})"
+
+
+def segment_rows(result: Any, constraints: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Per planned segment: its constraints (ids and names), keyframes and outcome."""
+    keyframes = result.node_keyframes
+    rows = []
+    for s, segment in enumerate(result.segments):
+        row: dict[str, Any] = _ids_and_names(segment.constraint_ids, constraints)
+        if len(keyframes) > s + 1:
+            row["keyframes"] = [keyframes[s], keyframes[s + 1]]
+        row.update(
+            success=segment.success,
+            reason=segment.reason,
+            states=len(segment.q),
+            compliance=round(segment.compliance, 4),
+            relaxed_states=segment.relaxed_states,
+            planning_time_s=round(segment.planning_time_s, 4),
+        )
+        rows.append(row)
+    return rows
+
+
+def intersection_rows(result: Any, constraints: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Per intersection point: its keyframe, the constraints it lies on and its joints."""
+    return [
+        {"keyframe": keyframe, **_ids_and_names(ids, constraints), "q": q}
+        for keyframe, kind, ids, q in zip(
+            result.node_keyframes, result.node_kinds, result.node_ids, result.nodes, strict=False
+        )
+        if kind == "intersection"
+    ]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -86,18 +143,8 @@ def run(args: argparse.Namespace) -> int:
         "reason": result.reason,
         "planning_time_s": round(result.planning_time_s, 4),
         "intersection_time_s": round(result.intersection_time_s, 4),
-        "segments": [
-            {
-                "constraints": sorted(s.constraint_ids),
-                "success": s.success,
-                "reason": s.reason,
-                "states": len(s.q),
-                "compliance": round(s.compliance, 4),
-                "relaxed_states": s.relaxed_states,
-                "planning_time_s": round(s.planning_time_s, 4),
-            }
-            for s in result.segments
-        ],
+        "segments": segment_rows(result, skill.constraints),
+        "intersection_points": intersection_rows(result, skill.constraints),
     }
     if result.success:
         metrics = path_metrics(
@@ -110,7 +157,9 @@ def run(args: argparse.Namespace) -> int:
             a2f=round(metrics.a2f, 4),
         )
         if args.output:
-            info, replaced = strict_json({k: v for k, v in summary.items() if k != "segments"})
+            info, replaced = strict_json(
+                {k: v for k, v in summary.items() if k not in ("segments", "intersection_points")}
+            )
             warn_replaced(replaced, args.output)
             save_trajectory(trajectory_from_result(result, info), args.output)
             summary["output"] = args.output
@@ -122,11 +171,12 @@ def run(args: argparse.Namespace) -> int:
             f"{result.planning_time_s:.2f} s (intersection points {result.intersection_time_s:.2f} "
             f"s), tool path {summary['path_length_m']:.3f} m, A2F {100 * summary['a2f']:.2f} %"
         )
-        for s, segment in enumerate(result.segments, 1):
-            ids = "+".join(sorted(segment.constraint_ids)) or "unconstrained"
+        labels = [constraint_label(row) for row in summary["segments"]]
+        width = max(map(len, labels), default=0)
+        for s, (row, label) in enumerate(zip(summary["segments"], labels, strict=True), 1):
             print(
-                f"  segment {s}: {ids:<36} {len(segment.q):>4} states  "
-                f"{segment.planning_time_s:6.2f} s  compliance {100 * segment.compliance:6.2f} %"
+                f"  segment {s}: {label:<{width}} {row['states']:>4} states  "
+                f"{row['planning_time_s']:6.2f} s  compliance {100 * row['compliance']:6.2f} %"
             )
         if args.output:
             print(f"trajectory written to {args.output}")

@@ -85,6 +85,11 @@ class IpdResult(NamedTuple):
     segments: list[Segment]
     planning_time_s: float
     intersection_time_s: float
+    node_keyframes: tuple[int, ...] = ()
+    """The skill keyframe index of each node (as ``nodes``)."""
+    node_kinds: tuple[str, ...] = ()
+    """What each node is: ``"start"``, ``"intersection"`` (an intersection point of a
+    transition keyframe, on every constraint of ``node_ids``) or ``"end"``."""
 
     @property
     def samples(self) -> int:
@@ -156,7 +161,7 @@ def plan_ipd(
     """Run IPD-Relaxation on ``problem``; deterministic given ``seed`` (CBiRRT planner).
 
     ``progress(stage, done, total)`` is called before each intersection point and segment (and
-    once when the segments are done); a ``cancel`` cancelled there stops the plan before that step.
+    once when each stage is done); a ``cancel`` cancelled there stops the plan before that step.
 
     Raises:
         PlanningError: bad settings, or keyframes needing constraints the space lacks.
@@ -186,7 +191,9 @@ def plan_ipd(
     if problem.start is not None and transitions and transitions[0] is first:
         transitions = transitions[1:]
 
-    def empty(reason: str, nodes=None, ids=None, segments=None, t_points=0.0) -> IpdResult:
+    def empty(
+        reason: str, nodes=None, ids=None, segments=None, t_points=0.0, keyframes=(), kinds=()
+    ) -> IpdResult:
         return IpdResult(
             False,
             reason,
@@ -198,6 +205,8 @@ def plan_ipd(
             segments or [],
             time.perf_counter() - began,
             t_points,
+            tuple(keyframes),
+            tuple(kinds),
         )
 
     # Alg. 4: intersection points, last transition first
@@ -224,18 +233,27 @@ def plan_ipd(
                 t_points=time.perf_counter() - began,
             )
         points.insert(0, (keyframe, found.q))
+    if progress and transitions:
+        progress("intersection points", len(transitions), len(transitions))
     intersection_time = time.perf_counter() - began
 
     nodes: list[tuple[PlanningKeyframe, NDArray[np.float64]]] = []
+    kinds: list[str] = []
     if problem.start is not None:
         nodes.append((first, np.asarray(problem.start, dtype=float)))
+        kinds.append("start")
     elif not (transitions and transitions[0] is first):
         nodes.append((first, _most_likely(first)))
+        kinds.append("start")
     nodes.extend(points)
+    kinds.extend("intersection" for _ in points)
     if problem.goal is not None:
         nodes.append((last, np.asarray(problem.goal, dtype=float)))
+        kinds.append("end")
     elif not (transitions and transitions[-1] is last):
         nodes.append((last, _most_likely(last)))
+        kinds.append("end")
+    node_keyframes = [k.index for k, _ in nodes]
     if len(nodes) < 2:
         return empty("the skill has a single keyframe: nothing to plan", t_points=intersection_time)
 
@@ -290,6 +308,8 @@ def plan_ipd(
                 node_ids,
                 segments,
                 intersection_time,
+                node_keyframes,
+                kinds,
             )
     if progress:
         progress("segments", len(nodes) - 1, len(nodes) - 1)
@@ -311,4 +331,6 @@ def plan_ipd(
         segments,
         time.perf_counter() - began,
         intersection_time,
+        tuple(node_keyframes),
+        tuple(kinds),
     )
