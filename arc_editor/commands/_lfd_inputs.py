@@ -160,17 +160,20 @@ def check_constraint_ids(
     demos: Sequence[Demonstration],
     items: Sequence[str | Path],
     source: str | Path | None,
+    *,
+    cairo_config: bool = True,
 ) -> None:
     """Stop, naming the fix, when the demos are labelled with ids ``constraints`` lacks.
 
     ``source`` is where the constraints came from (``None``: none given). The fix is a
     constraint set that defines the ids: ``--cairo-config`` (the experiment's ``config.json``,
-    shown when one lies in or above the demonstrations) or ``--constraints``.
+    shown when one lies in or above the demonstrations; only if the command has ``cairo_config``)
+    or ``--constraints``.
     """
     missing = missing_constraint_ids(constraints, demos)
     if not missing:
         return
-    config = find_cairo_config(items)
+    config = find_cairo_config(items) if cairo_config else None
     if config is None:
         cairo_hint = "--cairo-config FILE (the cairo-lfd experiment's config.json)"
     else:
@@ -185,10 +188,9 @@ def check_constraint_ids(
             f"the demonstrations are labelled with constraint ids {_id_list(missing)}, but no "
             "constraint set was given"
         )
-    raise ArcEditorError(
-        f"{problem}; give one that defines them: {cairo_hint}, or --constraints FILE (an "
-        "arc-editor constraint set)"
-    )
+    constraints_hint = "--constraints FILE (an arc-editor constraint set)"
+    hints = f"{cairo_hint}, or {constraints_hint}" if cairo_config else constraints_hint
+    raise ArcEditorError(f"{problem}; give one that defines them: {hints}")
 
 
 def label_report(constraints: ConstraintSet, demos: Sequence[Demonstration]) -> dict[str, dict]:

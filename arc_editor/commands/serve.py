@@ -83,6 +83,20 @@ def workspace_dir(args: argparse.Namespace) -> Path:
     return root.resolve()
 
 
+def no_skill_note(args: argparse.Namespace, has_demos: bool) -> str:
+    """The one line saying that the editor opens without a skill, and how to get one."""
+    if not has_demos:
+        return (
+            "arc-editor: no skill is built: no demonstration loaded to learn one from (give "
+            "--demos FILE... with --constraints FILE, or --skill FILE)"
+        )
+    return (
+        "arc-editor: no skill is built from these demonstrations (paths only: no keyframe "
+        "ghosts, editing or planning): add --constraints FILE to build one on start, or "
+        "--skill FILE to open one written by `arc-editor build -o`"
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     from arc_editor.constraints import ConstraintSet
     from arc_editor.errors import ArcEditorError
@@ -107,9 +121,21 @@ def run(args: argparse.Namespace) -> int:
     workspace = open_workspace(args.scene, args.demos)
     for error in workspace.load_errors:
         print(f"arc-editor: skipped demonstration: {error}", file=sys.stderr)
+    if args.constraints and args.skill is None:
+        from arc_editor.commands._lfd_inputs import check_constraint_ids
+
+        check_constraint_ids(
+            ConstraintSet.load(args.constraints),
+            workspace.demos,
+            args.demos or [],
+            args.constraints,
+            cairo_config=False,
+        )
     editor = open_skill_editor(
         workspace, skill_path=args.skill, constraints_path=args.constraints, seed=args.seed
     )
+    if editor is None:
+        print(no_skill_note(args, bool(workspace.demos)), file=sys.stderr)
     task_constraints = CONSTRAINTS_DIR / f"{workspace.scene.name}.json"
     demo_dir = (
         Path(args.session).parent / "demos" if args.session else Path.cwd() / "arc-editor-demos"
