@@ -109,9 +109,15 @@ def load_demos_or_fail(items: Sequence[str]) -> list[Demonstration]:
     for error in errors:
         print(f"arc-editor: {error}", file=sys.stderr)
     if errors:
-        raise ArcEditorError(f"{len(errors)} demonstration file(s) could not be loaded")
+        raise ArcEditorError(
+            f"{len(errors)} demonstration file(s) could not be loaded (each named above): fix "
+            "them or leave them out"
+        )
     if not demos:
-        raise ArcEditorError("no demonstration files given")
+        raise ArcEditorError(
+            f"no demonstration files in {', '.join(items)}: give demonstration files "
+            "(*.json, *.json.gz) or directories holding them"
+        )
     return demos
 
 

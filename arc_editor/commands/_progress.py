@@ -79,8 +79,11 @@ class Progress:
             return  # the end of this stage was already reported
         self._printed[stage] = -1 if done >= total else bucket
         sys.stdout.flush()  # anything printed before stays before, also when 2>&1 joins them
-        suffix = f" {self.unit}" if self.unit else ""
-        print(f"{stage}: {done}/{total}{suffix}", file=self.stream, flush=True)
+        if self.unit == "%" and total == 100:
+            text = f"{stage}: {done} %"
+        else:
+            text = f"{stage}: {done}/{total}" + (f" {self.unit}" if self.unit else "")
+        print(text, file=self.stream, flush=True)
 
     def close(self) -> None:
         """Clear the bars (plain lines stay: they are the log)."""

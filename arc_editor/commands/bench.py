@@ -4,8 +4,10 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from arc_editor.commands._argtypes import fraction_list, positive_float, positive_int, random_seed
@@ -92,9 +94,29 @@ def add_ipd_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser
     return ipd
 
 
+def data_directory(given: str | None, option: str, *parts: str) -> Path:
+    """``given`` (the value of ``option``), else ``$ARC_EDITOR_DATA/<parts>``; stops, naming
+    both ways of pointing at the data, when that is not a directory."""
+    from arc_editor.errors import ArcEditorError
+    from arc_editor.paths import DATA_ENV, data_dir
+
+    if given:
+        if not Path(given).is_dir():
+            raise ArcEditorError(f"{option} {given}: not a directory")
+        return Path(given)
+    path = data_dir().joinpath(*parts)
+    if not path.is_dir():
+        configured = os.environ.get(DATA_ENV)
+        where = f"${DATA_ENV} is {configured}" if configured else f"${DATA_ENV} is not set"
+        raise ArcEditorError(
+            f"no data at {path} ({where}): set ${DATA_ENV} to the shared data directory, the "
+            f"one holding {'/'.join(parts)}/, or give {option} DIR"
+        )
+    return path
+
+
 def run_ipd(args: argparse.Namespace) -> int:
     from arc_editor.errors import ArcEditorError
-    from arc_editor.paths import data_dir
     from arc_editor.planning import ipd_bench
 
     if args.trials < 1:
@@ -104,13 +126,13 @@ def run_ipd(args: argparse.Namespace) -> int:
     if args.plot and args.domain != 2:
         raise ArcEditorError("--plot draws Domain II (the 2D world); use it with --domain 2")
     if args.domain == 2:
-        root = args.demos or str(data_dir() / "cairo_2d_sim")
+        root = str(data_directory(args.demos, "--demos", "cairo_2d_sim"))
         cases = ipd_bench.domain2_cases(root, gold=args.gold)
         unit = "px"
     else:
         from arc_editor.robot import Sawyer
 
-        root = args.demos or str(data_dir() / "cairo_lfd" / "ipd_pouring")
+        root = str(data_directory(args.demos, "--demos", "cairo_lfd", "ipd_pouring"))
         cases = ipd_bench.domain3_cases(root, robot=Sawyer(), gold=args.gold, seed=args.seed)
         unit = "m"
     with Progress("plans", quiet=args.json) as progress:
@@ -233,6 +255,8 @@ def run_sampling(args: argparse.Namespace) -> int:
     from arc_editor.robot import Sawyer
 
     fractions = bench.check_arguments(args.count, args.repeats, args.fractions, args.bandwidth)
+    if args.data:
+        data_directory(args.data, "--data")
     robot = Sawyer()
     conditions = [bench.upright_condition(args.data), bench.glue_condition(robot)]
     total = len(conditions) * len(fractions) * args.repeats
@@ -297,12 +321,11 @@ def oracle_summary(oracle: Any) -> str:
 def run_repair(args: argparse.Namespace) -> int:
     from arc_editor.errors import ArcEditorError
     from arc_editor.lfd.repair_bench import THESIS_POURING, load_repair_data, run_repair_benchmark
-    from arc_editor.paths import data_dir
     from arc_editor.scene import load_scene
 
     if args.trials < 1:
         raise ArcEditorError("--trials must be at least 1")
-    directory = args.data or str(data_dir() / "cairo_lfd" / "cup_pour_repair")
+    directory = str(data_directory(args.data, "--data", "cairo_lfd", "cup_pour_repair"))
     data = load_repair_data(directory)
     if args.constraints:
         from dataclasses import replace

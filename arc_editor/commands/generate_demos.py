@@ -36,7 +36,10 @@ def run(args: argparse.Namespace) -> int:
 
     scene = load_scene(args.scene)
     if "receptacle" not in scene.points:
-        raise ArcEditorError(f"scene {scene.name!r} has no point 'receptacle' to pour into")
+        raise ArcEditorError(
+            f"scene {scene.name!r} has no point 'receptacle' to pour into: the scripted "
+            "demonstrator pours; use --scene pouring or a scene with a 'receptacle' point"
+        )
     receptacle = scene.points["receptacle"].position
     out = Path(args.out) if args.out else builtin_demo_dir(scene.name)
     robot = Sawyer()

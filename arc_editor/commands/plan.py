@@ -118,7 +118,10 @@ def run(args: argparse.Namespace) -> int:
         workspace = open_workspace(scene=args.scene) if args.scene else open_workspace()
         editor = open_skill_editor(workspace, seed=args.seed)
         if editor is None:
-            raise ArcEditorError("the scene has no built-in skill: give --skill")
+            raise ArcEditorError(
+                f"scene {workspace.scene.name!r} has no built-in skill: give --skill SKILL "
+                "(written by `arc-editor build -o SKILL`)"
+            )
         skill, scene, label = editor.model, workspace.scene, f"built-in {workspace.scene.name}"
     if args.segment_time <= 0:
         raise ArcEditorError("--segment-time must be positive")

@@ -164,7 +164,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"autosaving every edit to {args.session}")
     if args.trajectory:
         if controller.skill is None:
-            raise ArcEditorError("--trajectory needs a skill to preview it with")
+            raise ArcEditorError(
+                "--trajectory needs a skill to preview it with: add --skill SKILL (the one it "
+                "was planned from) or --demos FILE... --constraints FILE"
+            )
         controller.skill.preview.open_trajectory(args.trajectory)  # a bad file stops here, named
         print(f"previewing trajectory {args.trajectory}")
     app = EditorApp(

@@ -42,7 +42,8 @@ def run(args: argparse.Namespace) -> int:
         from arc_editor.errors import ArcEditorError
 
         raise ArcEditorError(
-            f"--demo {args.demo}: there are {len(workspace.demos)} demonstrations (1-based)"
+            f"--demo {args.demo}: there are {len(workspace.demos)} demonstrations; give --demo "
+            f"1 to {len(workspace.demos)}"
         )
     editor = open_skill_editor(workspace, skill_path=args.skill, constraints_path=args.constraints)
     controller = EditorController(

@@ -51,22 +51,34 @@ class RepairData:
     directory: Path
 
 
+LAYOUT = (
+    "a repair data directory holds poor/, constrained/ and good/ folders of demonstrations and "
+    "the cairo-lfd config.json[.gz]"
+)
+"""What :func:`load_repair_data` expects, quoted by its errors."""
+
+
 def load_repair_data(directory: str | Path) -> RepairData:
     """Load ``poor/``, ``constrained/``, ``good/`` and the config; any bad file is an error."""
     root = Path(directory)
+    if not root.is_dir():
+        raise LfdError(f"{root}: not a directory ({LAYOUT})")
     config = next((p for p in (root / "config.json", root / "config.json.gz") if p.exists()), None)
     if config is None:
-        raise LfdError(f"{root}: no config.json or config.json.gz (the constraints)")
+        raise LfdError(f"{root}: no config.json or config.json.gz, the constraints ({LAYOUT})")
     groups = {}
     for name in ("poor", "constrained", "good"):
         folder = root / name
         if not folder.is_dir():
-            raise LfdError(f"{root}: missing the {name}/ directory")
+            raise LfdError(f"{root}: missing the {name}/ directory ({LAYOUT})")
         demos, errors = load_demonstrations(find_demo_files(folder))
         if errors:
-            raise LfdError(f"{folder}: {len(errors)} file(s) failed to load; first: {errors[0]}")
+            raise LfdError(
+                f"{folder}: {len(errors)} file(s) failed to load (fix or remove them); "
+                f"first: {errors[0]}"
+            )
         if not demos:
-            raise LfdError(f"{folder}: no demonstration files")
+            raise LfdError(f"{folder}: no demonstration files (*.json or *.json.gz) ({LAYOUT})")
         groups[name] = demos
     return RepairData(
         groups["poor"], groups["constrained"], groups["good"], load_cairo_config(config), root

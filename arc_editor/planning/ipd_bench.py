@@ -184,7 +184,10 @@ def participant_dirs(root: str | Path, *, marker: Callable[[Path], bool]) -> lis
         return [root]
     children = sorted(p for p in root.iterdir() if p.is_dir() and marker(p))
     if not children:
-        raise PlanningError(f"{root}: no participant directories with demonstrations found")
+        raise PlanningError(
+            f"{root}: no participant directories with demonstrations found (give a "
+            "participant directory of demonstration files, or a folder of participant_* ones)"
+        )
     return children
 
 
