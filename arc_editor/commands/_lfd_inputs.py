@@ -153,9 +153,7 @@ def _id_list(ids: Sequence[str]) -> str:
     return ", ".join(ids) if ids else "none"
 
 
-def missing_constraint_ids(
-    constraints: ConstraintSet, demos: Sequence[Demonstration]
-) -> list[str]:
+def missing_constraint_ids(constraints: ConstraintSet, demos: Sequence[Demonstration]) -> list[str]:
     """Constraint ids the demonstrations are labelled with that ``constraints`` lacks, sorted."""
     used = {cid for demo in demos for cid in demo.constraint_ids}
     return sorted(used - set(constraints))
