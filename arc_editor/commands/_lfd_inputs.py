@@ -6,6 +6,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from arc_editor.commands._argtypes import bounded_float, bounded_int, non_negative_int
 from arc_editor.constraints import ConstraintSet, load_cairo_config
@@ -108,9 +109,15 @@ def load_demos_or_fail(items: Sequence[str]) -> list[Demonstration]:
     for error in errors:
         print(f"arc-editor: {error}", file=sys.stderr)
     if errors:
-        raise ArcEditorError(f"{len(errors)} demonstration file(s) could not be loaded")
+        raise ArcEditorError(
+            f"{len(errors)} demonstration file(s) could not be loaded (each named above): fix "
+            "them or leave them out"
+        )
     if not demos:
-        raise ArcEditorError("no demonstration files given")
+        raise ArcEditorError(
+            f"no demonstration files in {', '.join(items)}: give demonstration files "
+            "(*.json, *.json.gz) or directories holding them"
+        )
     return demos
 
 
@@ -122,6 +129,72 @@ def load_constraints(args: argparse.Namespace) -> ConstraintSet:
     if args.cairo_config:
         return load_cairo_config(args.cairo_config)
     return ConstraintSet()
+
+
+CAIRO_CONFIG_NAMES = ("config.json", "config.json.gz")
+"""What a cairo-lfd experiment calls its constraint configuration."""
+
+CONFIG_SEARCH_LEVELS = 3
+"""Directories searched for it: each demonstration's own and this many minus one above it."""
+
+
+def find_cairo_config(items: Sequence[str | Path]) -> Path | None:
+    """The nearest ``config.json[.gz]`` in or above the demonstrations' directories, if any."""
+    for path in expand_demo_paths([str(item) for item in items]):
+        folder = path.parent.resolve()
+        for candidate in [folder, *folder.parents][:CONFIG_SEARCH_LEVELS]:
+            for name in CAIRO_CONFIG_NAMES:
+                if (candidate / name).is_file():
+                    return candidate / name
+    return None
+
+
+def _id_list(ids: Sequence[str]) -> str:
+    return ", ".join(ids) if ids else "none"
+
+
+def missing_constraint_ids(constraints: ConstraintSet, demos: Sequence[Demonstration]) -> list[str]:
+    """Constraint ids the demonstrations are labelled with that ``constraints`` lacks, sorted."""
+    used = {cid for demo in demos for cid in demo.constraint_ids}
+    return sorted(used - set(constraints))
+
+
+def check_constraint_ids(
+    constraints: ConstraintSet,
+    demos: Sequence[Demonstration],
+    items: Sequence[str | Path],
+    source: str | Path | None,
+    *,
+    cairo_config: bool = True,
+) -> None:
+    """Stop, naming the fix, when the demos are labelled with ids ``constraints`` lacks.
+
+    ``source`` is where the constraints came from (``None``: none given). The fix is a
+    constraint set that defines the ids: ``--cairo-config`` (the experiment's ``config.json``,
+    shown when one lies in or above the demonstrations; only if the command has ``cairo_config``)
+    or ``--constraints``.
+    """
+    missing = missing_constraint_ids(constraints, demos)
+    if not missing:
+        return
+    config = find_cairo_config(items) if cairo_config else None
+    if config is None:
+        cairo_hint = "--cairo-config FILE (the cairo-lfd experiment's config.json)"
+    else:
+        cairo_hint = f"--cairo-config {config} (the experiment's config, found with the demos)"
+    if source is not None:
+        problem = (
+            f"the demonstrations are labelled with constraint ids {_id_list(missing)} that "
+            f"{source} does not define (it defines {_id_list(sorted(constraints))})"
+        )
+    else:
+        problem = (
+            f"the demonstrations are labelled with constraint ids {_id_list(missing)}, but no "
+            "constraint set was given"
+        )
+    constraints_hint = "--constraints FILE (an arc-editor constraint set)"
+    hints = f"{cairo_hint}, or {constraints_hint}" if cairo_config else constraints_hint
+    raise ArcEditorError(f"{problem}; give one that defines them: {hints}")
 
 
 def label_report(constraints: ConstraintSet, demos: Sequence[Demonstration]) -> dict[str, dict]:
@@ -137,15 +210,29 @@ def label_report(constraints: ConstraintSet, demos: Sequence[Demonstration]) -> 
     return totals
 
 
+def _short_params(params: dict[str, Any]) -> str:
+    """``key=value`` pairs with floats to 4 significant digits (a warning, not a file)."""
+
+    def short(value: Any) -> str:
+        if isinstance(value, float):
+            return f"{value:.4g}"
+        if isinstance(value, list | tuple):
+            return "[" + ", ".join(short(v) for v in value) + "]"
+        return str(value)
+
+    return ", ".join(f"{key}={short(value)}" for key, value in params.items())
+
+
 def warn_label_conflicts(report: dict[str, dict], constraints: ConstraintSet) -> None:
     """Tell the user when the demonstrations' own labels contradict a constraint."""
     for cid, counts in report.items():
         labelled, violating = counts["labelled_frames"], counts["violating_frames"]
         if labelled and violating / labelled > 0.05:
             name = constraints[cid].name or cid
+            params = _short_params(constraints[cid].params())
             print(
                 f"arc-editor: warning: {violating} of {labelled} frames labelled with constraint "
-                f"{cid} ({name}) violate it as defined ({constraints[cid].params()}); the "
-                "recording behaved differently — edit the constraint if the labels are right",
+                f"{cid} ({name}) violate it as defined ({params}); the recording behaved "
+                "differently — edit the constraint if the labels are right",
                 file=sys.stderr,
             )
