@@ -96,3 +96,77 @@ def test_height_constraint_through_the_gui_lifts_the_ghosts(app: EditorApp, tmp_
     assert 6 in node.params["keyframes"]
     difference = np.abs(canvas_pixels(after_png) - canvas_pixels(before_png)).sum(axis=2)
     assert np.count_nonzero(difference > 30) > 200, "the 3D view did not change"
+
+
+def project(camera: object, point: np.ndarray) -> tuple[float, float] | None:
+    """Pixel (in the camera's image) of a world point: viser's camera is OpenCV-like (x right,
+    y down, z forward), ``wxyz``/``position`` map camera to world, ``fov`` is vertical."""
+    from scipy.spatial.transform import Rotation
+
+    rotation = Rotation.from_quat(np.roll(np.asarray(camera.wxyz), -1)).as_matrix()
+    local = rotation.T @ (np.asarray(point) - np.asarray(camera.position))
+    if local[2] <= 0:
+        return None
+    focal = 0.5 * camera.image_height / np.tan(0.5 * camera.fov)
+    return (
+        0.5 * camera.image_width + focal * local[0] / local[2],
+        0.5 * camera.image_height + focal * local[1] / local[2],
+    )
+
+
+def ghost_on_screen(app: EditorApp, camera: object, exclude: set[int]) -> tuple[int, tuple]:
+    """A ghost whose palm projects inside the view, far (on screen) from every other ghost."""
+    from scipy.spatial.transform import Rotation
+
+    table = app.controller.owner.call(app.controller.skill.ghost_table)
+    pixels = []
+    for ghost in table:
+        rotation = Rotation.from_quat(np.roll(ghost.quaternion_wxyz, -1)).as_matrix()
+        palm = ghost.position + rotation @ np.array([0.0, 0.0, 0.03])  # solid, not the fingers
+        pixels.append(project(camera, palm))
+    best, best_gap = None, -1.0
+    for row, pixel in enumerate(pixels):
+        if pixel is None or table[row].keyframe in exclude:
+            continue
+        inside = 0 < pixel[0] < camera.image_width * 0.6 and 0 < pixel[1] < camera.image_height
+        others = [np.hypot(pixel[0] - p[0], pixel[1] - p[1]) for p in pixels if p and p != pixel]
+        gap = min(others, default=1e9)
+        if inside and gap > best_gap:
+            best, best_gap = row, gap
+    assert best is not None, "no ghost on screen"
+    return table[best].keyframe, pixels[best]
+
+
+def test_clicking_a_ghost_in_the_3d_view_selects_it(app: EditorApp) -> None:
+    """A person clicks a ghost (not its tiny axes) and shift-clicks another: keyframe selected,
+    From–To extended. The pixel is the ghost's projection through the browser's own camera."""
+    skill = app.controller.skill
+    with browser_page(1280, 800) as page:
+        page.goto(app.url)
+        page.wait_for_selector("canvas", timeout=30_000)
+        assert wait_until(lambda: len(app.server.get_clients()) == 1, 30)
+        page.wait_for_timeout(6000)  # meshes streamed and drawn
+        camera = next(iter(app.server.get_clients().values())).camera
+        box = page.locator("canvas").first.bounding_box()
+        scale = box["width"] / camera.image_width
+
+        def click(keyframe_pixel: tuple, *, shift: bool = False) -> None:
+            x, y = keyframe_pixel
+            if shift:
+                page.keyboard.down("Shift")
+            page.mouse.click(box["x"] + x * scale, box["y"] + y * scale)
+            if shift:
+                page.keyboard.up("Shift")
+
+        first, pixel = ghost_on_screen(app, camera, set())
+        click(pixel)
+        assert wait_until(lambda: skill.selected == first, 20), skill.selected
+        second, pixel = ghost_on_screen(app, camera, {first})
+        click(pixel, shift=True)
+        low, high = sorted((first, second))
+        panels = app.panels
+        assert wait_until(
+            lambda: (panels.range_from.value, panels.range_to.value) == (low, high), 20
+        ), (panels.range_from.value, panels.range_to.value)
+        assert skill.selected == first  # shift extends the range, the selection stays
+        page.screenshot(path="/tmp/ghost_click.png")
