@@ -215,3 +215,57 @@ def test_clicking_a_hologram_selects_its_constraint(app: EditorApp) -> None:
             what="the clicked hologram's constraint chosen for editing",
         )
     assert owner.call(lambda: skill.editing) == constraint_id
+
+
+@pytest.fixture(scope="module")
+def teleop_app() -> Iterator[EditorApp]:
+    from arc_editor.constraints import ConstraintSet
+    from arc_editor.paths import CONSTRAINTS_DIR
+    from arc_editor.robot import Sawyer
+    from arc_editor.scene import load_scene
+    from arc_editor.ui.controller import EditorController
+
+    controller = EditorController(
+        Sawyer(),
+        load_scene("mailbox"),
+        [],
+        teleop_constraints=ConstraintSet.load(CONSTRAINTS_DIR / "mailbox.json"),
+    )
+    editor_app = EditorApp(controller, port=free_port())
+    yield editor_app
+    editor_app.stop()
+
+
+def test_no_event_is_lost_while_teleop_runs(teleop_app: EditorApp) -> None:
+    """Before, events arriving while the 200 Hz loop's state was mirrored were dropped (the
+    first Record did nothing, an untick bounced back)."""
+    teleop = teleop_app.controller.teleop
+    owner = teleop_app.controller.owner
+    calls: list[bool] = []
+    real = teleop.set_gripper
+
+    def counted(open_: bool) -> None:
+        calls.append(bool(open_))
+        real(open_)
+
+    teleop.set_gripper = counted  # type: ignore[method-assign]
+    with ViserClient(teleop_app.url) as client:
+        client.set_value("Teleop", True, kind="GuiCheckbox")
+        client.wait_for(lambda: owner.call(lambda: teleop.active), timeout=TIMEOUT_S, what="on")
+        for index in range(30):  # a burst of clicks (open → closed → …) while the loop runs
+            client.set_value("Gripper", index % 2 == 1)
+        client.click("Record")
+        client.wait_for(
+            lambda: owner.call(lambda: teleop.recorder.recording),
+            timeout=TIMEOUT_S,
+            what="the first Record records",
+        )
+        client.set_value("Teleop", False, kind="GuiCheckbox")
+        client.wait_for(
+            lambda: not owner.call(lambda: teleop.active), timeout=TIMEOUT_S, what="off"
+        )
+        owner.drain()
+        assert calls == [index % 2 == 1 for index in range(30)]  # each once, in order
+        assert owner.call(lambda: teleop.gripper_open) is True
+        teleop_box = client.find_gui("Teleop", "GuiCheckbox")
+        client.wait_for(lambda: client.gui_value(teleop_box) is False, timeout=TIMEOUT_S)

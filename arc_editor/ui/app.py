@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Coroutine, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -191,13 +191,16 @@ class EditorApp:
                 f"{playback['frames']}, t = {playback['time_s']:.2f} s"
             )
 
-    def _action(self, call: Callable[[Any], Any]) -> Callable[[Any], None]:
+    def _action(self, call: Callable[[Any], Any]) -> Callable[[Any], Coroutine[Any, Any, None]]:
         """Wrap a GUI callback: post it to the owner with the event's values, and return.
 
-        Events without a client are viser echoing a value the server set: ignored.
+        Events without a client are viser echoing a value the server set: ignored. The handler
+        is a coroutine on purpose: viser awaits those in its event loop in the order the
+        messages came, where a plain function runs on a thread pool — two quick clicks could
+        then post out of order, or both read the later value.
         """
 
-        def handler(event: Any) -> None:
+        async def handler(event: Any) -> None:
             if getattr(event, "client", None) is None:
                 return
             values = EventValues.of(event)

@@ -88,7 +88,7 @@ class ViserRenderer:
             return
         callback = self.pick_handlers[key]
 
-        def clicked(event: Any) -> None:
+        async def clicked(event: Any) -> None:  # in viser's event loop: clicks stay in order
             modifier = str(event.modifier or "")
             callback(
                 name,

@@ -36,7 +36,7 @@ class SkillPanels:
         self,
         server: viser.ViserServer,
         skill: SkillController,
-        action: Callable[[Callable[[Any], None]], Callable[[Any], None]],
+        action: Callable[[Callable[[Any], Any]], Callable[[Any], Any]],
         *,
         workspace: Path,
         mirror: PendingEvents,

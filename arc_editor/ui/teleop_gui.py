@@ -25,7 +25,7 @@ class TeleopPanel:
         self,
         server: viser.ViserServer,
         teleop: TeleopController,
-        action: Callable[[Callable[[Any], None]], Callable[[Any], None]],
+        action: Callable[[Callable[[Any], Any]], Callable[[Any], Any]],
         *,
         mirror: PendingEvents,
     ) -> None:
