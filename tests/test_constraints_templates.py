@@ -267,3 +267,29 @@ def test_pose_shapes_are_checked() -> None:
         c.test(np.zeros(3), np.zeros(4))
     with pytest.raises(ValueError, match="quaternions"):
         c.residual(np.zeros((2, 3)), np.zeros((3, 4)))
+
+
+def test_admitting_names_the_loosest_parameter_that_admits_a_pose() -> None:
+    """What the editor tells a person about a keyframe none of whose samples satisfies a
+    constraint: the parameter value that would admit the best one."""
+    import math
+
+    from arc_editor.constraints import HeightConstraint, OrientationConstraint, OverUnderConstraint
+
+    identity = np.array([[1.0, 0.0, 0.0, 0.0]])
+    tilts = np.radians([30.0, 20.0])  # tool x tilted about z by 30° and 20°
+    quats = np.stack([np.cos(tilts / 2), 0 * tilts, 0 * tilts, np.sin(tilts / 2)], axis=1)
+    cone = OrientationConstraint(
+        id="up", reference_quaternion_wxyz=(1.0, 0.0, 0.0, 0.0), max_angle_deg=10.0, axis="x"
+    )
+    assert cone.admitting(np.zeros((2, 3)), quats) == "max_angle_deg ≥ 20.0"
+    assert cone.with_params(max_angle_deg=25.0).admitting(np.zeros((2, 3)), quats) == ""
+    points = np.array([[0.0, 0.0, 0.10], [0.0, 0.0, 0.20]])
+    above = HeightConstraint(id="h", reference_height=0.3, direction="above")
+    assert above.admitting(points, np.repeat(identity, 2, 0)) == "reference_height ≤ 0.200 m"
+    below = HeightConstraint(id="h", reference_height=0.05, direction="below")
+    assert below.admitting(points, np.repeat(identity, 2, 0)) == "reference_height ≥ 0.100 m"
+    ring = OverUnderConstraint(id="o", center=(0.0, 0.0, 0.0), radius=0.05)
+    far = np.array([[0.3, 0.0, 0.0], [0.0, 0.12, 0.5]])
+    assert ring.admitting(far, np.repeat(identity, 2, 0)) == "radius ≥ 0.120 m"
+    assert math.isclose(float(ring.admitting(far, np.repeat(identity, 2, 0)).split()[-2]), 0.12)

@@ -226,6 +226,55 @@ def test_loading_another_session_never_overwrites_the_current_file(tmp_path: Pat
         ctl.close()
 
 
+
+def test_a_skipped_keyframe_says_what_it_means_and_what_to_do() -> None:
+    """Learnt with the default inherit rule, the built-in pour's intermediates must stay upright
+    while every demonstration tilts the cup: no valid sample, skipped — drawn orange, said so."""
+    from arc_editor.constraints import ConstraintSet
+    from arc_editor.lfd import build_skill
+    from arc_editor.lfd.editing import SkillEditor
+    from arc_editor.paths import CONSTRAINTS_DIR
+    from arc_editor.ui.skill_nodes import SKIPPED
+    from arc_editor.workspace import open_workspace
+
+    workspace = open_workspace()
+    skill = build_skill(
+        workspace.demos,
+        ConstraintSet.load(CONSTRAINTS_DIR / "pouring_builtin.json"),
+        robot=workspace.robot,
+        scene_name="pouring",
+    )
+    editor = SkillEditor(skill, workspace.robot, workspace.scene)
+    ctl = EditorController(workspace.robot, workspace.scene, workspace.demos, skill_editor=editor)
+    try:
+        table = ctl.skill.ghost_table()
+        skipped = [g for g in table if g.state == "skipped"]
+        assert skipped, "the default inherit rule leaves pour keyframes without a valid sample"
+        assert ctl.state.gui["skill"]["skipped"] == [g.keyframe for g in skipped]
+        colors = np.asarray(ctl.state[GHOSTS_NODE].params["colors"])
+        for ghost in skipped:
+            assert tuple(colors[table.index(ghost)]) == SKIPPED
+            text = ghost.describe()
+            assert "**skipped**" in text and "upright" in text and "Send to Robot" in text
+            (advice,) = [a for a in ghost.advice if a.startswith("upright: ")]
+            needed = float(advice.split("≥ ")[1])
+            # the advice is the tilt of the keyframe's most upright demonstration sample
+            keyframe = skill.keyframe(ghost.keyframe)
+            positions, quaternions = workspace.robot.fk_pose(keyframe.data)
+            theta, _ = skill.constraints["upright"].angles(positions, quaternions)
+            assert needed == pytest.approx(np.degrees(theta.min()), abs=0.05)
+        ok = [g for g in table if g.state == "ok"]
+        assert ok and all("feasibility" in g.describe() for g in ok)
+        # following the advice (a person drags the cone slider to it) brings the keyframes back
+        widest = max(float(a.split("≥ ")[1]) for g in skipped for a in g.advice)
+        used = ctl.skill.set_slider("upright", "max_angle_deg", widest + 2.0)
+        assert used == pytest.approx(widest + 2.0)
+        assert ctl.skill.send_to_robot().result(timeout=60)
+        still = [g.keyframe for g in ctl.skill.ghost_table() if g.state == "skipped"]
+        assert not set(still) & {g.keyframe for g in skipped}, still
+    finally:
+        ctl.close()
+
 if __name__ == "__main__":
     ctl = make_controller()
     scripted_edit(ctl)

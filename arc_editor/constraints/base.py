@@ -234,6 +234,12 @@ class Constraint(ABC):
     def test(self, positions: ArrayLike, quaternions_wxyz: ArrayLike) -> NDArray[np.bool_]:
         """Whether each pose satisfies the constraint, (N,) — computed without the residual."""
 
+    def admitting(self, positions: ArrayLike, quaternions_wxyz: ArrayLike) -> str:
+        """The loosest change of this constraint's own parameters that would admit the best of
+        these poses (e.g. ``max_angle_deg ≥ 31.2``), for a person deciding what to edit; ``""``
+        if some pose already satisfies it or the template cannot say."""
+        return ""
+
     # ------------------------------------------------------------------ residuals
 
     def residual(self, positions: ArrayLike, quaternions_wxyz: ArrayLike) -> NDArray[np.float64]:

@@ -84,6 +84,16 @@ class HeightConstraint(Constraint):
             return height >= self.reference_height
         return height <= self.reference_height
 
+    def admitting(self, positions: ArrayLike, quaternions_wxyz: ArrayLike) -> str:
+        """The plane height the highest (above) or lowest (below) pose needs, in metres."""
+        p, _ = as_poses(positions, quaternions_wxyz)
+        if len(p) == 0 or bool(self.test(p, quaternions_wxyz).any()):
+            return ""
+        height = p @ axis_vector(self.axis)
+        if self.direction == "above":
+            return f"reference_height ≤ {float(height.max()):.3f} m"
+        return f"reference_height ≥ {float(height.min()):.3f} m"
+
     # ------------------------------------------------------------------ gizmo and sliders
 
     def gizmo_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

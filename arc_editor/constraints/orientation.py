@@ -195,6 +195,17 @@ class OrientationConstraint(Constraint):
             ok &= np.abs(error[:, 1:] @ a) <= math.tan(self.max_twist / 2.0) * error[:, 0]
         return ok
 
+    def admitting(self, positions: ArrayLike, quaternions_wxyz: ArrayLike) -> str:
+        """The cone (and twist) angle the pose nearest to the cone needs, in degrees."""
+        if bool(self.test(positions, quaternions_wxyz).any()):
+            return ""
+        theta, phi = self.angles(positions, quaternions_wxyz)
+        best = int(np.argmin(theta))
+        needs = [f"max_angle_deg ≥ {math.degrees(theta[best]):.1f}"]
+        if self.max_twist is not None and phi[best] > self.max_twist:
+            needs.append(f"max_twist_deg ≥ {math.degrees(phi[best]):.1f}")
+        return " and ".join(needs)
+
     # ------------------------------------------------------------------ gizmo and sliders
 
     def gizmo_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

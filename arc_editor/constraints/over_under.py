@@ -130,6 +130,14 @@ class OverUnderConstraint(Constraint):
             inside &= h <= self.height_max
         return inside
 
+    def admitting(self, positions: ArrayLike, quaternions_wxyz: ArrayLike) -> str:
+        """The radius the pose nearest to the axis needs (within the height bounds), metres."""
+        p, _ = as_poses(positions, quaternions_wxyz)
+        if len(p) == 0 or bool(self.test(p, quaternions_wxyz).any()):
+            return ""
+        _, perp, _ = self._offsets(p)
+        return f"radius ≥ {float(np.linalg.norm(perp, axis=1).min()):.3f} m"
+
     # ------------------------------------------------------------------ gizmo and sliders
 
     def gizmo_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

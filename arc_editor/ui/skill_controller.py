@@ -367,6 +367,7 @@ class SkillController:
             "constraints": list(editor.draft.constraints),
             "keyframes": self.drawn_keyframes(),
             "red": [g.keyframe for g in self._table if g.red],
+            "skipped": [g.keyframe for g in self._table if g.state == "skipped"],
             "dirty": editor.dirty,
             "can_undo": editor.can_undo,
             "can_redo": editor.can_redo,

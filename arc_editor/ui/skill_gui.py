@@ -21,6 +21,8 @@ from arc_editor.workspace_paths import confine
 
 GIZMO_NODE = "/gizmo"
 NO_SELECTION = "(none)"
+STATE_TAGS = {"ok": "", "violating": " (violating)", "skipped": " (skipped)"}
+"""How the Keyframe dropdown marks a ghost's state (see :attr:`Ghost.state`)."""
 HINT = "Click a ghost or choose a keyframe; shift-click a ghost to extend From–To."
 METHODS = {"OO": "oo", "KF": "kf", "CO": "co"}
 """Method dropdown label → IPD-Relaxation intersection-point method (thesis §4.2): Omega
@@ -245,7 +247,7 @@ class SkillPanels:
         if True:
             table = {g.keyframe: g for g in self.skill.ghost_table()}
             options = [NO_SELECTION] + [
-                f"{k} {table[k].kind}{' (red)' if table[k].red else ''}" for k in state["keyframes"]
+                f"{k} {table[k].kind}{STATE_TAGS[table[k].state]}" for k in state["keyframes"]
             ]
             if tuple(self.keyframe.options) != tuple(options):
                 self.keyframe.options = options
@@ -278,8 +280,16 @@ class SkillPanels:
             )
             self.preview_button.label = "Pause" if preview["playing"] else "Preview"
             source = "planned path" if preview["source"] != "reconstruction" else "path"
+            skipped = state["skipped"]
+            left_out = (
+                f", **{len(skipped)} keyframe{'s' if len(skipped) > 1 else ''} skipped** "
+                f"({', '.join(map(str, skipped))}: no valid sample)"
+                if skipped and source == "path"
+                else ""
+            )
             self.preview_info.content = (
                 f"{source} compliance {preview['compliance']:.0%}, {preview['frames']} steps"
+                f"{left_out}"
             )
             plan = state["plan"]
             self.plan_progress.visible = plan["running"]
@@ -289,8 +299,11 @@ class SkillPanels:
             self.plan_info.content = plan_text(plan)
             self.undo_button.disabled = not state["can_undo"]
             self.redo_button.disabled = not state["can_redo"]
-            red = len(state["red"])
-            self.session_info.content = f"{len(state['keyframes'])} keyframes, {red} red"
+            red = len(state["red"]) - len(state["skipped"])
+            self.session_info.content = (
+                f"{len(state['keyframes'])} keyframes, {red} violating, "
+                f"{len(state['skipped'])} skipped"
+            )
 
     def _update_params(self, constraint_id: str) -> None:
         constraint = self.skill.editor.draft.constraints.get(constraint_id)

@@ -2,10 +2,12 @@
 
 Ghosts (thesis §3.2): one gripper mesh per keyframe at its reconstructed waypoint, coloured by
 order from green to gray, **bright red** when the waypoint violates a constraint the *draft*
-applies to that keyframe (so applying a constraint turns ghosts red before the rebuild), or when
-the keyframe has no valid waypoint at all (then the ghost sits at its most likely demonstration
-configuration). Boundary keyframes are drawn 1.3× larger. Culled keyframes are not drawn. All
-ghosts are one batched mesh: a rebuild changes only poses and colours.
+applies to that keyframe (so applying a constraint turns ghosts red before the rebuild), and
+**orange** when the keyframe has no valid sample at all: the reconstruction skips it, and the
+ghost sits at its most likely demonstration configuration, its panel sentence saying which
+parameter value would admit a sample. Boundary keyframes are drawn 1.3× larger. Culled
+keyframes are not drawn. All ghosts are one batched mesh: a rebuild changes only poses and
+colours.
 """
 
 from __future__ import annotations
@@ -16,10 +18,12 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from arc_editor.constraints import ConstraintSet
 from arc_editor.lfd.editing import SkillEditor
 from arc_editor.lfd.keyframe_model import LearnedKeyframe
 from arc_editor.lfd.reconstruction import Reconstruction
 from arc_editor.lfd.skill import Skill
+from arc_editor.robot import Sawyer
 from arc_editor.ui.state import Node, Rgb
 
 GHOSTS_NODE = "/skill/ghosts"
@@ -30,6 +34,8 @@ PATH_NODE = "/skill/path"
 GREEN: Rgb = (40, 190, 70)
 GRAY: Rgb = (150, 150, 150)
 RED: Rgb = (255, 0, 0)
+SKIPPED: Rgb = (255, 140, 0)
+"""A keyframe with no valid sample, drawn at its most likely demonstration pose."""
 SELECTED: Rgb = (255, 200, 0)
 COMPLIANT: Rgb = (40, 170, 255)
 BOUNDARY_SCALE = 1.3
@@ -49,18 +55,42 @@ class Ghost(NamedTuple):
     quaternion_wxyz: NDArray[np.float64]
     has_waypoint: bool
     violates: tuple[str, ...]
+    advice: tuple[str, ...] = ()
+    """For a skipped keyframe: per failing constraint, the parameter value that would admit its
+    best demonstration sample (``upright: max_angle_deg ≥ 31.2``)."""
 
     @property
     def red(self) -> bool:
+        """Drawn as a problem: violating (red) or skipped (orange)."""
         return bool(self.violates)
 
+    @property
+    def state(self) -> str:
+        """``"ok"``, ``"violating"`` (its waypoint breaks a constraint the draft applies) or
+        ``"skipped"`` (no sample satisfies its constraints: the path leaves it out)."""
+        if not self.has_waypoint:
+            return "skipped"
+        return "violating" if self.violates else "ok"
+
     def describe(self) -> str:
+        """The keyframe panel's sentence: what the ghost's look means and what to do."""
         constraints = ", ".join(self.constraints) or "none"
-        problem = f" — **violates {', '.join(self.violates)}**" if self.violates else ""
-        return (
-            f"keyframe **{self.keyframe}** ({self.kind}), constraints: {constraints}, "
-            f"feasibility {self.feasibility:.0%} of its samples satisfy them{problem}"
-        )
+        head = f"keyframe **{self.keyframe}** ({self.kind}), constraints: {constraints}"
+        if self.state == "skipped":
+            failing = [v for v in self.violates if v != "no valid sample"]
+            needs = "; ".join(self.advice) or "a looser constraint"
+            return (
+                f"{head} — **skipped**: no sample satisfies "
+                f"{', '.join(failing) or 'its constraints'}, so the path goes from its "
+                f"neighbours straight past it. To keep it, loosen the constraint ({needs}) or "
+                "remove it from this keyframe, then Send to Robot."
+            )
+        if self.state == "violating":
+            return (
+                f"{head} — **violates {', '.join(self.violates)}**: the draft applies a "
+                "constraint its waypoint breaks; Send to Robot relearns it."
+            )
+        return f"{head}, feasibility {self.feasibility:.0%} of its samples satisfy them"
 
 
 def order_colors(count: int) -> NDArray[np.int64]:
@@ -119,8 +149,10 @@ def ghosts(editor: SkillEditor) -> list[Ghost]:
     result = []
     for row, (keyframe, waypoint) in enumerate(zip(drawn, waypoints, strict=True)):
         violates = violations[row]
+        advice: list[str] = []
         if waypoint is None:
             violates.append("no valid sample")
+            advice = _admitting(robot, draft.constraints, id_sets[row], keyframe)
         result.append(
             Ghost(
                 keyframe.index,
@@ -133,9 +165,23 @@ def ghosts(editor: SkillEditor) -> list[Ghost]:
                 quaternions[row],
                 waypoint is not None,
                 tuple(violates),
+                tuple(advice),
             )
         )
     return result
+
+
+def _admitting(
+    robot: Sawyer, constraints: ConstraintSet, ids: frozenset[str], keyframe: LearnedKeyframe
+) -> list[str]:
+    """Per constraint no demonstration sample of ``keyframe`` satisfies: what would admit one."""
+    positions, quaternions = robot.fk_pose(keyframe.data)
+    advice = []
+    for name in sorted(ids):
+        needs = constraints[name].admitting(positions, quaternions)
+        if needs:
+            advice.append(f"{name}: {needs}")
+    return advice
 
 
 def bounding_sphere(vertices: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
@@ -188,8 +234,8 @@ def ghost_nodes(table: list[Ghost], selected: int | None) -> list[Node]:
     """The batched ghost mesh, its click picker and the selected keyframe's marker."""
     colors = order_colors(len(table))
     for row, ghost in enumerate(table):
-        if ghost.red:
-            colors[row] = RED
+        if ghost.state != "ok":
+            colors[row] = SKIPPED if ghost.state == "skipped" else RED
     positions = np.array([g.position for g in table]).reshape(-1, 3)
     wxyzs = np.array([g.quaternion_wxyz for g in table]).reshape(-1, 4)
     scales = np.array([BOUNDARY_SCALE if g.kind == "boundary" else 1.0 for g in table])
