@@ -46,3 +46,20 @@ def test_bounding_sphere_of_a_box() -> None:
     centre, radius = bounding_sphere(corners)
     np.testing.assert_allclose(centre, [1, 1, 1])
     assert radius == np.sqrt(3)
+
+
+def test_framing_fits_the_points_in_the_field_of_view() -> None:
+    from arc_editor.ui.skill_nodes import framing
+
+    rng = np.random.default_rng(0)
+    points = rng.uniform(-0.4, 0.4, size=(200, 3)) + np.array([0.6, 0.1, 0.2])
+    fov = np.radians(75.0)
+    position, look_at = framing(points, np.array([1.0, 1.0, 0.6]), fov)
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    np.testing.assert_allclose(look_at, centre)
+    view = (look_at - position) / np.linalg.norm(look_at - position)
+    offsets = points - position
+    angles = np.arccos(np.clip(offsets @ view / np.linalg.norm(offsets, axis=1), -1, 1))
+    assert angles.max() < 0.5 * fov  # every point inside the (vertical) field of view
+    single, _ = framing(points[:1], np.array([0.0, 0.0, 1.0]), fov)  # one point: a minimum size
+    assert single[2] - points[0, 2] > 0.15

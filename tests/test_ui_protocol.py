@@ -254,6 +254,9 @@ def test_no_event_is_lost_while_teleop_runs(teleop_app: EditorApp) -> None:
         client.wait_for(lambda: owner.call(lambda: teleop.active), timeout=TIMEOUT_S, what="on")
         for index in range(30):  # a burst of clicks (open → closed → …) while the loop runs
             client.set_value("Gripper", index % 2 == 1)
+        client.wait_for(
+            lambda: not client.gui("Record").disabled, timeout=TIMEOUT_S, what="Record enabled"
+        )
         client.click("Record")
         client.wait_for(
             lambda: owner.call(lambda: teleop.recorder.recording),
@@ -269,3 +272,28 @@ def test_no_event_is_lost_while_teleop_runs(teleop_app: EditorApp) -> None:
         assert owner.call(lambda: teleop.gripper_open) is True
         teleop_box = client.find_gui("Teleop", "GuiCheckbox")
         client.wait_for(lambda: client.gui_value(teleop_box) is False, timeout=TIMEOUT_S)
+
+
+def test_frame_selection_turns_only_the_clicking_tabs_camera(app: EditorApp) -> None:
+    skill = app.controller.skill
+    owner = app.controller.owner
+    keyframe = owner.call(skill.drawn_keyframes)[3]
+    owner.call(lambda: skill.select_keyframe(keyframe))
+    ghost = next(g for g in owner.call(skill.ghost_table) if g.keyframe == keyframe)
+    with ViserClient(app.url) as clicking, ViserClient(app.url) as other:
+        clients = app.server.get_clients()
+        before = {cid: np.array(c.camera.look_at) for cid, c in clients.items()}
+        clicking.click("Frame selection")
+
+        def framed() -> bool:
+            looks = [np.array(c.camera.look_at) for c in app.server.get_clients().values()]
+            return any(np.allclose(look, ghost.position, atol=1e-6) for look in looks)
+
+        clicking.wait_for(framed, timeout=TIMEOUT_S, what="a camera looking at the keyframe")
+        moved = [
+            cid
+            for cid, c in app.server.get_clients().items()
+            if not np.allclose(np.array(c.camera.look_at), before.get(cid, np.zeros(3)))
+        ]
+        assert len(moved) == 1  # the other tab keeps its view
+        del other

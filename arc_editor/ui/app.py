@@ -16,6 +16,7 @@ from collections.abc import Callable, Coroutine, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
+import numpy as np
 import viser
 
 from arc_editor import __version__
@@ -29,6 +30,7 @@ from arc_editor.ui.skill_nodes import (
     GHOSTS_NODE,
     PICKER_NODE,
     bounding_sphere,
+    framing,
     ghost_under_ray,
 )
 
@@ -39,6 +41,19 @@ FRAME_PERIOD_S = 1.0 / 30.0
 CAMERA_POSITION = (2.1, 1.5, 1.1)
 CAMERA_LOOK_AT = (0.55, 0.0, -0.1)
 LABEL_CHARS = 22
+HELP_SKILL = (
+    "1. **Click a ghost** (a gripper) to see its keyframe, constraints and why it is coloured.  \n"
+    "2. Under *Constraints*, add or pick one, drag its gizmo or sliders, **Apply to keyframes**, "
+    "then **Send to Robot**.  \n"
+    "3. *Preview* plays the path and **Plan** finds a constrained one; *Teleop* records a new "
+    "demonstration with the tong."
+)
+"""The first-run hint: what to do first, in three lines."""
+HELP_SCENE = (
+    "1. *Demonstrations* shows each recorded tool path.  \n"
+    "2. *Playback* plays one on the robot.  \n"
+    "3. *Teleop* (when the task has constraints) records a new one with the tong."
+)
 
 
 def short_label(index: int, name: str) -> str:
@@ -120,6 +135,15 @@ class EditorApp:
             self.renderer.pick_handlers[f"{HOLOGRAM_ROOT}/"] = self._picked_hologram
         controller.notify_hooks.append(self._broadcast_notification)
         self.owner.after_commands.append(self.render)
+        if controller.skill is not None:  # the first view shows the whole skill
+            points = self.owner.call(controller.skill.framed_points)
+            position, look_at = framing(
+                points,
+                np.subtract(CAMERA_POSITION, CAMERA_LOOK_AT),
+                self.server.initial_camera.fov,
+            )
+            self.server.initial_camera.position = tuple(position)
+            self.server.initial_camera.look_at = tuple(look_at)
         self.sync()
         self._thread = threading.Thread(target=self._loop, name="arc-editor-loop", daemon=True)
         self._thread.start()
@@ -238,6 +262,8 @@ class EditorApp:
         gui = self.server.gui
         ctl = self.controller
         gui.add_markdown(f"**ARC Editor** {__version__} — scene *{ctl.scene.name}*")
+        with gui.add_folder("Help", expand_by_default=True):
+            gui.add_markdown(HELP_SKILL if ctl.skill is not None else HELP_SCENE)
         self.frame_slider: viser.GuiSliderHandle | None = None
 
         with gui.add_folder("Scene"):

@@ -24,6 +24,7 @@ from concurrent.futures import Future
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from numpy.typing import ArrayLike
 
 from arc_editor.demos.model import Demonstration
@@ -97,6 +98,18 @@ class SkillController:
 
     def drawn_keyframes(self) -> list[int]:
         return [g.keyframe for g in self._table]
+
+    def framed_points(self, selected_only: bool = False) -> np.ndarray:
+        """What a camera should show: the selected ghost (``selected_only``), else every ghost
+        and the reconstructed path."""
+        chosen = [g.position for g in self._table if g.keyframe == self.selected]
+        if selected_only and chosen:
+            return np.array(chosen)
+        points = [g.position for g in self._table]
+        path = self.editor.reconstruction.path if self.editor.reconstruction else None
+        if path is not None:
+            points.extend(path.position)
+        return np.array(points).reshape(-1, 3) if points else np.zeros((1, 3))
 
     # ------------------------------------------------------------------ constraints
     @owned

@@ -17,6 +17,7 @@ import viser
 from arc_editor.constraints.registry import TEMPLATES
 from arc_editor.ui.pending import PendingEvents
 from arc_editor.ui.skill_controller import SkillController
+from arc_editor.ui.skill_nodes import framing
 from arc_editor.workspace_paths import confine
 
 GIZMO_NODE = "/gizmo"
@@ -59,6 +60,12 @@ class SkillPanels:
             self.keyframe_info = gui.add_markdown(HINT)
             self.range_from = gui.add_number("From", 0, step=1)
             self.range_to = gui.add_number("To", 0, step=1)
+            self.frame_button = gui.add_button(
+                "Frame selection",
+                icon=viser.Icon.FOCUS_CENTERED,
+                hint="turn your camera to the selected keyframe (or the whole skill)",
+            )
+            self.frame_button.on_click(action(self._frame_selection))
 
         with gui.add_folder("Constraints"):
             self.template = gui.add_dropdown("Template", sorted(TEMPLATES))
@@ -140,6 +147,23 @@ class SkillPanels:
         if self.skill.editing is None:
             raise ValueError("choose a constraint first")
         self.skill.delete_constraint(self.skill.editing)
+
+    def _frame_selection(self, event: Any) -> None:
+        """Frame the selected ghost (else the whole skill) in the clicking tab's camera, seen
+        from where that camera looks now."""
+        client = getattr(event, "client", None)
+        if client is None:
+            return
+        camera = client.camera
+        points = self.skill.framed_points(selected_only=True)
+        position, look_at = framing(
+            points,
+            np.asarray(camera.position) - np.asarray(camera.look_at),
+            camera.fov,
+            minimum_radius=0.25 if self.skill.selected is not None else 0.15,
+        )
+        camera.position = tuple(position)  # viser moves look_at along with the position,
+        camera.look_at = tuple(look_at)  # so the point looked at is set last
 
     def _session_file(self) -> Path:
         """The typed session file, confined to the workspace (anything outside is refused)."""

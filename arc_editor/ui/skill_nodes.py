@@ -184,6 +184,26 @@ def _admitting(
     return advice
 
 
+def framing(
+    points: NDArray[np.float64],
+    direction: NDArray[np.float64],
+    fov: float,
+    *,
+    margin: float = 1.25,
+    minimum_radius: float = 0.15,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Camera ``(position, look_at)`` that shows ``points`` whole: looking at their bounding
+    sphere's centre from ``direction`` (unit, centre → camera), far enough that the sphere (at
+    least ``minimum_radius``, times ``margin``) fits the vertical field of view ``fov``."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    radius = max(float(np.linalg.norm(points - centre, axis=1).max()), minimum_radius)
+    unit = np.asarray(direction, dtype=float)
+    unit = unit / max(float(np.linalg.norm(unit)), 1e-12)
+    distance = margin * radius / np.sin(0.5 * fov)
+    return centre + distance * unit, centre
+
+
 def bounding_sphere(vertices: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
     """Centre (of the bounding box) and radius of a mesh, in its own frame: a ghost's pick
     volume."""

@@ -37,6 +37,8 @@ TINTS: tuple[tuple[float, Rgb], ...] = ((0.01, (60, 200, 90)), (0.03, (245, 170,
 RED: Rgb = (230, 40, 40)
 HYSTERESIS_M = 0.002
 GRIPPER_OPEN_M = 0.0417
+LABEL_OFFSET = np.array([0.0, 0.0, 0.12])
+"""Where the tracking-error label sits relative to the hand (m)."""
 
 
 def tint_for(error: float, previous: Rgb | None = None) -> Rgb:
@@ -270,7 +272,8 @@ class TeleopController:
             Node(
                 ERROR_LABEL,
                 "label",
-                position=tuple(result.position),  # type: ignore[arg-type]
+                # above the hand, clear of the scene's own point labels ("start") there
+                position=tuple(np.asarray(result.position) + LABEL_OFFSET),  # type: ignore[arg-type]
                 color=self._tint,
                 params={"text": label},
             )
