@@ -38,7 +38,7 @@ def test_page_shows_robot_and_play_button_reaches_the_server(tmp_path: Path) -> 
         )
         (tmp_path / "editor.png").write_bytes(shots[-1])
 
-        page.get_by_text("Playback", exact=True).click()  # folded while a skill is being edited
+        page.get_by_role("tab", name="Scene").click()  # playback lives in the Scene mode
         status = page.get_by_text(re.compile(r"frame \d+/\d+"))
         assert "frame 1/" in status.inner_text()
         page.get_by_role("button", name="Play").click()

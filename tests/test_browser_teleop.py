@@ -46,7 +46,7 @@ def test_teleop_checkbox_and_tong_move_the_robot(app: EditorApp) -> None:
     with browser_page(1280, 900) as page:
         page.goto(app.url)
         page.wait_for_selector("canvas", timeout=30_000)
-        page.get_by_text("Teleop", exact=True).first.click()  # unfold the folder
+        page.get_by_role("tab", name="Teleop").click()  # the Teleop mode
         page.get_by_role("checkbox", name="Teleop").check()
         assert wait_until(lambda: teleop.active, 15)
         page.wait_for_timeout(3000)

@@ -378,6 +378,7 @@ def test_plan_button_in_the_browser_previews_the_planned_path() -> None:
         with browser_page(1400, 1000) as page:
             page.goto(app.url)
             page.wait_for_selector("canvas", timeout=30_000)
+            page.get_by_role("tab", name="Plan").click()  # the Plan mode
             page.get_by_role("combobox", name="Method").click()
             page.get_by_role("option", name="KF", exact=True).click()
             page.wait_for_timeout(300)

@@ -297,3 +297,17 @@ def test_frame_selection_turns_only_the_clicking_tabs_camera(app: EditorApp) -> 
         ]
         assert len(moved) == 1  # the other tab keeps its view
         del other
+
+
+def test_the_panel_is_modes_with_help_first(app: EditorApp, teleop_app: EditorApp) -> None:
+    """Skill, Plan (and Teleop when the task has constraints) and Scene are tabs, not one long
+    panel; the three-line Help sits above them."""
+    for editor_app, modes in ((app, ("Skill", "Plan", "Scene")), (teleop_app, ("Teleop", "Scene"))):
+        with ViserClient(editor_app.url) as client:
+            (group,) = client.guis("GuiTabGroup")
+            assert tuple(group.props["_tab_labels"]) == modes
+            assert client.has_gui("Help")
+            labels, ids = group.props["_tab_labels"], group.props["_tab_container_ids"]
+            containers = dict(zip(labels, ids, strict=True))
+            folder = client.gui(client.find_gui("Scene", "GuiFolder"))
+            assert folder.container_uuid == containers["Scene"]

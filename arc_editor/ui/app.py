@@ -119,9 +119,10 @@ class EditorApp:
         if controller.teleop is not None:
             from arc_editor.ui.teleop_gui import TeleopPanel
 
-            self.teleop_panel = TeleopPanel(
-                self.server, controller.teleop, self._action, mirror=self.pending
-            )
+            with self.tabs["Teleop"]:
+                self.teleop_panel = TeleopPanel(
+                    self.server, controller.teleop, self._action, mirror=self.pending
+                )
         if controller.skill is not None:
             self.panels = SkillPanels(
                 self.server,
@@ -129,6 +130,8 @@ class EditorApp:
                 self._action,
                 workspace=self.workspace,
                 mirror=self.pending,
+                skill_tab=self.tabs["Skill"],
+                plan_tab=self.tabs["Plan"],
             )
             self.renderer.pick_handlers[PICKER_NODE] = self._picked
             self.renderer.pick_handlers[GHOSTS_NODE] = self._picked
@@ -265,7 +268,22 @@ class EditorApp:
         with gui.add_folder("Help", expand_by_default=True):
             gui.add_markdown(HELP_SKILL if ctl.skill is not None else HELP_SCENE)
         self.frame_slider: viser.GuiSliderHandle | None = None
+        # Modes: one tab each, in the order a person uses them; only what exists gets a tab.
+        modes: list[tuple[str, Any]] = []
+        if ctl.skill is not None:
+            modes += [("Skill", viser.Icon.VECTOR_BEZIER_2), ("Plan", viser.Icon.ROUTE)]
+        if ctl.teleop is not None:
+            modes.append(("Teleop", viser.Icon.HAND_GRAB))
+        modes.append(("Scene", viser.Icon.BOX))
+        group = gui.add_tab_group()
+        self.tabs: dict[str, Any] = {name: group.add_tab(name, icon) for name, icon in modes}
+        with self.tabs["Scene"]:
+            self._build_scene_tab()
 
+    def _build_scene_tab(self) -> None:
+        """Scene (obstacle toggles), Demonstrations (tool paths) and Playback."""
+        gui = self.server.gui
+        ctl = self.controller
         with gui.add_folder("Scene"):
             for obstacle in ctl.scene.obstacles:
                 box = gui.add_checkbox(obstacle.name, obstacle.enabled, hint="obstacle enabled")
@@ -277,8 +295,7 @@ class EditorApp:
                     )
                 )
 
-        folded = ctl.skill is None  # with a skill to edit, its folders come first in attention
-        with gui.add_folder("Demonstrations", expand_by_default=folded):
+        with gui.add_folder("Demonstrations"):
             if not ctl.demos:
                 gui.add_markdown("*No demonstrations loaded.*")
             for index, name in enumerate(ctl.demo_names()):
@@ -289,7 +306,7 @@ class EditorApp:
                     self._action(lambda event, i=index: ctl.set_demo_visible(i, event.target.value))
                 )
 
-        with gui.add_folder("Playback", expand_by_default=folded):
+        with gui.add_folder("Playback"):
             if not ctl.demos:
                 self.status = gui.add_markdown("*Nothing to play.*")
                 self.play_button = gui.add_button("Play", disabled=True)

@@ -8,6 +8,7 @@ tests and docs use them.
 from __future__ import annotations
 
 from collections.abc import Callable
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +44,8 @@ class SkillPanels:
         *,
         workspace: Path,
         mirror: PendingEvents,
+        skill_tab: Any = None,
+        plan_tab: Any = None,
     ) -> None:
         self.server = server
         self.skill = skill
@@ -54,7 +57,7 @@ class SkillPanels:
         self._gizmo: viser.TransformControlsHandle | None = None
         gui = server.gui
 
-        with gui.add_folder("Keyframes"):
+        with skill_tab or nullcontext(), gui.add_folder("Keyframes"):
             self.keyframe = gui.add_dropdown("Keyframe", [NO_SELECTION])
             self.keyframe.on_update(action(self._on_keyframe))
             self.keyframe_info = gui.add_markdown(HINT)
@@ -67,7 +70,7 @@ class SkillPanels:
             )
             self.frame_button.on_click(action(self._frame_selection))
 
-        with gui.add_folder("Constraints"):
+        with skill_tab or nullcontext(), gui.add_folder("Constraints"):
             self.template = gui.add_dropdown("Template", sorted(TEMPLATES))
             self.add_button = gui.add_button("Add constraint", icon=viser.Icon.PLUS)
             self.add_button.on_click(action(lambda _: skill.add_constraint(self.template.value)))
@@ -85,7 +88,7 @@ class SkillPanels:
             self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
             self.rebuild_info = gui.add_markdown("")
 
-        with gui.add_folder("Preview"):
+        with plan_tab or nullcontext(), gui.add_folder("Preview"):
             self.preview_button = gui.add_button("Preview", icon=viser.Icon.PLAYER_PLAY)
             self.preview_button.on_click(action(lambda _: self._toggle_preview()))
             self.preview_slider = gui.add_slider("Path step", min=0, max=1, step=1, initial_value=0)
@@ -108,7 +111,7 @@ class SkillPanels:
             )
             self.clear_plan_button.on_click(action(lambda _: skill.preview.clear_plan()))
 
-        with gui.add_folder("Session"):
+        with skill_tab or nullcontext(), gui.add_folder("Session"):
             self.undo_button = gui.add_button("Undo", icon=viser.Icon.ARROW_BACK_UP)
             self.undo_button.on_click(action(lambda _: skill.undo()))
             self.redo_button = gui.add_button("Redo", icon=viser.Icon.ARROW_FORWARD_UP)

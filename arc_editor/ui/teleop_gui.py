@@ -33,7 +33,7 @@ class TeleopPanel:
         self.teleop = teleop
         self.mirror = mirror
         gui = server.gui
-        with gui.add_folder("Teleop", expand_by_default=False):
+        with gui.add_folder("Teleop"):
             self.enabled = gui.add_checkbox("Teleop", False, hint="the robot follows the tong")
             self.enabled.on_update(action(lambda event: teleop.enable(event.target.value)))
             self.gripper = gui.add_checkbox("Gripper", True, hint="open (checked) or closed")
