@@ -149,6 +149,18 @@ def test_clicking_a_ghost_in_the_3d_view_selects_it(app: EditorApp) -> None:
         camera = next(iter(app.server.get_clients().values())).camera
         box = page.locator("canvas").first.bounding_box()
         scale = box["width"] / camera.image_width
+        first_view = canvas_pixels(page.screenshot())
+        page.screenshot(path="/tmp/first_view.png")
+        # the first view frames the skill: every ghost and the robot's base are in the 3D view
+        # (left of the panel), and drawn there — not the background's plain colour
+        table = app.controller.owner.call(skill.ghost_table)
+        for point in [np.zeros(3), *(g.position for g in table)]:
+            pixel = project(camera, point)
+            assert pixel is not None
+            x, y = pixel[0] * scale, pixel[1] * scale
+            assert 0 < x < first_view.shape[1] and 0 < y < first_view.shape[0], (point, x, y)
+            patch = first_view[int(y) - 6 : int(y) + 7, int(x) - 6 : int(x) + 7]
+            assert np.ptp(patch.reshape(-1, 3), axis=0).max() > 20, ("nothing drawn at", point)
 
         def click(keyframe_pixel: tuple, *, shift: bool = False) -> None:
             x, y = keyframe_pixel
