@@ -218,7 +218,7 @@ def test_clicking_a_hologram_selects_its_constraint(app: EditorApp) -> None:
 
 
 @pytest.fixture(scope="module")
-def teleop_app() -> Iterator[EditorApp]:
+def teleop_app(tmp_path_factory: pytest.TempPathFactory) -> Iterator[EditorApp]:
     from arc_editor.constraints import ConstraintSet
     from arc_editor.paths import CONSTRAINTS_DIR
     from arc_editor.robot import Sawyer
@@ -230,6 +230,7 @@ def teleop_app() -> Iterator[EditorApp]:
         load_scene("mailbox"),
         [],
         teleop_constraints=ConstraintSet.load(CONSTRAINTS_DIR / "mailbox.json"),
+        demo_dir=tmp_path_factory.mktemp("kept"),
     )
     editor_app = EditorApp(controller, port=free_port())
     yield editor_app
@@ -311,3 +312,39 @@ def test_the_panel_is_modes_with_help_first(app: EditorApp, teleop_app: EditorAp
             containers = dict(zip(labels, ids, strict=True))
             folder = client.gui(client.find_gui("Scene", "GuiFolder"))
             assert folder.container_uuid == containers["Scene"]
+
+
+def test_a_kept_recording_is_listed_for_review(teleop_app: EditorApp) -> None:
+    """Before, a kept demonstration never appeared under Demonstrations or Playback."""
+    teleop = teleop_app.controller.teleop
+    owner = teleop_app.controller.owner
+    with ViserClient(teleop_app.url) as client:
+        assert client.has_gui("Play") and client.gui("Play").disabled  # nothing to play yet
+        teleop.enable(True)
+        teleop.record()
+        position, quaternion = teleop.tong
+        for step in range(5):
+            teleop.set_tong(position + np.array([0.0, 0.0, 0.01 * step]), quaternion)
+        deadline = time.monotonic() + TIMEOUT_S  # the 20 Hz recorder needs a few frames
+        while owner.call(lambda: teleop.recorder.n_frames) < 5 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        teleop.stop()
+        path = teleop.keep()
+        name = path.stem.removesuffix(".json")
+        label = f"1: {name}"
+        box = client.find_gui(label, "GuiCheckbox", timeout=TIMEOUT_S)
+        assert client.gui_value(box) is True
+        client.wait_for(
+            lambda: label in (client.gui_props("Demo").get("options") or ()),
+            timeout=TIMEOUT_S,
+            what="the kept demo offered to Playback",
+        )
+        client.wait_for(lambda: not client.gui("Play").disabled, timeout=TIMEOUT_S)
+        client.set_value(box, False)  # it can be switched off like any demonstration
+        node = f"/demos/00_{name}/path"
+        client.wait_for(
+            lambda: not owner.call(lambda: teleop_app.controller.state[node].visible),
+            timeout=TIMEOUT_S,
+            what="the kept demo's path hidden",
+        )
+        teleop.enable(False)

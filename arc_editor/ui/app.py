@@ -24,6 +24,7 @@ from arc_editor.ui.controller import EditorController
 from arc_editor.ui.guard import open_server
 from arc_editor.ui.pending import PendingEvents
 from arc_editor.ui.render import Pick, ViserRenderer
+from arc_editor.ui.scene_nodes import demo_path_node
 from arc_editor.ui.skill_controller import HOLOGRAM_ROOT
 from arc_editor.ui.skill_gui import SkillPanels
 from arc_editor.ui.skill_nodes import (
@@ -41,6 +42,7 @@ FRAME_PERIOD_S = 1.0 / 30.0
 CAMERA_POSITION = (2.1, 1.5, 1.1)
 CAMERA_LOOK_AT = (0.55, 0.0, -0.1)
 LABEL_CHARS = 22
+NO_DEMO = "(none)"
 HELP_SKILL = (
     "1. **Click a ghost** (a gripper) to see its keyframe, constraints and why it is coloured.  \n"
     "2. Under *Constraints*, add or pick one, drag its gizmo or sliders, **Apply to keyframes**, "
@@ -206,6 +208,7 @@ class EditorApp:
             self.panels.sync()
         if self.teleop_panel is not None:
             self.teleop_panel.sync()
+        self._sync_demo_widgets()
         if self.frame_slider is not None and playback:
             self.frame_slider.max = max(int(playback["frames"]) - 1, 1)
             self.pending.set(self.frame_slider, "value", int(playback["frame"]))
@@ -216,6 +219,8 @@ class EditorApp:
             self.status.content = (
                 f"**{playback['demo']}** — frame {playback['frame'] + 1}/"
                 f"{playback['frames']}, t = {playback['time_s']:.2f} s"
+                if playback["demo"] is not None
+                else "*Nothing to play: no demonstrations yet.*"
             )
 
     def _action(self, call: Callable[[Any], Any]) -> Callable[[Any], Coroutine[Any, Any, None]]:
@@ -295,38 +300,65 @@ class EditorApp:
                     )
                 )
 
-        with gui.add_folder("Demonstrations"):
-            if not ctl.demos:
-                gui.add_markdown("*No demonstrations loaded.*")
-            for index, name in enumerate(ctl.demo_names()):
-                box = gui.add_checkbox(
-                    short_label(index, name), True, hint=f"show the tool path of {name}"
-                )
-                box.on_update(
-                    self._action(lambda event, i=index: ctl.set_demo_visible(i, event.target.value))
-                )
-
+        # Demonstrations and Playback follow the session's demonstration list: a kept teleop
+        # recording appears in both (see _sync_demo_widgets).
+        self.demos_folder = gui.add_folder("Demonstrations")
+        self._demo_widgets: list[Any] = []
+        self._demo_names_shown: tuple[str, ...] | None = None
         with gui.add_folder("Playback"):
-            if not ctl.demos:
-                self.status = gui.add_markdown("*Nothing to play.*")
-                self.play_button = gui.add_button("Play", disabled=True)
-                return
-            names = ctl.demo_names()
-            chooser = gui.add_dropdown("Demo", [short_label(i, n) for i, n in enumerate(names)])
-            chooser.on_update(
-                self._action(
-                    lambda event: ctl.select_demo(int(event.target.value.split(":")[0]) - 1)
-                )
-            )
+            self.demo_chooser = gui.add_dropdown("Demo", [NO_DEMO])
+            self.demo_chooser.on_update(self._action(self._choose_demo))
             self.play_button = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY)
             self.play_button.on_click(self._action(lambda _: self._toggle_play()))
             self.frame_slider = gui.add_slider(
                 "Frame", min=0, max=max(ctl.playback.n_frames - 1, 1), step=1, initial_value=0
             )
             self.frame_slider.on_update(self._action(lambda event: ctl.seek(event.target.value)))
-            speed = gui.add_slider("Speed", min=0.1, max=4.0, step=0.1, initial_value=1.0)
-            speed.on_update(self._action(lambda event: ctl.set_speed(event.target.value)))
+            self.speed_slider = gui.add_slider(
+                "Speed", min=0.1, max=4.0, step=0.1, initial_value=1.0
+            )
+            self.speed_slider.on_update(
+                self._action(lambda event: ctl.set_speed(event.target.value))
+            )
             self.status = gui.add_markdown("")
+        self._sync_demo_widgets()
+
+    def _choose_demo(self, event: Any) -> None:
+        if event.target.value != NO_DEMO:
+            self.controller.select_demo(int(str(event.target.value).split(":")[0]) - 1)
+
+    def _sync_demo_widgets(self) -> None:
+        """Rebuild the Demonstrations checkboxes and the Playback chooser when the list of
+        demonstrations changed (owner thread)."""
+        ctl = self.controller
+        names = tuple(ctl.demo_names())
+        if names == self._demo_names_shown:
+            return
+        self._demo_names_shown = names
+        for widget in self._demo_widgets:
+            widget.remove()
+        self._demo_widgets.clear()
+        gui = self.server.gui
+        with self.demos_folder:
+            if not names:
+                self._demo_widgets.append(gui.add_markdown("*No demonstrations loaded.*"))
+            for index, name in enumerate(names):
+                node = demo_path_node(ctl.demos[index], index).name
+                box = gui.add_checkbox(
+                    short_label(index, name),
+                    ctl.state[node].visible if node in ctl.state else True,
+                    hint=f"show the tool path of {name}",
+                )
+                box.on_update(
+                    self._action(lambda event, i=index: ctl.set_demo_visible(i, event.target.value))
+                )
+                self._demo_widgets.append(box)
+        labels = [short_label(i, n) for i, n in enumerate(names)] or [NO_DEMO]
+        self.demo_chooser.options = labels
+        playing = ctl.playback.index if names else None
+        self.demo_chooser.value = labels[playing] if playing is not None else NO_DEMO
+        for widget in (self.demo_chooser, self.play_button, self.frame_slider, self.speed_slider):
+            widget.disabled = not names
 
     def _toggle_play(self) -> None:
         if self.controller.playback.playing:
