@@ -142,7 +142,7 @@ def ghost_centre(app: EditorApp, row: int) -> np.ndarray:
     table = app.controller.owner.call(app.controller.skill.ghost_table)
     centre, _ = bounding_sphere(app.renderer.gripper_mesh()[0])
     ghost = table[row]
-    scale = 1.3 if ghost.kind == "boundary" else 1.0
+    scale = ghost.scale
     rotation = Rotation.from_quat(np.roll(ghost.quaternion_wxyz, -1)).as_matrix()
     return ghost.position + scale * rotation @ centre
 

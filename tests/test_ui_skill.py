@@ -17,7 +17,15 @@ from snapshot_compare import differences
 
 from arc_editor.errors import ArcEditorError, LfdError
 from arc_editor.ui.controller import EditorController
-from arc_editor.ui.skill_nodes import GHOSTS_NODE, GRAY, GREEN, RED, order_colors
+from arc_editor.ui.skill_nodes import (
+    CULLED,
+    GHOSTS_NODE,
+    GRAY,
+    GREEN,
+    RED,
+    SKIPPED,
+    order_colors,
+)
 
 GOLDEN = Path(__file__).parent / "golden" / "skill_edit.json"
 
@@ -36,16 +44,21 @@ def test_ghosts_are_ordered_coloured_and_flag_violations(controller: EditorContr
     skill = controller.skill
     table = skill.ghost_table()
     model = skill.editor.model
-    assert [g.keyframe for g in table] == [k.index for k in model.keyframes if k.status != "culled"]
+    assert [g.keyframe for g in table] == [k.index for k in model.keyframes]  # every state
+    culled = [g for g in table if g.state == "culled"]
+    assert culled and all(model.keyframe(g.keyframe).status == "culled" for g in culled)
     node = controller.state[GHOSTS_NODE]
     colors = np.asarray(node.params["colors"])
     gradient = order_colors(len(table))
     assert tuple(gradient[0]) == GREEN and tuple(gradient[-1]) == GRAY
+    looks = {"violating": RED, "skipped": SKIPPED, "culled": CULLED}
     for row, ghost in enumerate(table):
-        expected = RED if ghost.red else tuple(gradient[row])
-        assert tuple(colors[row]) == expected
-        assert node.params["scales"][row] == (1.3 if ghost.kind == "boundary" else 1.0)
-        if ghost.has_waypoint:
+        assert tuple(colors[row]) == looks.get(ghost.state, tuple(gradient[row]))
+        scale = 0.6 if ghost.state == "culled" else 1.3 if ghost.kind == "boundary" else 1.0
+        assert node.params["scales"][row] == scale
+        if ghost.state == "culled":
+            assert "**culled**" in ghost.describe() and not ghost.violates
+        elif ghost.has_waypoint:
             # a ghost sits at the reconstructed waypoint: the CLI's deterministic choice
             waypoint = next(
                 w for w in skill.editor.reconstruction.waypoints if w.keyframe == ghost.keyframe

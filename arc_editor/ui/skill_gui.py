@@ -23,7 +23,7 @@ from arc_editor.workspace_paths import confine
 
 GIZMO_NODE = "/gizmo"
 NO_SELECTION = "(none)"
-STATE_TAGS = {"ok": "", "violating": " (violating)", "skipped": " (skipped)"}
+STATE_TAGS = {"ok": "", "violating": " (violating)", "skipped": " (skipped)", "culled": " (culled)"}
 """How the Keyframe dropdown marks a ghost's state (see :attr:`Ghost.state`)."""
 HINT = "Click a ghost or choose a keyframe; shift-click a ghost to extend From–To."
 METHODS = {"OO": "oo", "KF": "kf", "CO": "co"}

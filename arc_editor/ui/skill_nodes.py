@@ -39,6 +39,9 @@ SKIPPED: Rgb = (255, 140, 0)
 SELECTED: Rgb = (255, 200, 0)
 COMPLIANT: Rgb = (40, 170, 255)
 BOUNDARY_SCALE = 1.3
+CULLED_SCALE = 0.6
+CULLED: Rgb = (205, 205, 205)
+"""A culled keyframe: drawn small and pale, at its most likely demonstration pose."""
 GHOST_OPACITY = 0.6
 
 
@@ -66,16 +69,32 @@ class Ghost(NamedTuple):
 
     @property
     def state(self) -> str:
-        """``"ok"``, ``"violating"`` (its waypoint breaks a constraint the draft applies) or
-        ``"skipped"`` (no sample satisfies its constraints: the path leaves it out)."""
+        """``"ok"``, ``"violating"`` (its waypoint breaks a constraint the draft applies),
+        ``"skipped"`` (no sample satisfies its constraints: the path leaves it out) or
+        ``"culled"`` (learning dropped it as adding little over its predecessor)."""
+        if self.status == "culled":
+            return "culled"
         if not self.has_waypoint:
             return "skipped"
         return "violating" if self.violates else "ok"
+
+    @property
+    def scale(self) -> float:
+        """How large the ghost is drawn (and picked): boundaries larger, culled ones smaller."""
+        if self.status == "culled":
+            return CULLED_SCALE
+        return BOUNDARY_SCALE if self.kind == "boundary" else 1.0
 
     def describe(self) -> str:
         """The keyframe panel's sentence: what the ghost's look means and what to do."""
         constraints = ", ".join(self.constraints) or "none"
         head = f"keyframe **{self.keyframe}** ({self.kind}), constraints: {constraints}"
+        if self.state == "culled":
+            return (
+                f"{head} — **culled**: its demonstrations are already likely under the keyframe "
+                "before it, so learning left it out of the path (drawn small and pale). Nothing "
+                "to do; constraints applied to it still count if a rebuild brings it back."
+            )
         if self.state == "skipped":
             failing = [v for v in self.violates if v != "no valid sample"]
             needs = "; ".join(self.advice) or "a looser constraint"
@@ -117,7 +136,8 @@ def _fallback_q(model: Skill, keyframe: LearnedKeyframe) -> NDArray[np.float64]:
 
 
 def ghosts(editor: SkillEditor) -> list[Ghost]:
-    """Every non-culled keyframe with its waypoint (or fallback pose) and violations.
+    """Every keyframe with its waypoint (or fallback pose) and violations; culled ones too,
+    at their most likely demonstration pose, so each keyframe's state can be seen.
 
     One FK batch for all ghosts and one constraint check per distinct constraint set: this runs
     after every edit.
@@ -125,7 +145,7 @@ def ghosts(editor: SkillEditor) -> list[Ghost]:
     model, draft, robot = editor.model, editor.draft, editor.robot
     reconstruction = editor.reconstruction
     by_keyframe = {w.keyframe: w for w in reconstruction.waypoints} if reconstruction else {}
-    drawn = [k for k in model.keyframes if k.status != "culled"]
+    drawn = list(model.keyframes)
     if not drawn:
         return []
     waypoints = [by_keyframe.get(k.index) for k in drawn]
@@ -150,7 +170,9 @@ def ghosts(editor: SkillEditor) -> list[Ghost]:
     for row, (keyframe, waypoint) in enumerate(zip(drawn, waypoints, strict=True)):
         violates = violations[row]
         advice: list[str] = []
-        if waypoint is None:
+        if keyframe.status == "culled":
+            violates = []  # not part of the path: nothing it could violate there
+        elif waypoint is None:
             violates.append("no valid sample")
             advice = _admitting(robot, draft.constraints, id_sets[row], keyframe)
         result.append(
@@ -230,7 +252,7 @@ def ghost_under_ray(
     d = np.asarray(direction, dtype=float)
     d = d / max(float(np.linalg.norm(d)), 1e-12)
     centre_local, radius = sphere
-    scales = np.array([BOUNDARY_SCALE if g.kind == "boundary" else 1.0 for g in table])
+    scales = np.array([g.scale for g in table])
     rotations = _rotations(np.array([g.quaternion_wxyz for g in table]))
     centres = np.array([g.position for g in table]) + scales[:, None] * (
         rotations @ np.asarray(centre_local, dtype=float)
@@ -255,10 +277,10 @@ def ghost_nodes(table: list[Ghost], selected: int | None) -> list[Node]:
     colors = order_colors(len(table))
     for row, ghost in enumerate(table):
         if ghost.state != "ok":
-            colors[row] = SKIPPED if ghost.state == "skipped" else RED
+            colors[row] = {"skipped": SKIPPED, "violating": RED, "culled": CULLED}[ghost.state]
     positions = np.array([g.position for g in table]).reshape(-1, 3)
     wxyzs = np.array([g.quaternion_wxyz for g in table]).reshape(-1, 4)
-    scales = np.array([BOUNDARY_SCALE if g.kind == "boundary" else 1.0 for g in table])
+    scales = np.array([g.scale for g in table])
     keyframes = [g.keyframe for g in table]
     nodes = [
         Node(
