@@ -5,9 +5,9 @@ order from green to gray, **bright red** when the waypoint violates a constraint
 applies to that keyframe (so applying a constraint turns ghosts red before the rebuild), and
 **orange** when the keyframe has no valid sample at all: the reconstruction skips it, and the
 ghost sits at its most likely demonstration configuration, its panel sentence saying which
-parameter value would admit a sample. Boundary keyframes are drawn 1.3× larger. Culled
-keyframes are not drawn. All ghosts are one batched mesh: a rebuild changes only poses and
-colours.
+parameter value would admit a sample. Boundary keyframes are drawn 1.3× larger; culled ones
+0.6× and pale, at their most likely demonstration configuration. All ghosts are one batched
+mesh: a rebuild changes only poses and colours.
 """
 
 from __future__ import annotations
