@@ -145,6 +145,28 @@ def test_a_relearn_is_one_undoable_step(session: EditorController) -> None:
     assert skill.redo() and skill.editor.model is relearnt
 
 
+def test_undoing_a_relearn_supersedes_a_running_rebuild(session: EditorController) -> None:
+    """The model changes under a running Send: its result must drop and its progress end."""
+    skill = session.skill
+    assert skill.relearn(list(session.demos[:-1])).result(TIMEOUT_S) is True
+    relearnt = skill.editor.model
+    gate = gate_rebuilds(session)
+    cid = skill.add_constraint("height")
+    skill.apply_constraint(cid, 6)
+    running = skill.send_to_robot()
+    assert session.state.gui["skill"]["rebuild"]["running"]
+    assert skill.undo() and skill.undo()  # the application and the new constraint
+    assert skill.editor.model is relearnt
+    assert skill.undo()  # ... and the relearn: the previous model is back
+    assert skill.editor.model is not relearnt
+    assert running.result(TIMEOUT_S) is False  # superseded at once
+    assert not session.state.gui["skill"]["rebuild"]["running"]
+    gate.set()
+    skill.wait_idle()
+    session.owner.drain()
+    assert skill.editor.model is not relearnt and not skill.editor.status.running
+
+
 def test_a_job_failing_with_any_exception_ends_its_progress(
     session: EditorController, monkeypatch: pytest.MonkeyPatch
 ) -> None:

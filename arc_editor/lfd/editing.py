@@ -115,7 +115,6 @@ class RebuildStatus:
     running: bool = False
     progress: float = 0.0
     message: str = ""
-    generation: int = 0
     last_error: str = ""
     duration_s: float = 0.0
     """Wall time of the last installed rebuild (kept out of snapshots: it varies run to run)."""
@@ -332,7 +331,7 @@ class SkillEditor:
         if entry.model is not None:  # a relearn: the model goes back (or forth) with the draft
             target.append(Revision(self.draft, self.model, self.reconstruction))
             self.model, self.reconstruction = entry.model, entry.reconstruction
-            self.generation += 1  # a job started from the other model is stale now
+            self._supersede("superseded: the model was undone or redone")
         else:
             target.append(Revision(self.draft))
         self.draft = entry.draft
@@ -355,7 +354,6 @@ class SkillEditor:
         self.generation += 1
         self.status.running = True
         self.status.progress = 0.0
-        self.status.generation = self.generation
         self.status.message = message
         return ModelJob(
             kind,
@@ -433,9 +431,18 @@ class SkillEditor:
         self.model, self.reconstruction, self.draft = model, reconstruction, draft
         self._undo.clear()
         self._redo.clear()
-        self.generation += 1
         self.draft_revision += 1
-        self.status = RebuildStatus(generation=self.generation)
+        self.status = RebuildStatus()
+        self._supersede("")
+
+    def _supersede(self, message: str) -> None:
+        """Every job started so far is stale: its outcome will change nothing, so its progress
+        ends here (a superseding job that starts at once shows its own)."""
+        self.generation += 1
+        if self.status.running:
+            self.status.running = False
+            self.status.progress = 1.0
+            self.status.message = message
 
 
 def default_constraint(

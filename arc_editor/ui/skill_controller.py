@@ -200,7 +200,8 @@ class SkillController:
         model = self.editor.model
         if not step():
             return False
-        if self.editor.model is not model:  # a relearn undone or redone
+        if self.editor.model is not model:  # a relearn undone or redone: jobs are stale
+            self._drop_model_futures()
             self._model_changed()
         else:
             self._draft_changed()
@@ -223,10 +224,8 @@ class SkillController:
 
     def _start(self, job: ModelJob) -> Future[bool]:
         future: Future[bool] = Future()
-        for stale in self._model_futures.values():  # superseded: their results will drop
-            if not stale.done():
-                stale.set_result(False)
-        self._model_futures = {job.generation: future}
+        self._drop_model_futures()
+        self._model_futures[job.generation] = future
         self._publish()
 
         def progress(stage: str, done: int, total: int) -> None:
@@ -234,6 +233,13 @@ class SkillController:
 
         self.owner.submit(lambda: run_model_job(job, progress), self._job_done)
         return future
+
+    def _drop_model_futures(self) -> None:
+        """Resolve the futures of superseded model jobs to ``False`` (their results will drop)."""
+        for future in self._model_futures.values():
+            if not future.done():
+                future.set_result(False)
+        self._model_futures.clear()
 
     def _job_progress(self, job: ModelJob, stage: str, done: int, total: int) -> None:
         self.editor.progress(job, stage, done, total)
@@ -305,10 +311,7 @@ class SkillController:
         and generation are swapped at once. A bad file raises and changes nothing."""
         loaded = load_session(path, self.editor.robot, self.editor.scene)
         self.editor.install(loaded.model, loaded.reconstruction, loaded.draft)
-        for future in [*self._model_futures.values()]:  # superseded by the load
-            if not future.done():
-                future.set_result(False)
-        self._model_futures.clear()
+        self._drop_model_futures()
         # Autosaves from here on go to the loaded file, never over the previous session.
         self.session_path = loaded.path
         self.selected = None
