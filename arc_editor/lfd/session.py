@@ -86,24 +86,15 @@ def read_session(path: str | Path) -> tuple[Skill, Draft]:
     target = Path(path)
     payload = read_json(target, error=SessionFileError)
     version = payload.get("version") if isinstance(payload, dict) else None
-    if version in READABLE_VERSIONS:
-        payload = check_header(
-            payload,
-            target,
-            schema=SESSION_SCHEMA,
-            version=int(version),  # type: ignore[arg-type]
-            error=SessionFileError,
-            what="a session file",
-        )
-    else:
-        check_header(
-            payload,
-            target,
-            schema=SESSION_SCHEMA,
-            version=SESSION_VERSION,
-            error=SessionFileError,
-            what="a session file",
-        )
+    readable = type(version) is int and version in READABLE_VERSIONS  # JSON true is not 1
+    payload = check_header(
+        payload,
+        target,
+        schema=SESSION_SCHEMA,
+        version=version if readable else SESSION_VERSION,
+        error=SessionFileError,
+        what="a session file",
+    )
     skill_entry: Any = payload.get("skill")
     if version == 1:
         if not isinstance(skill_entry, str) or Path(skill_entry).name != skill_entry:

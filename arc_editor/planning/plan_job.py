@@ -20,7 +20,7 @@ import time
 from collections.abc import Callable
 from typing import NamedTuple
 
-from arc_editor.errors import ArcEditorError, PlanningCancelled
+from arc_editor.errors import ArcEditorError
 from arc_editor.lfd.skill import Skill
 from arc_editor.planning.cancel import CancelToken
 from arc_editor.planning.ipd import SAMPLINGS, IpdResult, IpdSettings, plan_ipd
@@ -47,13 +47,12 @@ class PlanRequest(NamedTuple):
 
 
 class PlanOutcome(NamedTuple):
-    """A finished request: a result (successful or not), an error, or a cancellation."""
+    """A finished request: a result (successful or not) or an error (a cancellation too)."""
 
     request: PlanRequest
     result: IpdResult | None
     error: str
     elapsed_s: float
-    cancelled: bool = False
 
 
 def check_settings(method: str, sampling: str) -> str:
@@ -80,9 +79,7 @@ def run_plan(
             progress=progress,
             cancel=request.cancel,
         )
-    except PlanningCancelled as exc:
-        return PlanOutcome(request, None, str(exc), time.perf_counter() - began, cancelled=True)
-    except ArcEditorError as exc:
+    except ArcEditorError as exc:  # PlanningCancelled too: a cancelled request is never current
         return PlanOutcome(request, None, str(exc), time.perf_counter() - began)
     except Exception as exc:  # a planning bug must end this plan, not the editor
         return PlanOutcome(

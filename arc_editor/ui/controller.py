@@ -100,10 +100,6 @@ class EditorController:
             self.owner.call(self.teleop.close)
         self.owner.stop()
 
-    def snapshot(self) -> SceneState:
-        """A copy of the scene state taken on the owner thread (safe to read anywhere)."""
-        return self.owner.call(self.state.copy)
-
     def notify(self, title: str, body: str) -> None:
         """Tell the user something (every open tab, through the app's hooks; owner thread)."""
         self.notifications.append((title, body))

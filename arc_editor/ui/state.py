@@ -160,15 +160,6 @@ class SceneState:
         self.gui.update(values)
         self.revision += 1
 
-    def copy(self) -> SceneState:
-        """A copy to read on another thread (nodes are immutable; the GUI dict is copied)."""
-        other = SceneState()
-        other._nodes = dict(self._nodes)
-        other.gui = {key: dict(value) if isinstance(value, dict) else value
-                     for key, value in self.gui.items()}
-        other.revision = self.revision
-        return other
-
     def to_dict(self, decimals: int = DEFAULT_DECIMALS) -> dict[str, Any]:
         """Deterministic plain-JSON form: nodes sorted by name, floats rounded."""
         return {
