@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arc_editor.constraints import ConstraintSet
+from arc_editor.constraints.base import quat_to_matrix
 from arc_editor.lfd.editing import SkillEditor
 from arc_editor.lfd.keyframe_model import LearnedKeyframe
 from arc_editor.lfd.reconstruction import Reconstruction
@@ -253,7 +254,7 @@ def ghost_under_ray(
     d = d / max(float(np.linalg.norm(d)), 1e-12)
     centre_local, radius = sphere
     scales = np.array([g.scale for g in table])
-    rotations = _rotations(np.array([g.quaternion_wxyz for g in table]))
+    rotations = quat_to_matrix(np.array([g.quaternion_wxyz for g in table]))
     centres = np.array([g.position for g in table]) + scales[:, None] * (
         rotations @ np.asarray(centre_local, dtype=float)
     )
@@ -264,12 +265,6 @@ def ghost_under_ray(
     if not hit.any():
         return None
     return int(np.flatnonzero(hit)[np.argmin(along[hit])])
-
-
-def _rotations(wxyz: NDArray[np.float64]) -> NDArray[np.float64]:
-    from scipy.spatial.transform import Rotation
-
-    return Rotation.from_quat(wxyz[:, [1, 2, 3, 0]]).as_matrix()
 
 
 def ghost_nodes(table: list[Ghost], selected: int | None) -> list[Node]:
