@@ -86,7 +86,7 @@ def test_load_during_a_rebuild_never_mixes_two_sessions(tmp_path: Path) -> None:
         assert running.result(TIMEOUT_S) is False  # superseded by the load
         ctl.owner.drain()
         assert skill.editor.model is loaded_model and skill.editor.draft == b_draft
-        model, draft = read_session(b_path)
+        model, draft, *_ = read_session(b_path)
         assert draft == b_draft and cid not in model.constraints  # B's file is B's
         assert not skill.editor.status.running
     finally:
@@ -100,14 +100,17 @@ def test_an_edit_during_a_relearn_is_kept(
     skill = session.skill
     started, release = gate_relearns(monkeypatch)
     before = skill.editor.model
-    running = skill.relearn(list(session.demos))
+    running = session.set_demo_training(0, False)
     assert started.wait(TIMEOUT_S)
+    assert session.state.gui["skill"]["demos_pending"]  # the list shows what was asked
+    assert not session.state.gui["skill"]["demos"][0]["in_training"]
     cid = skill.add_constraint("height")  # the edit, made while relearning
     release.set()
     assert running.result(TIMEOUT_S) is False
     assert cid in skill.editor.draft.constraints and skill.editor.model is before
     assert session.notifications[-1][0] == "Relearn dropped"
-    assert skill.editor.status.relearn_pending and not skill.editor.status.running
+    assert not skill.editor.status.running
+    assert session.state.gui["skill"]["demos"][0]["in_training"]  # not applied, and shown so
     assert cid in saved_constraints(tmp_path / "a.json")
     assert skill.undo() and cid not in skill.editor.draft.constraints  # history intact
 
@@ -117,7 +120,7 @@ def test_a_relearn_superseded_by_a_send_changes_nothing(
 ) -> None:
     skill = session.skill
     started, release = gate_relearns(monkeypatch)
-    running = skill.relearn(list(session.demos))
+    running = skill.relearn()
     assert started.wait(TIMEOUT_S)
     cid = skill.add_constraint("height")
     skill.apply_constraint(cid, 6)
@@ -136,10 +139,11 @@ def test_a_relearn_superseded_by_a_send_changes_nothing(
 def test_a_relearn_is_one_undoable_step(session: EditorController) -> None:
     skill = session.skill
     before, draft = skill.editor.model, skill.editor.draft
-    assert skill.relearn(list(session.demos[:-1])).result(TIMEOUT_S) is True
+    last = len(session.demos) - 1
+    assert session.set_demo_training(last, False).result(TIMEOUT_S) is True
     relearnt = skill.editor.model
     assert relearnt is not before and len(relearnt.demos) == len(before.demos) - 1
-    assert "relearnt from" in skill.editor.status.message
+    assert f"−{session.demo_names()[last]}" in skill.editor.status.message
     assert skill.undo()
     assert skill.editor.model is before and skill.editor.draft == draft
     assert skill.redo() and skill.editor.model is relearnt
@@ -148,7 +152,7 @@ def test_a_relearn_is_one_undoable_step(session: EditorController) -> None:
 def test_undoing_a_relearn_supersedes_a_running_rebuild(session: EditorController) -> None:
     """The model changes under a running Send: its result must drop and its progress end."""
     skill = session.skill
-    assert skill.relearn(list(session.demos[:-1])).result(TIMEOUT_S) is True
+    assert session.set_demo_training(len(session.demos) - 1, False).result(TIMEOUT_S) is True
     relearnt = skill.editor.model
     gate = gate_rebuilds(session)
     cid = skill.add_constraint("height")
@@ -178,10 +182,12 @@ def test_a_job_failing_with_any_exception_ends_its_progress(
     monkeypatch.setattr(editing, "build_skill", broken)
     skill = session.skill
     model = skill.editor.model
-    assert skill.relearn(list(session.demos)).result(TIMEOUT_S) is False
+    assert skill.relearn().result(TIMEOUT_S) is False
     gui = session.state.gui["skill"]["rebuild"]
     assert not gui["running"] and "ZeroDivisionError" in gui["error"]
-    assert session.notifications[-1] == ("Relearn failed", "ZeroDivisionError: a bug in learning")
+    title, body = session.notifications[-1]
+    assert title == "Relearn failed" and body.startswith("ZeroDivisionError: a bug in learning")
+    assert "demonstrations in training are unchanged" in body
     assert skill.editor.model is model
 
 
@@ -268,8 +274,8 @@ def test_version_1_sessions_still_load(session: EditorController, tmp_path: Path
     try:
         other.skill.load(old)
         assert cid in other.skill.editor.draft.constraints
-        other.skill.add_constraint("over_under")  # autosaves as version 2
-        assert json.loads(old.read_text())["version"] == 2
-        assert read_session(old)[1] == other.skill.editor.draft
+        other.skill.add_constraint("over_under")  # autosaves in the current version
+        assert json.loads(old.read_text())["version"] == 3
+        assert read_session(old).draft == other.skill.editor.draft
     finally:
         other.close()

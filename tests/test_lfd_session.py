@@ -33,7 +33,7 @@ def test_round_trip_reuses_the_arrays_of_an_unchanged_model(robot: Sawyer, tmp_p
     writer.save(path, skill, edited)  # a draft-only edit: the arrays are not written again
     assert sorted(p.name for p in tmp_path.glob("*.npz")) == first
     assert arrays.stat().st_mtime_ns == stamp
-    model, loaded_draft = read_session(path)
+    model, loaded_draft, *_ = read_session(path)
     assert loaded_draft == edited
     assert [k.index for k in model.keyframes] == [k.index for k in skill.keyframes]
     loaded = load_session(path, robot)

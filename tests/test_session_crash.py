@@ -30,7 +30,7 @@ def test_a_kill_at_any_write_step_of_a_send_resumes(tmp_path: Path) -> None:
         ctl.skill.add_constraint("over_under")  # a saved session to start from
     finally:
         ctl.close()
-    before_model, _ = read_session(session)
+    before_model = read_session(session).model
     out = tmp_path / "kills"
     out.mkdir()
     run = subprocess.run(
@@ -48,7 +48,7 @@ def test_a_kill_at_any_write_step_of_a_send_resumes(tmp_path: Path) -> None:
     for folder in map(Path, report["folders"]):
         remove_stale_temp_files(folder)
         assert not list(folder.glob(".*.tmp")), folder
-        model, draft = read_session(folder / session.name)  # resumes, whatever the instant
+        model, draft, *_ = read_session(folder / session.name)  # resumes, whatever the instant
         assert cid in draft.constraints, folder  # the acknowledged edit is never lost
         assert 6 in draft.assignments and cid in draft.assignments[6]
         rebuilt = cid in model.keyframe(6).constraint_ids

@@ -12,9 +12,7 @@ SPHERE = (np.array([0.0, 0.0, 0.05]), 0.04)
 
 
 def ghost(keyframe: int, position: tuple[float, float, float], kind: str = "intermediate"):
-    return Ghost(
-        keyframe, kind, "ok", (), 1.0, np.zeros(7), np.array(position), IDENTITY, True, ()
-    )
+    return Ghost(keyframe, kind, "ok", (), 1.0, np.zeros(7), np.array(position), IDENTITY, True, ())
 
 
 def test_the_nearest_ghost_on_the_ray_is_picked() -> None:
@@ -40,6 +38,7 @@ def test_the_pick_volume_follows_the_ghost_pose_and_scale() -> None:
     high = np.array([0.0, 0.0, 0.11]), np.array([1.0, 0.0, 0.0])
     assert ghost_under_ray(big, *high, SPHERE) == 0
     assert ghost_under_ray(small, *high, SPHERE) is None
+
 
 def test_bounding_sphere_of_a_box() -> None:
     corners = np.array([[x, y, z] for x in (0, 2) for y in (0, 2) for z in (0, 2)], dtype=float)

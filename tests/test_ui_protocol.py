@@ -103,9 +103,7 @@ def test_undo_from_two_clients_is_applied_once_per_click(app: EditorApp) -> None
 
 
 @pytest.mark.parametrize("typed", ["../outside.json", "/tmp/arc-editor-outside/session.json"])
-def test_save_outside_the_workspace_is_refused(
-    app: EditorApp, workspace: Path, typed: str
-) -> None:
+def test_save_outside_the_workspace_is_refused(app: EditorApp, workspace: Path, typed: str) -> None:
     outside = (workspace / typed).resolve()
     with ViserClient(app.url) as client:
         client.set_value("Session file", typed)
@@ -332,15 +330,22 @@ def test_a_kept_recording_is_listed_for_review(teleop_app: EditorApp) -> None:
         path = teleop.keep()
         name = path.stem.removesuffix(".json")
         label = f"1: {name}"
-        box = client.find_gui(label, "GuiCheckbox", timeout=TIMEOUT_S)
-        assert client.gui_value(box) is True
         client.wait_for(
             lambda: label in (client.gui_props("Demo").get("options") or ()),
             timeout=TIMEOUT_S,
             what="the kept demo offered to Playback",
         )
+        client.wait_for(
+            lambda: any(
+                name in str(c.props.get("_markdown", "")) for c in client.guis("GuiMarkdown")
+            ),
+            timeout=TIMEOUT_S,
+            what="the kept demo in the Demonstrations table",
+        )
         client.wait_for(lambda: not client.gui("Play").disabled, timeout=TIMEOUT_S)
-        client.set_value(box, False)  # it can be switched off like any demonstration
+        box = client.find_gui("Show path", "GuiCheckbox")
+        assert client.gui_value(box) is True
+        client.set_value(box, False)  # its path can be hidden like any demonstration's
         node = f"/demos/00_{name}/path"
         client.wait_for(
             lambda: not owner.call(lambda: teleop_app.controller.state[node].visible),

@@ -239,7 +239,6 @@ def test_loading_another_session_never_overwrites_the_current_file(tmp_path: Pat
         ctl.close()
 
 
-
 def test_a_skipped_keyframe_says_what_it_means_and_what_to_do() -> None:
     """Learnt with the default inherit rule, the built-in pour's intermediates must stay upright
     while every demonstration tilts the cup: no valid sample, skipped — drawn orange, said so."""
@@ -287,6 +286,7 @@ def test_a_skipped_keyframe_says_what_it_means_and_what_to_do() -> None:
         assert not set(still) & {g.keyframe for g in skipped}, still
     finally:
         ctl.close()
+
 
 if __name__ == "__main__":
     ctl = make_controller()

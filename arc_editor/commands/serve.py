@@ -156,6 +156,7 @@ def run(args: argparse.Namespace) -> int:
             else ConstraintSet()
         ),
         demo_dir=demo_dir,
+        demo_origin="built-in" if workspace.builtin_demos else "imported",
     )
     if controller.skill is not None and args.session:
         if Path(args.session).exists():

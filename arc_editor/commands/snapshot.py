@@ -47,7 +47,11 @@ def run(args: argparse.Namespace) -> int:
         )
     editor = open_skill_editor(workspace, skill_path=args.skill, constraints_path=args.constraints)
     controller = EditorController(
-        workspace.robot, workspace.scene, workspace.demos, skill_editor=editor
+        workspace.robot,
+        workspace.scene,
+        workspace.demos,
+        skill_editor=editor,
+        demo_origin="built-in" if workspace.builtin_demos else "imported",
     )
     if controller.skill is not None and args.keyframe is not None:
         controller.skill.select_keyframe(args.keyframe)

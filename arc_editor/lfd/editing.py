@@ -15,10 +15,18 @@ still current:
 - a newer Send, a relearn or a loaded session supersedes a running job (its generation is stale):
   its result changes nothing;
 - a relearn (which replaces the keyframes, hence the draft) also stands down if the draft was
-  edited while it ran, so the edit is never lost; the editor then says a relearn is pending;
+  edited while it ran, so the edit is never lost; the demonstration change it was for is then
+  not applied (and the editor says so);
 - a failed job leaves the last good model in place and reports why.
 
-Undo covers drafts and relearns: a relearn's history entry carries the model it replaced.
+The editor also owns the session's demonstration list (:class:`~arc_editor.demos.demo_set.DemoSet`):
+naming, adding and removing a demonstration the skill is not learnt from change the list at once;
+changing which demonstrations train (ticking one in or out, removing one that trains) is a relearn
+whose job carries the list it learns from, installed together with the model it produced. While it
+runs, :attr:`SkillEditor.listed_demos` shows the list asked for.
+
+Undo covers drafts, the demonstration list and relearns: every history entry carries the list,
+and a relearn's carries the model it replaced.
 
 Everything here is core logic without viser; :mod:`arc_editor.ui` renders it.
 """
@@ -37,6 +45,8 @@ from numpy.typing import NDArray
 from arc_editor.constraints import ConstraintSet
 from arc_editor.constraints.base import Constraint
 from arc_editor.constraints.registry import TEMPLATES
+from arc_editor.demos.demo_set import DemoEntry, DemoSet
+from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError, InputFileError, LfdError
 from arc_editor.lfd.reconstruction import Reconstruction
 from arc_editor.lfd.skill import Skill, build_skill
@@ -118,9 +128,6 @@ class RebuildStatus:
     last_error: str = ""
     duration_s: float = 0.0
     """Wall time of the last installed rebuild (kept out of snapshots: it varies run to run)."""
-    relearn_pending: bool = False
-    """The demonstration set changed but the model was not relearnt from it (a relearn was
-    superseded by an edit); :meth:`SkillEditor.begin_relearn` again to learn it."""
 
 
 class ModelJob(NamedTuple):
@@ -193,9 +200,11 @@ def run_model_job(job: ModelJob, progress: Progress | None = None) -> ModelOutco
 
 @dataclass(frozen=True)
 class Revision:
-    """One undo/redo entry: a draft, and the model it belongs to when a relearn replaced it."""
+    """One undo/redo entry: a draft and the demonstration list, and the model they belong to
+    when a relearn replaced it."""
 
     draft: Draft
+    demos: DemoSet
     model: Skill | None = None
     reconstruction: Reconstruction | None = None
 
@@ -208,11 +217,15 @@ class SkillEditor:
     robot: Sawyer
     scene: object | None = None
     reconstruction: Reconstruction | None = None
+    demos: DemoSet = field(default_factory=DemoSet)
+    """The session's demonstrations; ``in_training`` is what :attr:`model` was learnt from."""
     draft: Draft = field(init=False)
     status: RebuildStatus = field(default_factory=RebuildStatus)
 
     def __post_init__(self) -> None:
         self.draft = Draft.of(self.model)
+        self.pending_demos: DemoSet | None = None
+        """The list the running relearn learns from (``None`` when none runs)."""
         self._undo: list[Revision] = []
         self._redo: list[Revision] = []
         self.generation = 0
@@ -227,7 +240,7 @@ class SkillEditor:
     def _change(self, draft: Draft) -> bool:
         if draft == self.draft:
             return False
-        self._undo.append(Revision(self.draft))
+        self._undo.append(Revision(self.draft, self.demos))
         self._redo.clear()
         self.draft = draft
         self.draft_revision += 1
@@ -329,12 +342,14 @@ class SkillEditor:
             return False
         entry = source.pop()
         if entry.model is not None:  # a relearn: the model goes back (or forth) with the draft
-            target.append(Revision(self.draft, self.model, self.reconstruction))
+            target.append(Revision(self.draft, self.demos, self.model, self.reconstruction))
             self.model, self.reconstruction = entry.model, entry.reconstruction
             self._supersede("superseded: the model was undone or redone")
         else:
-            target.append(Revision(self.draft))
-        self.draft = entry.draft
+            target.append(Revision(self.draft, self.demos))
+            if self.pending_demos is not None and entry.demos != self.demos:
+                self._supersede("superseded: the demonstration list was undone or redone")
+        self.draft, self.demos = entry.draft, entry.demos
         self.draft_revision += 1
         return True
 
@@ -367,16 +382,69 @@ class SkillEditor:
         )
 
     def begin_rebuild(self) -> ModelJob:
-        """Start a Send to Robot: the job to run; any job still running is superseded."""
+        """Start a Send to Robot: the job to run; any job still running is superseded (a
+        running relearn's demonstration change is then not applied)."""
+        self.pending_demos = None
         return self._begin("rebuild", "rebuilding…")
 
-    def begin_relearn(self, demos: Sequence[Any]) -> ModelJob:
-        """Start learning the skill again from ``demos`` (e.g. with a kept teleoperated one),
-        with the draft's constraints and the model's parameters and seed."""
-        if not demos:
-            raise LfdError("no demonstrations to learn from")
-        self.status.relearn_pending = True  # until a relearn from this set is installed
-        return self._begin("relearn", f"learning from {len(demos)} demonstrations…", demos)
+    def begin_relearn(self, demos: DemoSet | None = None) -> ModelJob:
+        """Start learning the skill again from the list ``demos`` (default: the list as it is)
+        — its entries ``in_training`` — with the draft's constraints and the model's
+        parameters and seed. Installed, the model and the list replace the current ones."""
+        target = self.listed_demos if demos is None else demos
+        training = target.training()
+        if not training:
+            raise LfdError(
+                "no demonstration would be left to learn from: keep at least one in training"
+            )
+        self.pending_demos = target
+        return self._begin("relearn", f"learning from {len(training)} demonstrations…", training)
+
+    # ---------------------------------------------------------------- demonstration list
+    @property
+    def listed_demos(self) -> DemoSet:
+        """The list as the user sees it: the running relearn's while one runs."""
+        return self.pending_demos if self.pending_demos is not None else self.demos
+
+    def _list_change(self, change: Callable[[DemoSet], DemoSet]) -> None:
+        """A change that does not alter what trains: applied at once, one undo step."""
+        changed = change(self.demos)
+        pending = change(self.pending_demos) if self.pending_demos is not None else None
+        if changed == self.demos and pending == self.pending_demos:
+            return
+        self._undo.append(Revision(self.draft, self.demos))
+        self._redo.clear()
+        self.demos, self.pending_demos = changed, pending
+
+    def add_demo(
+        self, demo: Demonstration, *, origin: str = "recorded", file: Path | None = None
+    ) -> str:
+        """List a new demonstration (not in training yet); returns its key."""
+        key = self.demos.next_key(*(s for s in (self.pending_demos,) if s is not None))
+        entry = DemoEntry(key, demo, demo.name, False, origin, file)
+        self._list_change(lambda demos: demos.with_added(entry))
+        return key
+
+    def rename_demo(self, key: str, name: str) -> None:
+        self.listed_demos.renamed(key, name)  # checks the name before anything changes
+        self._list_change(lambda demos: demos.renamed(key, name) if key in demos.keys else demos)
+
+    def set_demo_training(self, key: str, in_training: bool) -> ModelJob | None:
+        """Tick a demonstration in or out of training: the relearn to run, or ``None`` when
+        nothing changes."""
+        listed = self.listed_demos
+        if listed.get(key).in_training == bool(in_training):
+            return None
+        return self.begin_relearn(listed.with_training(key, in_training))
+
+    def remove_demo(self, key: str) -> ModelJob | None:
+        """Take a demonstration off the list (its file stays on disk). One that trains is
+        removed by a relearn without it (returned); any other at once (``None``)."""
+        listed = self.listed_demos
+        if listed.get(key).in_training:
+            return self.begin_relearn(listed.without(key))
+        self._list_change(lambda demos: demos.without(key) if key in demos.keys else demos)
+        return None
 
     def is_current(self, job: ModelJob) -> bool:
         return job.generation == self.generation
@@ -396,6 +464,9 @@ class SkillEditor:
             return "superseded"
         self.status.running = False
         self.status.progress = 1.0
+        target = self.pending_demos
+        if job.kind == "relearn":
+            self.pending_demos = None  # whatever happens below, the list is settled
         if outcome.error:
             self.status.last_error = outcome.error
             self.status.message = f"{job.kind} failed"
@@ -406,15 +477,13 @@ class SkillEditor:
         model, reconstruction = outcome.model, outcome.reconstruction
         assert model is not None
         if job.kind == "relearn":
-            self._undo.append(Revision(self.draft, self.model, self.reconstruction))
+            assert target is not None
+            self._undo.append(Revision(self.draft, self.demos, self.model, self.reconstruction))
             self._redo.clear()
+            self.status.message = relearn_summary(job.model, model, self.demos, target)
             self.draft = Draft.of(model)
+            self.demos = target
             self.draft_revision += 1
-            self.status.relearn_pending = False
-            before, after = len(job.model.keyframes), len(model.keyframes)
-            self.status.message = (
-                f"relearnt from {len(job.demos)} demonstrations: {before} → {after} keyframes"
-            )
         else:
             relearnt = model.timings.get("relearnt_keyframes", 0)
             self.status.message = f"rebuilt ({relearnt} keyframes relearnt)"
@@ -424,11 +493,19 @@ class SkillEditor:
         self.status.duration_s = float(model.timings.get("rebuild_s", outcome.duration_s))
         return "installed"
 
-    def install(self, model: Skill, reconstruction: Reconstruction, draft: Draft) -> None:
-        """Replace model, reconstruction and draft at once (a loaded session): a fresh history,
-        and every job still running is superseded."""
+    def install(
+        self,
+        model: Skill,
+        reconstruction: Reconstruction,
+        draft: Draft,
+        demos: DemoSet | None = None,
+    ) -> None:
+        """Replace model, reconstruction, draft and (when given) the demonstration list at once
+        (a loaded session): a fresh history, and every job still running is superseded."""
         draft.check_fits(model)
         self.model, self.reconstruction, self.draft = model, reconstruction, draft
+        if demos is not None:
+            self.demos = demos
         self._undo.clear()
         self._redo.clear()
         self.draft_revision += 1
@@ -439,10 +516,28 @@ class SkillEditor:
         """Every job started so far is stale: its outcome will change nothing, so its progress
         ends here (a superseding job that starts at once shows its own)."""
         self.generation += 1
+        self.pending_demos = None
         if self.status.running:
             self.status.running = False
             self.status.progress = 1.0
             self.status.message = message
+
+
+def relearn_summary(before: Skill, after: Skill, old: DemoSet, new: DemoSet) -> str:
+    """What a relearn changed, in one line: the demonstrations, then the keyframes (a changed
+    keyframe structure said as such, since the draft's assignments start again from it)."""
+    was, now = old.training_keys, new.training_keys
+    added = [new.get(key).name for key in new.keys if key in now - was]
+    dropped = [entry.name for entry in old if entry.key in was - now]
+    changes = [f"+{name}" for name in added] + [f"−{name}" for name in dropped]
+    listed = f" ({', '.join(changes)})" if changes else ""
+    n_before, n_after = len(before.keyframes), len(after.keyframes)
+    keyframes = (
+        f"{n_after} keyframes, as before"
+        if n_before == n_after
+        else f"keyframes {n_before} → {n_after} (the keyframe structure changed)"
+    )
+    return f"relearnt from {len(now)} demonstrations{listed}: {keyframes}"
 
 
 def default_constraint(

@@ -150,9 +150,7 @@ def remove_unreferenced_arrays(path: str | Path, keep: set[str]) -> list[Path]:
     for candidate in target.parent.glob(f"{glob.escape(stem)}.*npz"):
         name = candidate.name
         legacy = name == f"{stem}.npz"
-        addressed = name.startswith(f"{stem}.") and bool(
-            ARRAYS_NAME.fullmatch(name[len(stem) :])
-        )
+        addressed = name.startswith(f"{stem}.") and bool(ARRAYS_NAME.fullmatch(name[len(stem) :]))
         if (legacy or addressed) and name not in keep:
             candidate.unlink(missing_ok=True)
             removed.append(candidate)

@@ -21,10 +21,10 @@ import viser
 
 from arc_editor import __version__
 from arc_editor.ui.controller import EditorController
+from arc_editor.ui.demo_gui import DemoPanels
 from arc_editor.ui.guard import open_server
 from arc_editor.ui.pending import PendingEvents
 from arc_editor.ui.render import Pick, ViserRenderer
-from arc_editor.ui.scene_nodes import demo_path_node
 from arc_editor.ui.skill_controller import HOLOGRAM_ROOT
 from arc_editor.ui.skill_gui import SkillPanels
 from arc_editor.ui.skill_nodes import (
@@ -41,8 +41,6 @@ if TYPE_CHECKING:
 FRAME_PERIOD_S = 1.0 / 30.0
 CAMERA_POSITION = (2.1, 1.5, 1.1)
 CAMERA_LOOK_AT = (0.55, 0.0, -0.1)
-LABEL_CHARS = 22
-NO_DEMO = "(none)"
 HELP_SKILL = (
     "1. **Click a ghost** (a gripper) to see its keyframe, constraints and why it is coloured.  \n"
     "2. Under *Constraints*, add or pick one, drag its gizmo or sliders, **Apply to keyframes**, "
@@ -52,16 +50,10 @@ HELP_SKILL = (
 )
 """The first-run hint: what to do first, in three lines."""
 HELP_SCENE = (
-    "1. *Demonstrations* shows each recorded tool path.  \n"
-    "2. *Playback* plays one on the robot.  \n"
+    "1. *Demonstrations* lists each recorded tool path; choose one.  \n"
+    "2. *Playback* plays it on the robot.  \n"
     "3. *Teleop* (when the task has constraints) records a new one with the tong."
 )
-
-
-def short_label(index: int, name: str) -> str:
-    """GUI label of a demonstration: its number and a name short enough for the panel."""
-    text = name if len(name) <= LABEL_CHARS else name[: LABEL_CHARS - 1] + "…"
-    return f"{index + 1}: {text}"
 
 
 class EventValues(NamedTuple):
@@ -179,9 +171,7 @@ class EditorApp:
         panels = self.panels
         constraint_id = name[len(HOLOGRAM_ROOT) + 1 :].split("/")[0]
         if panels is not None and constraint_id:
-            self.owner.post(
-                self._safely(lambda: panels.skill.edit_constraint(constraint_id), None)
-            )
+            self.owner.post(self._safely(lambda: panels.skill.edit_constraint(constraint_id), None))
 
     def _broadcast_notification(self, title: str, body: str) -> None:
         color = "red" if "fail" in title.lower() else "yellow"
@@ -203,25 +193,11 @@ class EditorApp:
             return  # nothing changed since the last render (e.g. an idle tick)
         self._rendered_revision = controller.state.revision
         self.renderer.sync(controller.state)
-        playback = dict(controller.state.gui.get("playback", {}))
         if self.panels is not None:
             self.panels.sync()
         if self.teleop_panel is not None:
             self.teleop_panel.sync()
-        self._sync_demo_widgets()
-        if self.frame_slider is not None and playback:
-            self.frame_slider.max = max(int(playback["frames"]) - 1, 1)
-            self.pending.set(self.frame_slider, "value", int(playback["frame"]))
-            self.play_button.label = "Pause" if playback["playing"] else "Play"
-            self.play_button.icon = (
-                viser.Icon.PLAYER_PAUSE if playback["playing"] else viser.Icon.PLAYER_PLAY
-            )
-            self.status.content = (
-                f"**{playback['demo']}** — frame {playback['frame'] + 1}/"
-                f"{playback['frames']}, t = {playback['time_s']:.2f} s"
-                if playback["demo"] is not None
-                else "*Nothing to play: no demonstrations yet.*"
-            )
+        self.demo_panels.sync()
 
     def _action(self, call: Callable[[Any], Any]) -> Callable[[Any], Coroutine[Any, Any, None]]:
         """Wrap a GUI callback: post it to the owner with the event's values, and return.
@@ -272,7 +248,6 @@ class EditorApp:
         gui.add_markdown(f"**ARC Editor** {__version__} — scene *{ctl.scene.name}*")
         with gui.add_folder("Help", expand_by_default=True):
             gui.add_markdown(HELP_SKILL if ctl.skill is not None else HELP_SCENE)
-        self.frame_slider: viser.GuiSliderHandle | None = None
         # Modes: one tab each, in the order a person uses them; only what exists gets a tab.
         modes: list[tuple[str, Any]] = []
         if ctl.skill is not None:
@@ -300,71 +275,9 @@ class EditorApp:
                     )
                 )
 
-        # Demonstrations and Playback follow the session's demonstration list: a kept teleop
-        # recording appears in both (see _sync_demo_widgets).
-        self.demos_folder = gui.add_folder("Demonstrations")
-        self._demo_widgets: list[Any] = []
-        self._demo_names_shown: tuple[str, ...] | None = None
-        with gui.add_folder("Playback"):
-            self.demo_chooser = gui.add_dropdown("Demo", [NO_DEMO])
-            self.demo_chooser.on_update(self._action(self._choose_demo))
-            self.play_button = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY)
-            self.play_button.on_click(self._action(lambda _: self._toggle_play()))
-            self.frame_slider = gui.add_slider(
-                "Frame", min=0, max=max(ctl.playback.n_frames - 1, 1), step=1, initial_value=0
-            )
-            self.frame_slider.on_update(self._action(lambda event: ctl.seek(event.target.value)))
-            self.speed_slider = gui.add_slider(
-                "Speed", min=0.1, max=4.0, step=0.1, initial_value=1.0
-            )
-            self.speed_slider.on_update(
-                self._action(lambda event: ctl.set_speed(event.target.value))
-            )
-            self.status = gui.add_markdown("")
-        self._sync_demo_widgets()
-
-    def _choose_demo(self, event: Any) -> None:
-        if event.target.value != NO_DEMO:
-            self.controller.select_demo(int(str(event.target.value).split(":")[0]) - 1)
-
-    def _sync_demo_widgets(self) -> None:
-        """Rebuild the Demonstrations checkboxes and the Playback chooser when the list of
-        demonstrations changed (owner thread)."""
-        ctl = self.controller
-        names = tuple(ctl.demo_names())
-        if names == self._demo_names_shown:
-            return
-        self._demo_names_shown = names
-        for widget in self._demo_widgets:
-            widget.remove()
-        self._demo_widgets.clear()
-        gui = self.server.gui
-        with self.demos_folder:
-            if not names:
-                self._demo_widgets.append(gui.add_markdown("*No demonstrations loaded.*"))
-            for index, name in enumerate(names):
-                node = demo_path_node(ctl.demos[index], index).name
-                box = gui.add_checkbox(
-                    short_label(index, name),
-                    ctl.state[node].visible if node in ctl.state else True,
-                    hint=f"show the tool path of {name}",
-                )
-                box.on_update(
-                    self._action(lambda event, i=index: ctl.set_demo_visible(i, event.target.value))
-                )
-                self._demo_widgets.append(box)
-        labels = [short_label(i, n) for i, n in enumerate(names)] or [NO_DEMO]
-        self.demo_chooser.options = labels
-        playing = ctl.playback.index if names else None
-        self.demo_chooser.value = labels[playing] if playing is not None else NO_DEMO
-        for widget in (self.demo_chooser, self.play_button, self.frame_slider, self.speed_slider):
-            widget.disabled = not names
-
-    def _toggle_play(self) -> None:
-        if self.controller.playback.playing:
-            self.controller.pause()
-        else:
-            self.controller.play()
+        # The demonstration list and playback (see DemoPanels): a kept teleop recording appears
+        # there, ticked into training when there is a skill.
+        self.demo_panels = DemoPanels(self.server, ctl, self._action, mirror=self.pending)
 
     def _loop(self) -> None:
         """The frame clock: posts one tick at a time (never a backlog of them)."""

@@ -9,12 +9,15 @@ the scene state describes what the browser must show.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from concurrent.futures import Future
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from arc_editor.demos.demo_set import DemoEntry, DemoSet, trained_by
 from arc_editor.demos.model import Demonstration
+from arc_editor.errors import ArcEditorError
 from arc_editor.robot import Sawyer
 from arc_editor.scene import Scene
 from arc_editor.ui.owner import Owner, owned
@@ -42,17 +45,28 @@ class EditorController:
         session_path: str | Path | None = None,
         teleop_constraints: ConstraintSet | None = None,
         demo_dir: str | Path | None = None,
+        demo_origin: str = "imported",
     ) -> None:
         self.robot = robot
         self.scene = scene
-        self.demos = list(demos)
-        self.playback = Playback(self.demos)
+        listed = DemoSet.of(
+            demos,
+            origin=demo_origin,
+            trained=trained_by(skill_editor.model.demos) if skill_editor is not None else None,
+        )
+        if skill_editor is not None and not len(skill_editor.demos):
+            skill_editor.demos = listed
+        self._viewer_demos = listed
+        """The list when there is no skill (nothing trains; only kept recordings join it)."""
+        self._skill_editor = skill_editor
+        self.playback = Playback(self.demo_list().demos)
         self.state = SceneState()
         self.owner = Owner()
+        self._hidden_paths: set[str] = set()
+        self._shown_list: DemoSet | None = None
         for node in scene_nodes(scene):
             self.state.put(node)
-        for index, demo in enumerate(self.demos):
-            self.state.put(demo_path_node(demo, index))
+        self._sync_demos()
         start = self.playback.configuration()
         q, gripper = start if start is not None else (np.zeros(7), 0.0)
         self.state.put(robot_node(q, gripper))
@@ -64,7 +78,12 @@ class EditorController:
             from arc_editor.ui.skill_controller import SkillController
 
             self.skill = SkillController(
-                skill_editor, self.state, self.owner, session_path=session_path, notify=self.notify
+                skill_editor,
+                self.state,
+                self.owner,
+                session_path=session_path,
+                notify=self.notify,
+                list_changed=self._sync_demos,
             )
         self.teleop: TeleopController | None = None
         if teleop_constraints is not None:
@@ -83,13 +102,18 @@ class EditorController:
             )
 
     def _kept(self, demo: Demonstration, path: Path) -> None:
-        """A kept teleoperated demonstration joins the session's demonstrations (owner thread)."""
+        """A kept teleoperated demonstration joins the list (owner thread); with a skill it is
+        ticked into training, which relearns (both undoable)."""
         demo.metadata["file"] = str(path)
-        self.demos.append(demo)
-        self.state.put(demo_path_node(demo, len(self.demos) - 1))
         self.notify("Kept", f"{demo.name}: {demo.n_frames} frames saved to {Path(path).resolve()}")
-        if self.skill is not None:  # CC-LfD learns again with the new demonstration
-            self.skill.relearn(list(self.demos))
+        if self.skill is not None:
+            self.skill.keep_demo(demo, Path(path))
+        else:
+            key = self._viewer_demos.next_key()
+            self._viewer_demos = self._viewer_demos.with_added(
+                DemoEntry(key, demo, demo.name, False, "recorded", Path(path))
+            )
+        self._sync_demos()
 
     def close(self) -> None:
         """Stop the teleop loop and the owner thread (queued commands finish first); again is
@@ -107,14 +131,85 @@ class EditorController:
             hook(title, body)
 
     # -- demonstrations -------------------------------------------------------------------
+    def demo_list(self) -> DemoSet:
+        """The session's demonstrations as listed (the skill editor's, else the viewer's)."""
+        editor = self._skill_editor
+        return editor.listed_demos if editor is not None else self._viewer_demos
+
+    @property
+    def demos(self) -> list[Demonstration]:
+        return self.demo_list().demos
+
     def demo_names(self) -> list[str]:
-        return [demo.name for demo in self.demos]
+        return [entry.name for entry in self.demo_list()]
+
+    def _key(self, index: int) -> str:
+        listed = self.demo_list()
+        if not 0 <= index < len(listed):
+            raise IndexError(f"no demonstration {index + 1}; there are {len(listed)}")
+        return listed.entries[index].key
+
+    def _sync_demos(self) -> None:
+        """Tool paths and playback follow the list (after any change to it; owner thread)."""
+        listed = self.demo_list()
+        if listed == self._shown_list:
+            return
+        playing = self.playback.demo
+        self._shown_list = listed
+        self.state.remove("/demos")
+        for index, entry in enumerate(listed):
+            node = demo_path_node(entry.demo, index, name=entry.name)
+            self.state.put(node)
+            if entry.key in self._hidden_paths:
+                self.state.update(node.name, visible=False)
+        demos = listed.demos
+        self.playback.demos = demos
+        if playing is not None and any(d is playing for d in demos):
+            self.playback.index = next(i for i, d in enumerate(demos) if d is playing)
+        elif demos:
+            self.playback.select(min(self.playback.index, len(demos) - 1))
+        else:
+            self.playback.index, self.playback.frame, self.playback.playing = 0, 0, False
+        self._publish_playback()
 
     @owned
     def set_demo_visible(self, index: int, visible: bool) -> None:
         """Show or hide the end-effector path of demonstration ``index``."""
-        name = demo_path_node(self.demos[index], index).name
+        key = self._key(index)
+        if visible:
+            self._hidden_paths.discard(key)
+        else:
+            self._hidden_paths.add(key)
+        entry = self.demo_list().entries[index]
+        name = demo_path_node(entry.demo, index, name=entry.name).name
         self.state.update(name, visible=bool(visible))
+
+    def demo_path_visible(self, index: int) -> bool:
+        return self._key(index) not in self._hidden_paths
+
+    def _skill_or_refuse(self, what: str) -> SkillController:
+        if self.skill is None:
+            raise ArcEditorError(f"{what} needs a skill (open the editor with constraints)")
+        return self.skill
+
+    @owned
+    def set_demo_training(self, index: int, in_training: bool) -> Future[bool]:
+        """Tick demonstration ``index`` in or out of training (a relearn; undoable)."""
+        future = self._skill_or_refuse("training").set_demo_training(self._key(index), in_training)
+        self._sync_demos()
+        return future
+
+    @owned
+    def rename_demo(self, index: int, name: str) -> None:
+        self._skill_or_refuse("renaming a demonstration").rename_demo(self._key(index), name)
+        self._sync_demos()
+
+    @owned
+    def remove_demo(self, index: int) -> Future[bool]:
+        """Take demonstration ``index`` off the list; its file is never deleted."""
+        future = self._skill_or_refuse("removing a demonstration").remove_demo(self._key(index))
+        self._sync_demos()
+        return future
 
     # -- scene ----------------------------------------------------------------------------
     @owned
@@ -132,6 +227,7 @@ class EditorController:
     # -- playback -------------------------------------------------------------------------
     @owned
     def select_demo(self, index: int) -> None:
+        self._sync_demos()
         self.playback.select(index)
         self._show_frame()
 
@@ -177,9 +273,15 @@ class EditorController:
 
     def _publish_playback(self) -> None:
         demo = self.playback.demo
+        listed = self.demo_list()
+        name = (
+            listed.entries[self.playback.index].name
+            if demo is not None and self.playback.index < len(listed)
+            else None
+        )
         self.state.set_gui(
             playback={
-                "demo": demo.name if demo is not None else None,
+                "demo": name,
                 "frame": self.playback.frame,
                 "frames": self.playback.n_frames,
                 "playing": self.playback.playing,

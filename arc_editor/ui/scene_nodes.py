@@ -6,6 +6,8 @@ puts them into the scene state, the renderer draws them, snapshot tests compare 
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -139,17 +141,19 @@ def demo_color(index: int) -> Rgb:
     return DEMO_PALETTE[index % len(DEMO_PALETTE)]
 
 
-def demo_path_node(demo: Demonstration, index: int) -> Node:
-    """The tool path of demonstration ``index`` as a polyline in its palette colour."""
+def demo_path_node(demo: Demonstration, index: int, *, name: str | None = None) -> Node:
+    """The tool path of demonstration ``index`` (called ``name``, default its own) as a
+    polyline in its palette colour."""
+    label = demo.name if name is None else name
     points = demo.positions
     if len(points) > MAX_PATH_POINTS:
         keep = np.unique(np.linspace(0, len(points) - 1, MAX_PATH_POINTS).round().astype(int))
         points = points[keep]
     return Node(
-        name=f"/demos/{index:02d}_{demo.name}/path",
+        name=f"/demos/{index:02d}_{re.sub(r'[^A-Za-z0-9_.-]', '_', label)}/path",
         kind="polyline",
         color=demo_color(index),
-        params={"points": points, "thickness": 3.0, "demo": demo.name},
+        params={"points": points, "thickness": 3.0, "demo": label},
     )
 
 

@@ -19,7 +19,7 @@ plan *stale*. Sessions are saved and loaded as transactions (:mod:`arc_editor.lf
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from concurrent.futures import Future
 from pathlib import Path
 from typing import Any
@@ -58,8 +58,12 @@ class SkillController:
         *,
         session_path: str | Path | None = None,
         notify: Callable[[str, str], None] | None = None,
+        list_changed: Callable[[], None] | None = None,
     ) -> None:
         self.editor = editor
+        self.list_changed = list_changed or (lambda: None)
+        """Called after every refresh: the demonstration list may have changed (the
+        controller redraws tool paths and playback; cheap when it did not)."""
         self.state = state
         self.owner = owner
         self.session_path = Path(session_path) if session_path else None
@@ -218,9 +222,45 @@ class SkillController:
         return self._start(self.editor.begin_rebuild())
 
     @owned
-    def relearn(self, demos: Sequence[Demonstration]) -> Future[bool]:
-        """Learn the skill again from ``demos`` in the background (see :meth:`send_to_robot`)."""
-        return self._start(self.editor.begin_relearn(demos))
+    def relearn(self) -> Future[bool]:
+        """Learn the skill again from the listed demonstrations in training, in the background
+        (see :meth:`send_to_robot`)."""
+        return self._start(self.editor.begin_relearn())
+
+    # ------------------------------------------------------------------ demonstrations
+    @owned
+    def keep_demo(self, demo: Demonstration, file: Path | None) -> Future[bool]:
+        """A kept recording: listed at once (one undo step), then ticked into training (a
+        relearn, another undo step) — a failed relearn leaves it listed, out of training."""
+        key = self.editor.add_demo(demo, origin="recorded", file=file)
+        self._draft_changed()
+        return self._start_or_done(self.editor.set_demo_training(key, True))
+
+    @owned
+    def set_demo_training(self, key: str, in_training: bool) -> Future[bool]:
+        """Tick a demonstration in or out of training: a relearn in the background."""
+        return self._start_or_done(self.editor.set_demo_training(key, in_training))
+
+    @owned
+    def rename_demo(self, key: str, name: str) -> None:
+        self.editor.rename_demo(key, name)
+        self._draft_changed()
+
+    @owned
+    def remove_demo(self, key: str) -> Future[bool]:
+        """Take a demonstration off the list (never its file): at once, or by a relearn
+        without it when it trains."""
+        job = self.editor.remove_demo(key)
+        if job is None:
+            self._draft_changed()
+        return self._start_or_done(job)
+
+    def _start_or_done(self, job: ModelJob | None) -> Future[bool]:
+        if job is not None:
+            return self._start(job)
+        done: Future[bool] = Future()
+        done.set_result(True)
+        return done
 
     def _start(self, job: ModelJob) -> Future[bool]:
         future: Future[bool] = Future()
@@ -264,13 +304,16 @@ class SkillController:
         job = outcome.job
         what = "Relearn" if job.kind == "relearn" else "Rebuild"
         if verdict == "failed":
-            self.notify(f"{what} failed", outcome.error)
+            unchanged = (
+                " (the demonstrations in training are unchanged)" if job.kind == "relearn" else ""
+            )
+            self.notify(f"{what} failed", outcome.error + unchanged)
             self.refresh()
         elif verdict == "edited":
             self.notify(
                 "Relearn dropped",
-                "the skill was edited while it relearnt, and your edit is kept; the new "
-                "demonstration set is saved — relearn again to learn from it",
+                "the skill was edited while it relearnt, and your edit is kept; the change "
+                "to the demonstrations in training was not applied — tick it again to relearn",
             )
             self.refresh()
         elif verdict == "installed":
@@ -301,7 +344,7 @@ class SkillController:
         target = Path(path) if path else self.session_path
         if target is None:
             raise ArcEditorError("no session file: give a path to save to")
-        written = self._writer.save(target, self.editor.model, self.editor.draft)
+        written = self._writer.save(target, self.editor.model, self.editor.draft, self.editor.demos)
         self.session_path = target
         return written
 
@@ -309,14 +352,22 @@ class SkillController:
     def load(self, path: str | Path) -> None:
         """Open a saved session: parsed and checked completely first, then model, draft, path
         and generation are swapped at once. A bad file raises and changes nothing."""
-        loaded = load_session(path, self.editor.robot, self.editor.scene)
-        self.editor.install(loaded.model, loaded.reconstruction, loaded.draft)
+        loaded = load_session(
+            path, self.editor.robot, self.editor.scene, known_demos=self.editor.demos
+        )
+        self.editor.install(loaded.model, loaded.reconstruction, loaded.draft, loaded.demos)
         self._drop_model_futures()
         # Autosaves from here on go to the loaded file, never over the previous session.
         self.session_path = loaded.path
         self.selected = None
         self.editing = None
         self._model_changed()
+        if loaded.missing:
+            self.notify(
+                "Demonstrations missing",
+                f"{loaded.path}: {len(loaded.missing)} listed demonstration(s) did not load and "
+                "are left out — " + "; ".join(loaded.missing),
+            )
 
     def autosave(self) -> None:
         if self.session_path is None:
@@ -343,6 +394,7 @@ class SkillController:
             self.state.update(PATH_NODE, visible=False)
         self._refresh_holograms()
         self._publish()
+        self.list_changed()
 
     def _hologram_ids(self) -> list[str]:
         draft = self.editor.draft
@@ -393,8 +445,18 @@ class SkillController:
                 "progress": status.progress,
                 "message": status.message,
                 "error": status.last_error,
-                "relearn_pending": status.relearn_pending,
             },
+            "demos": [
+                {
+                    "key": entry.key,
+                    "name": entry.name,
+                    "frames": entry.frames,
+                    "in_training": entry.in_training,
+                    "origin": entry.origin,
+                }
+                for entry in editor.listed_demos
+            ],
+            "demos_pending": editor.pending_demos is not None,
             **self.preview.gui_state(),
         }
 
