@@ -92,6 +92,7 @@ def main() -> None:
             time.sleep(8)  # meshes streamed and compiled
             for _ in range(args.repeats):
                 for visible, bucket in ((True, shown), (False, hidden)):
+
                     def show(visible: bool = visible) -> None:
                         for name in (GHOSTS_NODE, PICKER_NODE):
                             controller.state.update(name, visible=visible)
