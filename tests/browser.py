@@ -13,6 +13,7 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -114,3 +115,31 @@ def wait_until(predicate: object, timeout: float = 30.0, period: float = 0.25) -
             return True
         time.sleep(period)
     return False
+
+
+def canvas_pixels(png: bytes) -> Any:
+    """The 3D view of a screenshot (left of the control panel) as an int RGB array."""
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+    return image[:, : image.shape[1] * 2 // 3]
+
+
+def project(camera: Any, point: Any) -> tuple[float, float] | None:
+    """Pixel (in the camera's image) of a world point: viser's camera is OpenCV-like (x right,
+    y down, z forward), ``wxyz``/``position`` map camera to world, ``fov`` is vertical."""
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+
+    rotation = Rotation.from_quat(np.roll(np.asarray(camera.wxyz), -1)).as_matrix()
+    local = rotation.T @ (np.asarray(point) - np.asarray(camera.position))
+    if local[2] <= 0:
+        return None
+    focal = 0.5 * camera.image_height / np.tan(0.5 * camera.fov)
+    return (
+        0.5 * camera.image_width + focal * local[0] / local[2],
+        0.5 * camera.image_height + focal * local[1] / local[2],
+    )

@@ -3,14 +3,12 @@ apply it, Send to Robot, and see the ghosts change (scene state and screenshot).
 
 from __future__ import annotations
 
-import io
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
-from browser import browser_page, free_port, require_chromium, wait_until
-from PIL import Image
+from browser import browser_page, canvas_pixels, free_port, project, require_chromium, wait_until
 
 from arc_editor.ui.app import EditorApp
 from arc_editor.ui.controller import EditorController
@@ -30,11 +28,6 @@ def app() -> Iterator[EditorApp]:
     editor_app = EditorApp(controller, port=free_port())
     yield editor_app
     editor_app.stop()
-
-
-def canvas_pixels(png: bytes) -> np.ndarray:
-    image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
-    return image[:, : image.shape[1] * 2 // 3]  # the 3D view, left of the control panel
 
 
 def test_height_constraint_through_the_gui_lifts_the_ghosts(app: EditorApp, tmp_path: Path) -> None:
@@ -96,22 +89,6 @@ def test_height_constraint_through_the_gui_lifts_the_ghosts(app: EditorApp, tmp_
     assert 6 in node.params["keyframes"]
     difference = np.abs(canvas_pixels(after_png) - canvas_pixels(before_png)).sum(axis=2)
     assert np.count_nonzero(difference > 30) > 200, "the 3D view did not change"
-
-
-def project(camera: object, point: np.ndarray) -> tuple[float, float] | None:
-    """Pixel (in the camera's image) of a world point: viser's camera is OpenCV-like (x right,
-    y down, z forward), ``wxyz``/``position`` map camera to world, ``fov`` is vertical."""
-    from scipy.spatial.transform import Rotation
-
-    rotation = Rotation.from_quat(np.roll(np.asarray(camera.wxyz), -1)).as_matrix()
-    local = rotation.T @ (np.asarray(point) - np.asarray(camera.position))
-    if local[2] <= 0:
-        return None
-    focal = 0.5 * camera.image_height / np.tan(0.5 * camera.fov)
-    return (
-        0.5 * camera.image_width + focal * local[0] / local[2],
-        0.5 * camera.image_height + focal * local[1] / local[2],
-    )
 
 
 def ghost_on_screen(app: EditorApp, camera: object, exclude: set[int]) -> tuple[int, tuple]:
