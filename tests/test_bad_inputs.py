@@ -33,6 +33,7 @@ from arc_editor.constraints.expression import ExpressionSyntaxError, parse_expre
 from arc_editor.demos import find_demo_files, load_demonstrations
 from arc_editor.demos.cairo import load_2d_demonstration
 from arc_editor.demos.io import load_demonstration
+from arc_editor.domains.agent2d import load_constraints_2d
 from arc_editor.errors import (
     ArcEditorError,
     ConstraintError,
@@ -44,7 +45,6 @@ from arc_editor.errors import (
 from arc_editor.fileio import TEMP_NAME, read_json, remove_stale_temp_files
 from arc_editor.lfd import LearningParameters, SkillFileError, build_skill, load_skill, save_skill
 from arc_editor.paths import CONSTRAINTS_DIR, SCENES_DIR
-from arc_editor.planning.agent2d import load_constraints_2d
 from arc_editor.planning.trajectory import load_trajectory
 from arc_editor.scene import load_scene
 from arc_editor.teleop.tong_path import TongPathError, load_tong_path

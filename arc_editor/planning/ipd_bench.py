@@ -423,7 +423,7 @@ def domain3_cases(
 def domain2_cases(root: str | Path, *, gold: str | Path | None = None) -> list[Case]:
     """Each participant's 2D model; A2S against ``gold`` or the participant's ``gold/`` demo."""
     from arc_editor.demos.cairo import load_2d_demonstration
-    from arc_editor.planning.agent2d import load_domain2_problem, load_gold
+    from arc_editor.domains.agent2d import load_domain2_problem, load_gold
 
     cases = []
     for directory in participant_dirs(root, marker=lambda p: (p / "input").is_dir()):

@@ -105,7 +105,7 @@ def plot_domain2_plans(case: Any, trials: Sequence[Any], path: str | Path) -> Pa
     """One plan per method of ``case``'s participant (a success if any, biased first), drawn in
     the 2D world; ``trials`` from :func:`arc_editor.planning.ipd_bench.run_trials` with
     ``keep_paths``."""
-    from arc_editor.planning.agent2d import GOAL, START
+    from arc_editor.domains.agent2d import GOAL, START
 
     plans = []
     for method in ("oo", "kf", "co"):

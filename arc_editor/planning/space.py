@@ -2,7 +2,7 @@
 
 IPD-Relaxation, the segment planners and the metrics work on any :class:`PlanningSpace`: the
 Sawyer in a scene with pose constraints (:class:`SawyerSpace`, thesis Domain III) or the planar
-agent of Domain II (:mod:`arc_editor.planning.agent2d`). Constraints are referred to by id; each
+agent of Domain II (:mod:`arc_editor.domains.agent2d`). Constraints are referred to by id; each
 space owns its constraint objects, which stay the single source of truth for the Boolean test
 (``holds``) and for the residual terms with their Jacobians (``terms``: :math:`r(q) \\le 0`
 where satisfied, one row per term).
@@ -133,10 +133,6 @@ def densify(qs: NDArray[np.float64], resolution: float) -> NDArray[np.float64]:
         t = np.linspace(0.0, 1.0, steps + 1)[1:, None]
         pieces.append(a + t * (b - a))
     return np.vstack(pieces)
-
-
-def clip_to_limits(space: PlanningSpace, q: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.clip(q, space.lower, space.upper)
 
 
 class SawyerSpace:

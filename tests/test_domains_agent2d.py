@@ -15,9 +15,7 @@ import numpy as np
 import pytest
 
 from arc_editor.demos.cairo import load_2d_demonstration
-from arc_editor.errors import ConstraintError, DemonstrationError, PlanningError
-from arc_editor.paths import data_dir
-from arc_editor.planning.agent2d import (
+from arc_editor.domains.agent2d import (
     BANDWIDTH_PX,
     GOAL,
     HEADING_TARGET_PX,
@@ -37,6 +35,8 @@ from arc_editor.planning.agent2d import (
     target_heading,
     wrap_heading,
 )
+from arc_editor.errors import ConstraintError, DemonstrationError, PlanningError
+from arc_editor.paths import data_dir
 from arc_editor.planning.space import PlanningProblem, densify
 
 PARTICIPANTS = ("participant_1", "participant_2", "participant_3")
