@@ -16,54 +16,27 @@ import time
 
 from _common import RESULTS_DIR, save
 
+from arc_editor.bench import ipd
+from arc_editor.bench.plots import plot_domain2_plans
 from arc_editor.paths import data_dir
-from arc_editor.planning import ipd_bench
 from arc_editor.robot import Sawyer
 
 
 def run(domain: int, trials: int) -> None:
     start = time.perf_counter()
     if domain == 2:
-        cases = ipd_bench.domain2_cases(data_dir() / "cairo_2d_sim")
+        cases = ipd.domain2_cases(data_dir() / "cairo_2d_sim")
     else:
-        cases = ipd_bench.domain3_cases(data_dir() / "cairo_lfd" / "ipd_pouring", robot=Sawyer())
-    records = ipd_bench.run_trials(domain, cases, trials=trials, keep_paths=domain == 2)
-    rows = ipd_bench.summarise(domain, records)
+        cases = ipd.domain3_cases(data_dir() / "cairo_lfd" / "ipd_pouring", robot=Sawyer())
+    records = ipd.run_trials(domain, cases, trials=trials, keep_paths=domain == 2)
+    rows = ipd.summarise(domain, records)
     seconds = time.perf_counter() - start
-    unit = "px" if domain == 2 else "m"
     participants = sorted({c.participant for c in cases})
     print(f"\nDomain {domain}: {trials} trials × {len(participants)} participants, {seconds:.0f} s")
-    print(ipd_bench.format_table(domain, rows, unit))
-    for row in rows:
-        print(
-            f"  {row['sampling']:<8} {row['method'].upper()} gap={row['narrow_gap']}: planner "
-            f"samples drawn per trial, median {row['samples']['median']:.0f}"
-        )
-    baselines = {(r["sampling"], r["narrow_gap"]): r for r in rows if r["method"] == "co"}
-    ratios = []
-    for row in rows:
-        base = baselines.get((row["sampling"], row["narrow_gap"]))
-        mine, theirs = row["planning_time_all_s"], base and base["planning_time_all_s"]
-        ratio = mine["median"] / theirs["median"] if mine and theirs else None
-        ratios.append(
-            {
-                "sampling": row["sampling"],
-                "narrow_gap": row["narrow_gap"],
-                "method": row["method"],
-                "median_time_all_trials_s": mine and mine["median"],
-                "median_time_vs_co": ratio,
-                "success_minus_co": row["success"] - base["success"] if base else None,
-            }
-        )
-        if ratio is not None:
-            print(
-                f"  {row['sampling']:<8} {row['method'].upper()} gap={row['narrow_gap']}: median "
-                f"time (all trials) {mine['median']:.2f} s = {ratio:.2f}× CO's; success "
-                f"{row['success'] - base['success']:+.1f} points vs CO"
-            )
+    print(ipd.format_report(domain, rows, trials, participants))
+    ratios = ipd.relative_to_co(rows)
+    print(ipd.format_relative_to_co(ratios))
     if domain == 2:
-        from arc_editor.planning.ipd_plot import plot_domain2_plans
-
         picture = plot_domain2_plans(cases[0], records, RESULTS_DIR / "ipd_domain2_paths.png")
         print(f"  wrote {picture}")
     save(
@@ -76,7 +49,7 @@ def run(domain: int, trials: int) -> None:
             "run_seconds": seconds,
             "rows": rows,
             "relative_to_co": ratios,
-            "trials": [ipd_bench.trial_json(t) for t in records],
+            "trials": [ipd.trial_json(t) for t in records],
         },
     )
 

@@ -16,8 +16,8 @@ from dataclasses import replace
 
 from _common import save
 
+from arc_editor.bench import repair
 from arc_editor.constraints import ConstraintSet
-from arc_editor.lfd.repair_bench import THESIS_POURING, load_repair_data, run_repair_benchmark
 from arc_editor.paths import CONSTRAINTS_DIR, data_dir
 
 
@@ -26,7 +26,7 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=10)
     parser.add_argument("--data", default=str(data_dir() / "cairo_lfd" / "cup_pour_repair"))
     args = parser.parse_args()
-    recorded = load_repair_data(args.data)
+    recorded = repair.load_repair_data(args.data)
     edited = replace(
         recorded, constraints=ConstraintSet.load(CONSTRAINTS_DIR / "cup_pour_upright20.json")
     )
@@ -36,30 +36,12 @@ def main() -> None:
         ("upright edited to 20°", edited),
     ):
         start = time.perf_counter()
-        _, rows = run_repair_benchmark(data, trials=args.trials)
+        _, conditions = repair.run_benchmark(data, trials=args.trials)
         seconds = time.perf_counter() - start
+        rows = repair.condition_rows(conditions)
         print(f"{label}: {seconds:.1f} s")
-        print(f"  {'condition':14} {'ours':>6} {'thesis':>7}")
-        for row in rows:
-            print(
-                f"  {row.name:14} {100 * row.success_rate:5.0f}% "
-                f"{THESIS_POURING.get(row.name, '-'):>6}%"
-            )
-        results[label] = {
-            "seconds": seconds,
-            "conditions": [
-                {
-                    "name": r.name,
-                    "demos": r.demos,
-                    "success_percent": 100 * r.success_rate,
-                    "thesis_percent": THESIS_POURING.get(r.name),
-                    "reasons": sorted(
-                        {t["reason"].split(":")[0] for t in r.trials if not t["success"]}
-                    ),
-                }
-                for r in rows
-            ],
-        }
+        print(repair.format_table(rows))
+        results[label] = {"seconds": seconds, "conditions": rows}
     print(f"saved {save('repair_table', {'trials': args.trials, 'runs': results})}")
 
 

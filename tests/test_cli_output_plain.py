@@ -295,11 +295,9 @@ def test_bench_sampling_json_and_table(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """The glue condition (a scripted teleoperation first) stands in as a second upright cone."""
-    from arc_editor.planning import sampling_bench
+    from arc_editor.bench import sampling
 
-    monkeypatch.setattr(
-        sampling_bench, "glue_condition", lambda robot: sampling_bench.upright_condition()
-    )
+    monkeypatch.setattr(sampling, "glue_condition", lambda robot: sampling.upright_condition())
     args = [
         "bench",
         "sampling",

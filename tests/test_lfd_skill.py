@@ -8,13 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from arc_editor.bench.oracle import oracle_from_good_demos
 from arc_editor.cli import main
 from arc_editor.constraints import ConstraintSet
 from arc_editor.demos import find_demo_files, load_demonstrations
 from arc_editor.errors import LfdError
 from arc_editor.lfd import LearningParameters, SkillFileError, build_skill, load_skill, save_skill
 from arc_editor.lfd.keyframe_model import check_configurations
-from arc_editor.lfd.oracle import oracle_from_good_demos
 from arc_editor.lfd.skill_file import write_arrays
 from arc_editor.paths import CONSTRAINTS_DIR, data_dir
 from arc_editor.robot import Sawyer

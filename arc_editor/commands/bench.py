@@ -6,9 +6,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 from arc_editor.commands._argtypes import fraction_list, positive_float, positive_int, random_seed
 from arc_editor.commands._lfd_inputs import (
@@ -116,8 +114,8 @@ def data_directory(given: str | None, option: str, *parts: str) -> Path:
 
 
 def run_ipd(args: argparse.Namespace) -> int:
+    from arc_editor.bench import ipd, plots
     from arc_editor.errors import ArcEditorError
-    from arc_editor.planning import ipd_bench
 
     if args.trials < 1:
         raise ArcEditorError("--trials must be at least 1")
@@ -125,18 +123,18 @@ def run_ipd(args: argparse.Namespace) -> int:
         raise ArcEditorError("--segment-time must be positive")
     if args.plot and args.domain != 2:
         raise ArcEditorError("--plot draws Domain II (the 2D world); use it with --domain 2")
+    if args.plot:
+        plots.require_matplotlib()
     if args.domain == 2:
         root = str(data_directory(args.demos, "--demos", "cairo_2d_sim"))
-        cases = ipd_bench.domain2_cases(root, gold=args.gold)
-        unit = "px"
+        cases = ipd.domain2_cases(root, gold=args.gold)
     else:
         from arc_editor.robot import Sawyer
 
         root = str(data_directory(args.demos, "--demos", "cairo_lfd", "ipd_pouring"))
-        cases = ipd_bench.domain3_cases(root, robot=Sawyer(), gold=args.gold, seed=args.seed)
-        unit = "m"
+        cases = ipd.domain3_cases(root, robot=Sawyer(), gold=args.gold, seed=args.seed)
     with Progress("plans", quiet=args.json) as progress:
-        trials = ipd_bench.run_trials(
+        trials = ipd.run_trials(
             args.domain,
             cases,
             trials=args.trials,
@@ -146,12 +144,10 @@ def run_ipd(args: argparse.Namespace) -> int:
             progress=lambda done, total: progress(f"domain {args.domain}", done, total),
             keep_paths=bool(args.plot),
         )
-    rows = ipd_bench.summarise(args.domain, trials)
+    rows = ipd.summarise(args.domain, trials)
     participants = sorted({c.participant for c in cases})
     if args.plot:
-        from arc_editor.planning.ipd_plot import plot_domain2_plans
-
-        print(f"wrote {plot_domain2_plans(cases[0], trials, args.plot)}", file=sys.stderr)
+        print(f"wrote {plots.plot_domain2_plans(cases[0], trials, args.plot)}", file=sys.stderr)
     if args.output:
         write_json(
             args.output,
@@ -162,42 +158,19 @@ def run_ipd(args: argparse.Namespace) -> int:
                 "trials_per_condition": args.trials,
                 "seed": args.seed,
                 "rows": rows,
-                "trials": [ipd_bench.trial_json(t) for t in trials],
+                "trials": [ipd.trial_json(t) for t in trials],
             },
         )
     if args.json:
         print_json({"domain": args.domain, "participants": participants, "rows": rows})
         return 0
-    table = "4.2" if args.domain == 2 else "4.3"
-    print(
-        f"Domain {'II' if args.domain == 2 else 'III'} (thesis Table {table}): "
-        f"{args.trials} trial(s) × {len(participants)} participant(s) {participants}; "
-        "ours | thesis (thesis: 50×5 / 25×5 trials, 16-core desktop); participant p, trial t: "
-        "seed S + 1000p + t\n"
-    )
-    print(ipd_bench.format_table(args.domain, rows, unit))
-    drawn = ", ".join(
-        f"{r['sampling']}{'' if r['narrow_gap'] is None else (' gap' if r['narrow_gap'] else '')} "
-        f"{r['method'].upper()} {r['samples']['median']:.0f}"
-        for r in rows
-    )
-    print(f"planner samples drawn per trial (median): {drawn}")
-    for row in rows:
-        for reason, count in row["failures"].items():
-            label = f"{row['sampling']} {row['method'].upper()}"
-            if row["narrow_gap"] is not None:
-                label += " gap" if row["narrow_gap"] else " no-gap"
-            print(f"  {label}: {count}× {reason}")
+    print(ipd.format_report(args.domain, rows, args.trials, participants))
     return 0
 
 
 def add_sampling_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    from arc_editor.planning.sampling_bench import (
-        DEFAULT_BANDWIDTH,
-        DEFAULT_FRACTIONS,
-        DEFAULT_PLOT,
-        THESIS_COUNT,
-    )
+    from arc_editor.bench.sampling import DEFAULT_BANDWIDTH, DEFAULT_FRACTIONS
+    from arc_editor.bench.thesis import FIG_4_12_COUNT
 
     sampling = kinds.add_parser(
         "sampling",
@@ -211,8 +184,8 @@ def add_sampling_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentP
     sampling.add_argument(
         "--count",
         type=positive_int,
-        default=THESIS_COUNT,
-        help=f"configurations per run ({THESIS_COUNT})",
+        default=FIG_4_12_COUNT,
+        help=f"configurations per run ({FIG_4_12_COUNT})",
     )
     sampling.add_argument("--repeats", type=positive_int, default=3, help="runs per fraction (3)")
     sampling.add_argument(
@@ -238,7 +211,7 @@ def add_sampling_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentP
         default="sampling_curve.png",
         metavar="FILE.png",
         help="where to save the curve as a PNG (default: sampling_curve.png here; the "
-        f"benchmark script keeps its own in {DEFAULT_PLOT.parent.name}/{DEFAULT_PLOT.name})",
+        "benchmark script keeps its own in results/sampling_curve.png)",
     )
     sampling.add_argument("--no-plot", action="store_true", help="do not save the PNG")
     sampling.add_argument("--json", action="store_true", help="print the results as JSON")
@@ -251,18 +224,20 @@ def run(args: argparse.Namespace) -> int:
 
 
 def run_sampling(args: argparse.Namespace) -> int:
-    from arc_editor.planning import sampling_bench as bench
+    from arc_editor.bench import plots, sampling
     from arc_editor.robot import Sawyer
 
-    fractions = bench.check_arguments(args.count, args.repeats, args.fractions, args.bandwidth)
+    fractions = sampling.check_arguments(args.count, args.repeats, args.fractions, args.bandwidth)
+    if not args.no_plot:
+        plots.require_matplotlib()
     if args.data:
         data_directory(args.data, "--data")
     robot = Sawyer()
-    conditions = [bench.upright_condition(args.data), bench.glue_condition(robot)]
+    conditions = [sampling.upright_condition(args.data), sampling.glue_condition(robot)]
     total = len(conditions) * len(fractions) * args.repeats
     with Progress("runs", quiet=args.json) as progress:
         results = [
-            bench.run_condition(
+            sampling.run_condition(
                 robot,
                 condition,
                 count=args.count,
@@ -274,14 +249,14 @@ def run_sampling(args: argparse.Namespace) -> int:
             )
             for condition in conditions
         ]
-    plot = None if args.no_plot else str(bench.plot_curve(results, args.plot))
+    plot = None if args.no_plot else str(plots.plot_sampling_curve(results, args.plot))
     if args.json:
         payload = {
             "count": args.count,
             "repeats": args.repeats,
             "seed": args.seed,
             "plot": plot,
-            "conditions": [bench.result_to_json(r) for r in results],
+            "conditions": [sampling.result_to_json(r) for r in results],
         }
         print_json(payload, indent=1)
         return 0
@@ -289,44 +264,21 @@ def run_sampling(args: argparse.Namespace) -> int:
         f"Domain I (thesis §4.4.1, Fig. 4.12): biased seeds + Jacobian projection, "
         f"seed {args.seed}\n"
     )
-    print(bench.format_table(results, args.repeats))
+    print(sampling.format_table(results, args.repeats))
     if plot:
         print(f"wrote {plot}", file=sys.stderr)
     return 0
 
 
-def _vector(values: Sequence[float], digits: int = 3) -> str:
-    return "(" + ", ".join(f"{v:.{digits}f}" for v in values) + ")"
-
-
-def oracle_summary(oracle: Any) -> str:
-    """The repair oracle (:class:`~arc_editor.lfd.oracle.RepairOracle`) in one sentence;
-    ``--json`` has every number and the evidence behind it."""
-    good = oracle.evidence.get("n_good")
-    source = f"{good} good demos" if good is not None else "the good demos"
-    if oracle.pour_center is None:
-        region = "anywhere (the good demos never tilt that far)"
-    else:
-        region = (
-            f"outside the pour region (x/y centre {_vector(oracle.pour_center)} m, radius "
-            f"{oracle.pour_radius:.3f} m)"
-        )
-    return (
-        f"oracle (from {source}): a spill is the cup's {oracle.tool_axis_name} axis tilted "
-        f"over {oracle.spill_angle_deg:g}° from {_vector(oracle.upright_axis)} {region}; "
-        f"the goal is {_vector(oracle.goal)} m ± {oracle.goal_tolerance:.3f} m"
-    )
-
-
 def run_repair(args: argparse.Namespace) -> int:
+    from arc_editor.bench import repair
     from arc_editor.errors import ArcEditorError
-    from arc_editor.lfd.repair_bench import THESIS_POURING, load_repair_data, run_repair_benchmark
     from arc_editor.scene import load_scene
 
     if args.trials < 1:
         raise ArcEditorError("--trials must be at least 1")
     directory = str(data_directory(args.data, "--data", "cairo_lfd", "cup_pour_repair"))
-    data = load_repair_data(directory)
+    data = repair.load_repair_data(directory)
     if args.constraints:
         from dataclasses import replace
 
@@ -347,7 +299,7 @@ def run_repair(args: argparse.Namespace) -> int:
     labels = label_report(data.constraints, [*data.poor, *data.constrained, *data.good])
     warn_label_conflicts(labels, data.constraints)
     with Progress("trials", quiet=args.json) as progress:
-        oracle, results = run_repair_benchmark(
+        oracle, results = repair.run_benchmark(
             data,
             trials=args.trials,
             params=learning_parameters(args),
@@ -362,19 +314,7 @@ def run_repair(args: argparse.Namespace) -> int:
             {"conditions": [{"name": r.name, "trials": r.trials} for r in results]},
             indent=None,
         )
-    rows = [
-        {
-            "name": r.name,
-            "demos": r.demos,
-            "successes": r.successes,
-            "trials": len(r.trials),
-            "success_percent": 100.0 * r.success_rate,
-            "thesis_percent": THESIS_POURING.get(r.name),
-            "build_s": r.build_s,
-            "failures": sorted({t["reason"].split(":")[0] for t in r.trials if not t["success"]}),
-        }
-        for r in results
-    ]
+    rows = repair.condition_rows(results)
     if args.json:
         print_json(
             {
@@ -387,14 +327,8 @@ def run_repair(args: argparse.Namespace) -> int:
         )
         return 0
     print(f"skill repair on {directory} ({args.trials} trials per condition)")
-    print(f"{'condition':14} {'demos':>5} {'success':>8} {'thesis':>7}  failures")
-    for row in rows:
-        thesis = f"{row['thesis_percent']}%" if row["thesis_percent"] is not None else "-"
-        print(
-            f"{row['name']:14} {row['demos']:>5} {row['success_percent']:7.0f}% {thesis:>7}  "
-            f"{', '.join(row['failures']) or '-'}"
-        )
-    print(oracle_summary(oracle))
+    print(repair.format_table(rows))
+    print(repair.oracle_summary(oracle))
     if args.paths_out:
         print(f"wrote {args.paths_out}", file=sys.stderr)
     return 0

@@ -7,7 +7,7 @@ k = 7, 14, 21, 28 (as many as the data has, in natural file order), and *Constra
 constrained). Each condition is learnt once (seed 0) and reconstructed ``trials`` times with seeds
 0…trials−1. A trial succeeds when the reconstruction succeeds *and* the task oracle, derived from
 the good demonstrations alone, accepts its interpolated path
-(:func:`arc_editor.lfd.oracle.oracle_from_good_demos`).
+(:func:`arc_editor.bench.oracle.oracle_from_good_demos`).
 """
 
 from __future__ import annotations
@@ -18,24 +18,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from arc_editor.bench.oracle import RepairOracle, oracle_from_good_demos
+from arc_editor.bench.thesis import TABLE_2_2_REPAIR_SUCCESS
 from arc_editor.constraints import ConstraintSet, load_cairo_config
 from arc_editor.demos import find_demo_files, load_demonstrations
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import LfdError
-from arc_editor.lfd.oracle import RepairOracle, oracle_from_good_demos
 from arc_editor.lfd.parameters import LearningParameters
 from arc_editor.lfd.skill import build_skill
 from arc_editor.robot import Sawyer
-
-THESIS_POURING = {
-    "Baseline": 0,
-    "+7 good": 40,
-    "+14 good": 60,
-    "+21 good": 70,
-    "+28 good": 60,
-    "Constrained": 100,
-}
-"""Success % of thesis Table 2.2 (pouring), for printing beside ours."""
 
 GOOD_STEP = 7
 
@@ -109,7 +100,7 @@ class ConditionResult:
         return self.successes / len(self.trials) if self.trials else 0.0
 
 
-def run_repair_benchmark(
+def run_benchmark(
     data: RepairData,
     *,
     trials: int,
@@ -154,3 +145,56 @@ def run_repair_benchmark(
         successes = sum(t["success"] for t in outcomes)
         results.append(ConditionResult(name, len(demos), successes, outcomes, build_s))
     return oracle, results
+
+
+def condition_rows(results: Sequence[ConditionResult]) -> list[dict[str, Any]]:
+    """One row per condition, Table 2.2's success % beside ours, and the failure kinds (the
+    reasons' text before the first colon)."""
+    return [
+        {
+            "name": r.name,
+            "demos": r.demos,
+            "successes": r.successes,
+            "trials": len(r.trials),
+            "success_percent": 100.0 * r.success_rate,
+            "thesis_percent": TABLE_2_2_REPAIR_SUCCESS.get(r.name),
+            "build_s": r.build_s,
+            "failures": sorted({t["reason"].split(":")[0] for t in r.trials if not t["success"]}),
+        }
+        for r in results
+    ]
+
+
+def format_table(rows: Sequence[dict[str, Any]]) -> str:
+    """The rows of :func:`condition_rows` as a table, ours beside the thesis's."""
+    lines = [f"{'condition':14} {'demos':>5} {'success':>8} {'thesis':>7}  failures"]
+    for row in rows:
+        thesis = f"{row['thesis_percent']}%" if row["thesis_percent"] is not None else "-"
+        lines.append(
+            f"{row['name']:14} {row['demos']:>5} {row['success_percent']:7.0f}% {thesis:>7}  "
+            f"{', '.join(row['failures']) or '-'}"
+        )
+    return "\n".join(lines)
+
+
+def _vector(values: Sequence[float], digits: int = 3) -> str:
+    return "(" + ", ".join(f"{v:.{digits}f}" for v in values) + ")"
+
+
+def oracle_summary(oracle: RepairOracle) -> str:
+    """The oracle in one sentence; :meth:`RepairOracle.to_json` has every number and the
+    evidence behind it."""
+    good = oracle.evidence.get("n_good")
+    source = f"{good} good demos" if good is not None else "the good demos"
+    if oracle.pour_center is None:
+        region = "anywhere (the good demos never tilt that far)"
+    else:
+        region = (
+            f"outside the pour region (x/y centre {_vector(oracle.pour_center)} m, radius "
+            f"{oracle.pour_radius:.3f} m)"
+        )
+    return (
+        f"oracle (from {source}): a spill is the cup's {oracle.tool_axis_name} axis tilted "
+        f"over {oracle.spill_angle_deg:g}° from {_vector(oracle.upright_axis)} {region}; "
+        f"the goal is {_vector(oracle.goal)} m ± {oracle.goal_tolerance:.3f} m"
+    )

@@ -4,7 +4,8 @@ Domain II (2D agent): sampling (biased/uniform) × intersection points (KF/CO/OO
 (Sawyer pouring): sampling × narrow-gap collision object (yes/no) × KF/CO/OO. Each participant
 directory gives one learnt model (built once); each trial is one seeded IPD-Relaxation run.
 Success is the fraction of trials whose joined path passed the independent re-check; PL, A2S,
-A2F and planning time are over successful trials only, as in the thesis.
+A2F and planning time are over successful trials only, as in the thesis. The thesis's own rows,
+printed beside ours, are in :mod:`arc_editor.bench.thesis`.
 """
 
 from __future__ import annotations
@@ -18,111 +19,23 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from arc_editor.bench.thesis import TABLE_4_2_DOMAIN2, TABLE_4_3_DOMAIN3, TABLES_4_2_4_3_SETUP
+from arc_editor.constraints import ConstraintSet, load_cairo_config
+from arc_editor.demos import find_demo_files, load_demonstration
+from arc_editor.demos.cairo import load_2d_demonstration
+from arc_editor.domains.agent2d import load_domain2_problem, load_gold
 from arc_editor.errors import PlanningError
 from arc_editor.planning.ipd import IpdSettings, plan_ipd
 from arc_editor.planning.metrics import path_metrics
+from arc_editor.planning.skill_problem import load_pouring_problem
 from arc_editor.planning.space import PlanningProblem
+from arc_editor.robot import Sawyer
 
 METHOD_ORDER = ("kf", "co", "oo")
+TASK_UNIT = {2: "px", 3: "m"}
+"""Unit of path lengths per domain: the 2D agent's pixels, the Sawyer tool's metres."""
 TRIAL_SEED_STRIDE = 1000
 """Trial ``t`` of the ``p``-th participant (sorted by name) uses seed ``seed + 1000 p + t``."""
-
-# thesis Table 4.2 (50 trials × 5 subjects): success %, PL px, A2S, A2F %, PT s (mean, std)
-THESIS_DOMAIN2: dict[tuple[str, str], dict[str, Any]] = {
-    ("biased", "kf"): {"success": 100, "pl": 13758.11, "a2s": 21957.74, "a2f": 91.0, "pt": 0.58},
-    ("biased", "co"): {"success": 18.4, "pl": 16223.32, "a2s": 50390.76, "a2f": 95.0, "pt": 2.05},
-    ("biased", "oo"): {"success": 100, "pl": 13400.16, "a2s": 18242.04, "a2f": 93.3, "pt": 0.68},
-    ("uniform", "kf"): {"success": 100, "pl": 14387.65, "a2s": 21938.00, "a2f": 94.2, "pt": 0.59},
-    ("uniform", "co"): {"success": 30, "pl": 16682.55, "a2s": 82589.71, "a2f": 96.0, "pt": 5.67},
-    ("uniform", "oo"): {"success": 100, "pl": 13693.93, "a2s": 19794.15, "a2f": 96.2, "pt": 0.92},
-}
-# thesis Table 4.3 (25 trials × 5 participants): (sampling, narrow-gap object, method)
-THESIS_DOMAIN3: dict[tuple[str, bool, str], dict[str, Any]] = {
-    ("biased", True, "kf"): {
-        "success": 2.4,
-        "pl": 12.51,
-        "a2s": 1488.36,
-        "a2f": 69.65,
-        "pt": 43.49,
-    },
-    ("biased", True, "co"): {
-        "success": 20.8,
-        "pl": 26.38,
-        "a2s": 8961.26,
-        "a2f": 99.76,
-        "pt": 49.93,
-    },
-    ("biased", True, "oo"): {
-        "success": 96.0,
-        "pl": 10.06,
-        "a2s": 1218.68,
-        "a2f": 99.99,
-        "pt": 44.18,
-    },
-    ("biased", False, "kf"): {
-        "success": 11.2,
-        "pl": 11.57,
-        "a2s": 1285.38,
-        "a2f": 75.09,
-        "pt": 41.46,
-    },
-    ("biased", False, "co"): {
-        "success": 27.2,
-        "pl": 24.22,
-        "a2s": 7434.85,
-        "a2f": 99.89,
-        "pt": 48.51,
-    },
-    ("biased", False, "oo"): {
-        "success": 100,
-        "pl": 9.99,
-        "a2s": 1188.09,
-        "a2f": 99.94,
-        "pt": 42.79,
-    },
-    ("uniform", True, "kf"): {
-        "success": 0.8,
-        "pl": 21.15,
-        "a2s": 2686.66,
-        "a2f": 82.28,
-        "pt": 94.57,
-    },
-    ("uniform", True, "co"): {
-        "success": 4.0,
-        "pl": 63.10,
-        "a2s": 21921.38,
-        "a2f": 99.77,
-        "pt": 86.69,
-    },
-    ("uniform", True, "oo"): {
-        "success": 88.0,
-        "pl": 12.23,
-        "a2s": 1474.80,
-        "a2f": 99.98,
-        "pt": 50.50,
-    },
-    ("uniform", False, "kf"): {
-        "success": 0.8,
-        "pl": 18.01,
-        "a2s": 2798.93,
-        "a2f": 63.27,
-        "pt": 75.75,
-    },
-    ("uniform", False, "co"): {
-        "success": 4.8,
-        "pl": 58.84,
-        "a2s": 18547.05,
-        "a2f": 99.77,
-        "pt": 92.30,
-    },
-    ("uniform", False, "oo"): {
-        "success": 99.2,
-        "pl": 10.50,
-        "a2s": 1247.61,
-        "a2f": 99.98,
-        "pt": 45.40,
-    },
-}
 
 
 class Condition(NamedTuple):
@@ -310,9 +223,9 @@ def summarise(domain: int, records: list[Trial]) -> list[dict[str, Any]]:
             continue
         good = [r for r in mine if r.success]
         thesis = (
-            THESIS_DOMAIN2.get((condition.sampling, condition.method))
+            TABLE_4_2_DOMAIN2.get((condition.sampling, condition.method))
             if domain == 2
-            else THESIS_DOMAIN3.get(
+            else TABLE_4_3_DOMAIN3.get(
                 (condition.sampling, bool(condition.narrow_gap), condition.method)
             )
         )
@@ -350,8 +263,9 @@ def _cell(stats: dict[str, float] | None, digits: int) -> str:
     return f"{stats['mean']:.{digits}f} ± {stats['std']:.{digits}f}"
 
 
-def format_table(domain: int, rows: list[dict[str, Any]], unit: str) -> str:
+def format_table(domain: int, rows: list[dict[str, Any]]) -> str:
     """The thesis's table layout, ours beside theirs (``ours | thesis``)."""
+    unit = TASK_UNIT[domain]
     head = "Sampling  " + ("Gap  " if domain == 3 else "") + "Pt  "
     head += f"{'Success %':>17}  {'PL (' + unit + ')':>24}  {'A2S (DTW)':>26}  "
     head += f"{'A2F %':>20}  {'PT s (median)':>26}"
@@ -372,16 +286,73 @@ def format_table(domain: int, rows: list[dict[str, Any]], unit: str) -> str:
     return "\n".join(lines)
 
 
-def _has_demos(path: Path) -> bool:
-    from arc_editor.demos import find_demo_files
+def format_report(
+    domain: int, rows: list[dict[str, Any]], trials: int, participants: list[str]
+) -> str:
+    """What ``arc-editor bench ipd`` prints: a header naming the thesis table, the table, the
+    planner samples drawn per condition and each condition's failure reasons."""
+    name, table = ("II", "4.2") if domain == 2 else ("III", "4.3")
+    header = (
+        f"Domain {name} (thesis Table {table}): {trials} trial(s) × {len(participants)} "
+        f"participant(s) {participants}; ours | thesis ({TABLES_4_2_4_3_SETUP}); participant p, "
+        f"trial t: seed S + {TRIAL_SEED_STRIDE}p + t\n"
+    )
+    drawn = ", ".join(
+        f"{r['sampling']}{'' if r['narrow_gap'] is None else (' gap' if r['narrow_gap'] else '')} "
+        f"{r['method'].upper()} {r['samples']['median']:.0f}"
+        for r in rows
+    )
+    lines = [
+        header,
+        format_table(domain, rows),
+        f"planner samples drawn per trial (median): {drawn}",
+    ]
+    for row in rows:
+        label = f"{row['sampling']} {row['method'].upper()}"
+        if row["narrow_gap"] is not None:
+            label += " gap" if row["narrow_gap"] else " no-gap"
+        lines += [f"  {label}: {count}× {reason}" for reason, count in row["failures"].items()]
+    return "\n".join(lines)
 
+
+def relative_to_co(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Each row's median planning time (all trials) and success against constraint-only
+    optimisation (CO) under the same sampling and scene, measured in the same run."""
+    baselines = {(r["sampling"], r["narrow_gap"]): r for r in rows if r["method"] == "co"}
+    ratios = []
+    for row in rows:
+        base = baselines.get((row["sampling"], row["narrow_gap"]))
+        mine, theirs = row["planning_time_all_s"], base and base["planning_time_all_s"]
+        ratios.append(
+            {
+                "sampling": row["sampling"],
+                "narrow_gap": row["narrow_gap"],
+                "method": row["method"],
+                "median_time_all_trials_s": mine and mine["median"],
+                "median_time_vs_co": mine["median"] / theirs["median"] if mine and theirs else None,
+                "success_minus_co": row["success"] - base["success"] if base else None,
+            }
+        )
+    return ratios
+
+
+def format_relative_to_co(ratios: list[dict[str, Any]]) -> str:
+    """One line per row of :func:`relative_to_co` that has a CO baseline."""
+    return "\n".join(
+        f"  {r['sampling']:<8} {r['method'].upper()} gap={r['narrow_gap']}: median time (all "
+        f"trials) {r['median_time_all_trials_s']:.2f} s = {r['median_time_vs_co']:.2f}× CO's; "
+        f"success {r['success_minus_co']:+.1f} points vs CO"
+        for r in ratios
+        if r["median_time_vs_co"] is not None
+    )
+
+
+def _has_demos(path: Path) -> bool:
     return bool(find_demo_files(path))
 
 
-def _cairo_config(directory: Path) -> Any:
+def _cairo_config(directory: Path) -> ConstraintSet | None:
     """The constraint set of a cairo-lfd ``config.json[.gz]`` beside or above the demos."""
-    from arc_editor.constraints import load_cairo_config
-
     for folder in (directory, directory.parent):
         for name in ("config.json", "config.json.gz"):
             if (folder / name).is_file():
@@ -390,7 +361,7 @@ def _cairo_config(directory: Path) -> Any:
 
 
 def domain3_cases(
-    root: str | Path, *, robot: Any, gold: str | Path | None = None, seed: int = 0
+    root: str | Path, *, robot: Sawyer, gold: str | Path | None = None, seed: int = 0
 ) -> list[Case]:
     """Each participant's pouring model, with and without the narrow-gap box.
 
@@ -399,9 +370,6 @@ def domain3_cases(
     The constraints come from a cairo-lfd ``config.json[.gz]`` in the participant directory or
     its parent (the shared data's), else from ``constraints/pouring.json`` (the same three).
     """
-    from arc_editor.demos import find_demo_files, load_demonstration
-    from arc_editor.planning.skill_problem import load_pouring_problem
-
     cases = []
     gold_points = load_demonstration(gold).positions if gold else None
     for directory in participant_dirs(root, marker=_has_demos):
@@ -422,9 +390,6 @@ def domain3_cases(
 
 def domain2_cases(root: str | Path, *, gold: str | Path | None = None) -> list[Case]:
     """Each participant's 2D model; A2S against ``gold`` or the participant's ``gold/`` demo."""
-    from arc_editor.demos.cairo import load_2d_demonstration
-    from arc_editor.domains.agent2d import load_domain2_problem, load_gold
-
     cases = []
     for directory in participant_dirs(root, marker=lambda p: (p / "input").is_dir()):
         reference = load_2d_demonstration(gold).xy if gold else load_gold(directory)

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
+from arc_editor.bench import ipd
 from arc_editor.cli import main
 from arc_editor.paths import data_dir
-from arc_editor.planning import ipd_bench
 
 
 def real(*parts: str) -> Path:
@@ -27,14 +27,11 @@ def bench_json(capsys: pytest.CaptureFixture[str], *args: str) -> dict:
 
 def test_every_condition_has_the_thesis_row_beside_it() -> None:
     for domain in (2, 3):
-        conditions = ipd_bench.conditions(domain)
+        conditions = ipd.conditions(domain)
         assert len(conditions) == (6 if domain == 2 else 12)
-        rows = ipd_bench.summarise(
+        rows = ipd.summarise(
             domain,
-            [
-                ipd_bench.Trial("p", c, 0, False, "x", 1.0, None, None, None, None)
-                for c in conditions
-            ],
+            [ipd.Trial("p", c, 0, False, "x", 1.0, None, None, None, None) for c in conditions],
         )
         assert all(row["thesis"] for row in rows)
         assert all(row["success"] == 0 and row["planning_time_s"] is None for row in rows)

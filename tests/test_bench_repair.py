@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
+from arc_editor.bench.repair import conditions, load_repair_data
 from arc_editor.cli import main
 from arc_editor.errors import LfdError
-from arc_editor.lfd.repair_bench import conditions, load_repair_data
 from arc_editor.paths import CONSTRAINTS_DIR, data_dir
 
 DATA = data_dir() / "cairo_lfd" / "cup_pour_repair"

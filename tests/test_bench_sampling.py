@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import json
+import re
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from arc_editor.bench import plots
+from arc_editor.bench import sampling as bench
 from arc_editor.cli import main
 from arc_editor.errors import ArcEditorError
 from arc_editor.lfd.keyframe_model import held_out_log_likelihood
 from arc_editor.paths import data_dir
-from arc_editor.planning import sampling_bench as bench
 from arc_editor.robot import Sawyer
 
 IPD = data_dir() / bench.IPD_POURING
@@ -110,7 +113,7 @@ def test_plot_is_a_png(robot: Sawyer, builtin_upright: bench.Condition, tmp_path
     result = bench.run_condition(
         robot, builtin_upright, count=3, repeats=2, fractions=(0.0, 0.5, 1.0)
     )
-    path = bench.plot_curve([result, result], tmp_path / "sub" / "curve.png")
+    path = plots.plot_sampling_curve([result, result], tmp_path / "sub" / "curve.png")
     assert path.read_bytes()[:8] == PNG_SIGNATURE
     height, width, _ = imread(path).shape
     assert width > height > 100
@@ -159,3 +162,17 @@ def test_bad_fraction_is_an_arc_editor_error() -> None:
         bench.check_arguments(10, 1, [0.0, 2.0], 0.15)
     with pytest.raises(ArcEditorError, match="bandwidth"):
         bench.check_arguments(10, 1, [0.0], 0.0)
+
+
+def test_without_matplotlib_the_plot_stops_first_and_names_the_extra(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """matplotlib is the optional ``plots`` extra: a plot asked for without it stops before any
+    run, naming what to install; ``--no-plot`` does not need it."""
+    for module in ("matplotlib", "matplotlib.figure", "matplotlib.backends.backend_agg"):
+        monkeypatch.setitem(sys.modules, module, None)
+    with pytest.raises(ArcEditorError, match=re.escape('pip install "arc-editor[plots]"')):
+        plots.require_matplotlib()
+    monkeypatch.setattr(bench, "upright_condition", lambda data: pytest.fail("ran without plots"))
+    assert main(["bench", "sampling", "--count", "1", "--repeats", "1"]) == 1
+    assert 'pip install "arc-editor[plots]"' in capsys.readouterr().err

@@ -22,10 +22,10 @@ compared on common random numbers, and the configurations are deterministic give
 wall-clock seconds are not).
 
 KDE bandwidth (one isotropic value in joint space, radians): :data:`DEFAULT_BANDWIDTH` = 0.15,
-the thesis's IPD-Relaxation setting. It is also at or near the best held-out fit
-(:func:`arc_editor.lfd.keyframe_model.held_out_log_likelihood`): leaving one real upright
-demonstration out, 0.10 scores best and 0.15 next; leaving one side of the glue trace out,
-0.15 scores best; 0.05 and below over-fit the demonstrated frames. So the KDE generalises
+the thesis's IPD-Relaxation setting (:data:`~arc_editor.planning.skill_problem.IPD_BANDWIDTH`).
+It is also at or near the best held-out fit (:func:`bandwidth_fairness`): leaving one real
+upright demonstration out, 0.10 scores best and 0.15 next; leaving one side of the glue trace
+out, 0.15 scores best; 0.05 and below over-fit the demonstrated frames. So the KDE generalises
 instead of replaying recorded configurations, which would flatter biasing.
 """
 
@@ -40,33 +40,33 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from arc_editor.bench.thesis import FIG_4_12_COUNT, FIG_4_12_TRENDS
 from arc_editor.constraints import ConstraintSet, load_cairo_config
 from arc_editor.constraints.base import Constraint
 from arc_editor.constraints.height import HeightConstraint
 from arc_editor.demos import find_demo_files, load_demonstration, natural_sort
 from arc_editor.errors import ArcEditorError
-from arc_editor.lfd.keyframe_model import fit_kde
-from arc_editor.paths import CONSTRAINTS_DIR, PROJECT_ROOT, data_dir
+from arc_editor.lfd.keyframe_model import fit_kde, held_out_log_likelihood
+from arc_editor.paths import CONSTRAINTS_DIR, data_dir
 from arc_editor.planning.sampling import sample_satisfying
+from arc_editor.planning.skill_problem import IPD_BANDWIDTH
 from arc_editor.robot import Sawyer
+from arc_editor.scene import load_scene
+from arc_editor.teleop.headless import run_tong_path
+from arc_editor.teleop.solver import TeleopSolver
+from arc_editor.teleop.tong_path import load_tong_path, tong_path_file
 from arc_editor.workspace import builtin_constraints, builtin_demo_dir
 
-THESIS_COUNT = 1000
-"""Configurations per run in the thesis (Fig. 4.12: "sampling 1000 constraint-compliant points")."""
 DEFAULT_FRACTIONS: tuple[float, ...] = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
-DEFAULT_BANDWIDTH = 0.15
+DEFAULT_BANDWIDTH = IPD_BANDWIDTH
 """KDE bandwidth (rad, isotropic in joint space): the thesis's IPD setting; see the module doc."""
+BANDWIDTHS = (0.02, 0.05, 0.1, 0.15, 0.3)
+"""Bandwidths (rad) of :func:`bandwidth_fairness` and :func:`bandwidth_sensitivity`."""
 GLUE_HEIGHT_TOLERANCE = 0.005
 """Half-width (m) of the glue condition's height band around the trace height."""
-DEFAULT_PLOT = PROJECT_ROOT / "benchmarks" / "results" / "sampling_curve.png"
 IPD_POURING = Path("cairo_lfd") / "ipd_pouring"
 UPRIGHT_ID = "1"
 """The cone's id in the ipd_pouring data (config.json and the frames' applied sets)."""
-
-THESIS_FIGURE = {
-    "upright": "thesis Fig. 4.12a: even 20 % biased seeds nearly halve the time; more bias, less",
-    "glue": "thesis Fig. 4.12b: same trend, much longer times (capped at 1000 s)",
-}
 
 
 class Condition(NamedTuple):
@@ -175,8 +175,6 @@ def upright_condition(data: str | Path | None = None) -> Condition:
 
 def glue_constraints() -> tuple[Constraint, ...]:
     """The 5° vertical cone of glue_tracing.json and the on-board height band (see module doc)."""
-    from arc_editor.scene import load_scene
-
     vertical = ConstraintSet.load(CONSTRAINTS_DIR / "glue_tracing.json")["vertical"]
     scene = load_scene("glue_tracing")
     trace = [p.position[2] for name, p in scene.points.items() if name.startswith("path_")]
@@ -198,11 +196,6 @@ def _glue_demonstration_q() -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
 
     Cached: the headless teleoperation takes a few seconds and is deterministic.
     """
-    from arc_editor.scene import load_scene
-    from arc_editor.teleop.headless import run_tong_path
-    from arc_editor.teleop.solver import TeleopSolver
-    from arc_editor.teleop.tong_path import load_tong_path, tong_path_file
-
     constraints = ConstraintSet.load(CONSTRAINTS_DIR / "glue_tracing.json")
     solver = TeleopSolver(
         Sawyer(), load_scene("glue_tracing"), constraints=list(constraints.values()), assist=True
@@ -272,7 +265,7 @@ def run_condition(
     robot: Sawyer,
     condition: Condition,
     *,
-    count: int = THESIS_COUNT,
+    count: int = FIG_4_12_COUNT,
     repeats: int = 3,
     fractions: Sequence[float] = DEFAULT_FRACTIONS,
     bandwidth: float = DEFAULT_BANDWIDTH,
@@ -322,7 +315,7 @@ def result_to_json(result: ConditionResult) -> dict[str, Any]:
         "kde_points": len(condition.points),
         "kde_bandwidth": result.bandwidth,
         "count": result.count,
-        "thesis": THESIS_FIGURE.get(condition.name),
+        "thesis": FIG_4_12_TRENDS.get(condition.name),
         "fractions": [
             {
                 "fraction": f.fraction,
@@ -352,7 +345,7 @@ def format_table(results: Sequence[ConditionResult], repeats: int) -> str:
             f"{condition.name}: {condition.description}",
             f"  demonstrations: {condition.source}",
             f"  KDE: {len(condition.points)} configurations, bandwidth {result.bandwidth:g} rad",
-            f"  {THESIS_FIGURE.get(condition.name, '')}",
+            f"  {FIG_4_12_TRENDS.get(condition.name, '')}",
             f"  time to {result.count} satisfying configurations ({repeats} repeats):",
             f"  {'biased':>6}  {'mean ± std (s)':>17}  {'median':>8}  {'attempts':>9}  "
             f"{'proj. iters':>11}  {'vs uniform':>10}",
@@ -369,37 +362,43 @@ def format_table(results: Sequence[ConditionResult], repeats: int) -> str:
     return "\n".join(lines).rstrip()
 
 
-def plot_curve(results: Sequence[ConditionResult], path: str | Path) -> Path:
-    """Mean time with a ±σ band (gray, as Fig. 4.12) against the biased fraction, per panel."""
-    import io
+def bandwidth_fairness(
+    conditions: Sequence[Condition], bandwidths: Sequence[float] = BANDWIDTHS
+) -> dict[str, dict[str, float]]:
+    """Held-out log-likelihood of each bandwidth per condition (one group left out at a time):
+    whether the chosen bandwidth is a fair fit and not one that flatters biasing."""
+    return {
+        c.name: {f"{b:g}": held_out_log_likelihood(c.groups, b) for b in bandwidths}
+        for c in conditions
+    }
 
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
 
-    from arc_editor.fileio import atomic_write_bytes
-
-    figure = Figure(figsize=(5.0 * len(results), 4.0), layout="constrained")
-    FigureCanvasAgg(figure)
-    axes = figure.subplots(1, len(results), squeeze=False)[0]
-    for panel, (ax, result) in enumerate(zip(axes, results, strict=True)):
-        x = np.array([f.fraction for f in result.fractions])
-        mean = np.array([f.mean_s for f in result.fractions])
-        std = np.array([f.std_s for f in result.fractions])
-        ax.fill_between(x, mean - std, mean + std, color="0.75", label="± σ")
-        ax.plot(x, mean, "o-", color="C0", label="mean")
-        ax.plot(x, [f.median_s for f in result.fractions], "x", color="C3", label="median")
-        letter = "abcdefgh"[panel % 8]
-        thesis = THESIS_FIGURE.get(result.condition.name, "")
-        ax.set_title(
-            f"({letter}) {result.condition.name}: KDE of {result.condition.demo_kind}\n{thesis}",
-            fontsize=9,
-        )
-        ax.set_xlabel("fraction of seeds from the demonstration KDE")
-        ax.set_ylabel(f"time to {result.count} satisfying configurations (s)")
-        ax.set_xlim(-0.02, 1.02)
-        ax.set_ylim(bottom=0.0)
-        ax.grid(alpha=0.3)
-        ax.legend(loc="upper right")
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=110)
-    return atomic_write_bytes(path, buffer.getvalue())
+def bandwidth_sensitivity(
+    robot: Sawyer,
+    conditions: Sequence[Condition],
+    bandwidths: Sequence[float] = BANDWIDTHS,
+    *,
+    count: int = FIG_4_12_COUNT,
+    seed: int = 0,
+) -> dict[str, dict[str, dict[str, float]]]:
+    """One fully biased run per condition and bandwidth: how the biased time depends on it."""
+    sensitivity = {}
+    for condition in conditions:
+        row = {}
+        for bandwidth in bandwidths:
+            run = run_condition(
+                robot,
+                condition,
+                count=count,
+                repeats=1,
+                fractions=(1.0,),
+                bandwidth=bandwidth,
+                seed=seed,
+            ).fractions[0]
+            row[f"{bandwidth:g}"] = {
+                "seconds": run.mean_s,
+                "projection_iterations": run.iterations[0],
+                "attempts": run.attempts[0],
+            }
+        sensitivity[condition.name] = row
+    return sensitivity

@@ -9,8 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from arc_editor.demos import Demonstration, find_demo_files, load_demonstration
-from arc_editor.lfd.oracle import (
+from arc_editor.bench.oracle import (
     DEFAULT_SPILL_ANGLE_DEG,
     GOAL_MARGIN_M,
     POUR_MARGIN_M,
@@ -18,6 +17,7 @@ from arc_editor.lfd.oracle import (
     oracle_from_good_demos,
     tilt_angles,
 )
+from arc_editor.demos import Demonstration, find_demo_files, load_demonstration
 from arc_editor.paths import data_dir
 
 CUP_POUR = data_dir() / "cairo_lfd" / "cup_pour_repair"
