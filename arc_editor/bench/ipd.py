@@ -23,7 +23,7 @@ from arc_editor.bench.thesis import TABLE_4_2_DOMAIN2, TABLE_4_3_DOMAIN3, TABLES
 from arc_editor.constraints import ConstraintSet, load_cairo_config
 from arc_editor.demos import find_demo_files, load_demonstration
 from arc_editor.demos.cairo import load_2d_demonstration
-from arc_editor.domains.agent2d import load_domain2_problem, load_gold
+from arc_editor.domains.agent2d import EPSILON_PX, load_domain2_problem, load_gold
 from arc_editor.errors import PlanningError
 from arc_editor.planning.ipd import IpdSettings, plan_ipd
 from arc_editor.planning.metrics import path_metrics
@@ -111,8 +111,8 @@ def domain_settings(domain: int, condition: Condition, segment_time: float | Non
         return IpdSettings(
             method=condition.method,
             sampling=condition.sampling,
-            omega_tolerance=50.0,
-            relaxed_distance=50.0,
+            omega_tolerance=EPSILON_PX,
+            relaxed_distance=EPSILON_PX,
             segment_time_limit=segment_time or 2.0,
         )
     return IpdSettings(
