@@ -103,6 +103,7 @@ def browser_page(width: int = 1280, height: int = 800) -> Iterator[object]:
         )
         try:
             page = browser.new_page(viewport={"width": width, "height": height})
+            page.set_default_timeout(60_000)  # software WebGL on 2 busy cores is slow
             yield page
         finally:
             browser.close()

@@ -63,6 +63,7 @@ def page(app: EditorApp) -> Iterator[Any]:
         )
         try:
             tab = browser.new_page(viewport={"width": 1280, "height": 800})
+            tab.set_default_timeout(60_000)
             tab.goto(app.url)
             tab.wait_for_selector("canvas", timeout=30_000)
             assert wait_until(lambda: len(app.server.get_clients()) == 1, TIMEOUT_S)

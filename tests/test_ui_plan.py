@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import re
 import threading
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -212,6 +213,10 @@ def test_a_newer_plan_supersedes_and_cancels_the_running_one(
     calls = stand_in(monkeypatch, lambda: (gate.wait(30), fake_result(controller))[1])
     first = skill.preview.plan()
     assert controller.state.gui["skill"]["plan"]["running"]
+    deadline = time.monotonic() + TIMEOUT_S
+    while not calls and time.monotonic() < deadline:  # the first planner is running
+        time.sleep(0.01)
+    assert calls, "the first plan never started"
     second = skill.preview.plan("kf")
     assert first.result(timeout=TIMEOUT_S) is False  # superseded at once
     assert calls[0]["cancel"].cancelled  # its planner was told to stop
