@@ -171,11 +171,13 @@ def test_teleop_on_then_off_restores_the_arm(app: EditorApp, page: Any) -> None:
     page.wait_for_timeout(1500)
     after = canvas_pixels(page.screenshot())
 
-    def changed(a: np.ndarray, b: np.ndarray) -> int:
-        return int(np.count_nonzero(np.abs(a - b).sum(axis=2) > 40))
+    def tinted(view: np.ndarray) -> int:
+        """Pixels of the teleop tint (a saturated green; the pale ghosts are not)."""
+        r, g, b = view[..., 0], view[..., 1], view[..., 2]
+        return int(np.count_nonzero((g > 120) & (g > r + 70) & (g > b + 50)))
 
-    assert changed(before, during) > 2000, "the arm did not change look in Teleop"
-    assert changed(before, after) < changed(before, during) / 10, "the look was not restored"
+    assert tinted(during) > 2000 + tinted(before), "the arm was not tinted in Teleop"
+    assert tinted(after) < tinted(before) + 300, "the arm kept the teleop tint"
 
 
 def test_a_burst_of_clicks_while_teleop_runs_is_applied_exactly_once_each(

@@ -45,7 +45,10 @@ class TeleopPanel:
             self.annotations: dict[str, viser.GuiCheckboxHandle] = {}
             with gui.add_folder("Annotate while recording"):
                 for cid, constraint in teleop.constraints.items():
-                    box = gui.add_checkbox(constraint.name or cid, False, hint=f"constraint {cid}")
+                    # Spaces, not underscores: viser's narrow label column then wraps between
+                    # words ("over / receptacle"), never inside one ("over_ / receptacle").
+                    label = (constraint.name or cid).replace("_", " ")
+                    box = gui.add_checkbox(label, False, hint=f"constraint {cid}")
                     box.on_update(action(lambda _, c=cid: teleop.toggle_constraint(c)))
                     self.annotations[cid] = box
             self.record = gui.add_button("Record", color="red", icon=viser.Icon.PLAYER_RECORD)
