@@ -13,9 +13,10 @@ from arc_editor.constraints import (
     OrientationConstraint,
     OverUnderConstraint,
 )
-from arc_editor.constraints.base import axis_vector, quat_to_matrix
-from arc_editor.constraints.gizmo import Slider, quaternion_z_to
+from arc_editor.constraints.base import axis_vector
+from arc_editor.constraints.gizmo import Slider
 from arc_editor.errors import ConstraintError
+from arc_editor.geometry import quat_to_matrix, quaternion_z_to
 
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 

@@ -17,7 +17,8 @@ from arc_editor.constraints import (
     OrientationConstraint,
     OverUnderConstraint,
 )
-from arc_editor.constraints.base import axis_vector, quat_to_matrix
+from arc_editor.constraints.base import axis_vector
+from arc_editor.geometry import quat_to_matrix
 from arc_editor.robot import Sawyer
 from arc_editor.ui.holograms import HOLOGRAM_COLOR, hologram_nodes
 from arc_editor.ui.render import ViserRenderer

@@ -36,6 +36,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.errors import ConstraintError
+from arc_editor.geometry import UNIT_NORM_TOLERANCE, is_unit_norm
+from arc_editor.geometry import quat_to_matrix as quat_to_matrix  # for lfd/oracle.py until it moves
 from arc_editor.validation import describe, is_finite_number
 
 if TYPE_CHECKING:
@@ -51,8 +53,6 @@ AXIS_NAMES: dict[str, tuple[float, float, float]] = {
     "y": (0.0, 1.0, 0.0),
     "z": (0.0, 0.0, 1.0),
 }
-UNIT_TOLERANCE = 1e-3
-"""How far from norm 1 an axis or quaternion typed into a file may be (it is then normalised)."""
 
 Axis = str | tuple[float, float, float]
 
@@ -118,8 +118,8 @@ def check_vector(value: Any, size: int, field: str) -> tuple[float, ...]:
 def check_unit(value: Any, size: int, field: str, what: str) -> tuple[float, ...]:
     vector = check_vector(value, size, field)
     norm = math.sqrt(sum(item * item for item in vector))
-    if abs(norm - 1.0) > UNIT_TOLERANCE:
-        raise fail(field, f"a unit {what} (norm 1 ± {UNIT_TOLERANCE}, got norm {norm:.6g})")
+    if not is_unit_norm(norm):
+        raise fail(field, f"a unit {what} (norm 1 ± {UNIT_NORM_TOLERANCE}, got norm {norm:.6g})")
     return tuple(item / norm for item in vector)
 
 
@@ -146,24 +146,6 @@ def jsonable(value: Any) -> Any:
     if isinstance(value, tuple | list):
         return [jsonable(item) for item in value]
     return value
-
-
-# --------------------------------------------------------------------------- rotation helpers
-
-
-def quat_to_matrix(quaternions_wxyz: ArrayLike) -> NDArray[np.float64]:
-    """Rotation matrices (N, 3, 3) of quaternions (N, 4) in (w, x, y, z) order (normalised)."""
-    quats = np.asarray(quaternions_wxyz, dtype=float)
-    quats = quats / np.linalg.norm(quats, axis=-1, keepdims=True)
-    w, x, y, z = np.moveaxis(quats, -1, 0)
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-        ],
-        -2,
-    )
 
 
 def as_poses(

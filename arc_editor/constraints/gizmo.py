@@ -3,14 +3,8 @@
 Each template maps its parameters to one gizmo pose and back
 (:meth:`~arc_editor.constraints.base.Constraint.gizmo_pose` /
 :meth:`~arc_editor.constraints.base.Constraint.with_gizmo_pose`), so the GUI, the holograms and
-the files agree on one geometry. Axes are shown as the gizmo's local :math:`+z`; the rotation
-taking :math:`\\hat z` to a unit axis :math:`n` is the shortest arc
-
-.. math::
-
-    q = \\frac{(1 + n_z,\\; -n_y,\\; n_x,\\; 0)}{\\lVert (1 + n_z, -n_y, n_x, 0) \\rVert},
-
-with :math:`q = (0, 1, 0, 0)` (half a turn about :math:`x`) when :math:`n = -\\hat z`.
+the files agree on one geometry. Axes are shown as the gizmo's local :math:`+z`, turned onto
+a unit axis :math:`n` by the shortest arc :func:`arc_editor.geometry.quaternion_z_to`.
 
 Gizmo edits must not churn files: a value the gizmo reproduces within a tolerance (1e-6 for axis
 directions, :data:`KEEP_TOLERANCE` for lengths and quaternions) keeps its old, exactly typed form.
@@ -24,7 +18,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from arc_editor.constraints.base import AXIS_NAMES, Axis, axis_vector, fail, quat_to_matrix
+from arc_editor.constraints.base import AXIS_NAMES, Axis, axis_vector, fail
+from arc_editor.geometry import quat_to_matrix
 
 AXIS_KEEP_TOLERANCE = 1e-6
 """A gizmo axis this close (max-norm) to the current or a named axis is stored as that axis."""
@@ -72,17 +67,6 @@ def clamp_slider(sliders: list[Slider], param: str, value: Any) -> float:
     if not math.isfinite(number):
         raise fail(f"params.{param}", f"a finite number (got {number})")
     return min(max(number, item.min), item.max)
-
-
-def quaternion_z_to(axis: ArrayLike) -> NDArray[np.float64]:
-    """The shortest-arc rotation (w, x, y, z) taking :math:`\\hat z` to unit ``axis``."""
-    n = np.asarray(axis, dtype=float)
-    n = n / np.linalg.norm(n)
-    q = np.array([1.0 + n[2], -n[1], n[0], 0.0])
-    norm = float(np.linalg.norm(q))
-    if norm < 1e-9:
-        return np.array([0.0, 1.0, 0.0, 0.0])
-    return q / norm
 
 
 def check_gizmo_pose(

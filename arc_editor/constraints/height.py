@@ -41,9 +41,9 @@ from arc_editor.constraints.gizmo import (
     gizmo_z_axis,
     keep_axis,
     keep_number,
-    quaternion_z_to,
     slider,
 )
+from arc_editor.geometry import quaternion_z_to
 
 DIRECTIONS = ("above", "below")
 HEIGHT_RANGE = (-1.0, 1.5)

@@ -67,25 +67,20 @@ from arc_editor.constraints.base import (
     check_angle_deg,
     check_axis,
     check_unit,
-    quat_to_matrix,
 )
 from arc_editor.constraints.gizmo import Slider, check_gizmo_pose, keep_quaternion, slider
+from arc_editor.geometry import (
+    cross,
+    positive_w,
+    quat_conjugate,
+    quat_multiply,
+    quat_to_matrix,
+    rotate,
+    vector_angle,
+)
 
 ANGLE_RANGE_DEG = (0.5, 179.5)
 """Slider range of ``max_angle_deg`` and ``max_twist_deg`` (validation needs 0 < angle < 180)."""
-
-
-def quat_multiply(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Hamilton product of (…, 4) quaternions in (w, x, y, z) order."""
-    aw, av = a[..., :1], a[..., 1:]
-    bw, bv = b[..., :1], b[..., 1:]
-    w = aw * bw - np.sum(av * bv, axis=-1, keepdims=True)
-    v = aw * bv + bw * av + np.cross(av, bv)
-    return np.concatenate([w, v], axis=-1)
-
-
-def quat_conjugate(q: NDArray[np.float64]) -> NDArray[np.float64]:
-    return q * np.array([1.0, -1.0, -1.0, -1.0])
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -122,20 +117,17 @@ class OrientationConstraint(Constraint):
     @property
     def reference_axis(self) -> NDArray[np.float64]:
         """:math:`r = R_{ref} a` in the base frame."""
-        return quat_to_matrix(np.asarray(self.reference_quaternion_wxyz)) @ axis_vector(self.axis)
+        return rotate(self.reference_quaternion_wxyz, axis_vector(self.axis))
 
     def _error_quaternion(self, quats: NDArray[np.float64]) -> NDArray[np.float64]:
-        error = quat_multiply(quat_conjugate(np.asarray(self.reference_quaternion_wxyz)), quats)
-        return np.where(error[:, :1] < 0.0, -error, error)
+        return positive_w(quat_multiply(quat_conjugate(self.reference_quaternion_wxyz), quats))
 
     def angles(
         self, positions: ArrayLike, quaternions_wxyz: ArrayLike
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Cone angle θ and twist φ (N,) in radians, as defined in the module docstring."""
         _, quats = as_poses(positions, quaternions_wxyz)
-        tool_axis = quat_to_matrix(quats) @ axis_vector(self.axis)
-        ref = self.reference_axis
-        theta = np.arctan2(np.linalg.norm(np.cross(tool_axis, ref), axis=1), tool_axis @ ref)
+        theta = vector_angle(rotate(quats, axis_vector(self.axis)), self.reference_axis)
         error = self._error_quaternion(quats)
         phi = 2.0 * np.arctan2(np.abs(error[:, 1:] @ axis_vector(self.axis)), error[:, 0])
         return theta, phi
@@ -143,11 +135,11 @@ class OrientationConstraint(Constraint):
     def terms(self, positions: NDArray[np.float64], quaternions_wxyz: NDArray[np.float64]) -> Terms:
         a = axis_vector(self.axis)
         ref = self.reference_axis
-        tool_axis = quat_to_matrix(quaternions_wxyz) @ a
-        cross = np.cross(tool_axis, ref)
-        sin = np.linalg.norm(cross, axis=1)
+        tool_axis = rotate(quaternions_wxyz, a)
+        swing = cross(tool_axis, ref)
+        sin = np.linalg.norm(swing, axis=1)
         theta = np.arctan2(sin, tool_axis @ ref)
-        d_theta = -cross / np.where(sin > 0.0, sin, 1.0)[:, None]
+        d_theta = -swing / np.where(sin > 0.0, sin, 1.0)[:, None]
         values = [theta - self.max_angle]
         grads = [d_theta]
         if self.max_twist is not None:
@@ -157,7 +149,7 @@ class OrientationConstraint(Constraint):
             phi = 2.0 * np.arctan2(np.abs(s), w)
             denom = np.where(w * w + s * s > 0.0, w * w + s * s, 1.0)
             g_ref = (np.sign(s) / denom)[:, None] * (
-                w[:, None] * (w[:, None] * a + np.cross(v, a)) + s[:, None] * v
+                w[:, None] * (w[:, None] * a + cross(v, a)) + s[:, None] * v
             )
             r_ref = quat_to_matrix(np.asarray(self.reference_quaternion_wxyz))
             values.append(phi - self.max_twist)
@@ -176,20 +168,20 @@ class OrientationConstraint(Constraint):
         The twist term is kept.
         """
         terms = self.terms(positions, quaternions_wxyz)
-        tool_axis = quat_to_matrix(quaternions_wxyz) @ axis_vector(self.axis)
+        tool_axis = rotate(quaternions_wxyz, axis_vector(self.axis))
         ref = self.reference_axis
         scale = math.sin(self.max_angle)
         values = terms.value.copy()
         d_omega = terms.d_omega.copy()
         values[:, 0] = (math.cos(self.max_angle) - tool_axis @ ref) / scale
-        d_omega[:, 0] = -np.cross(tool_axis, ref) / scale
+        d_omega[:, 0] = -cross(tool_axis, ref) / scale
         return Terms(values, terms.d_position, d_omega)
 
     def test(self, positions: ArrayLike, quaternions_wxyz: ArrayLike) -> NDArray[np.bool_]:
         """cos θ ≥ cos θ_max and |s| ≤ tan(φ_max / 2)·w — the same sets as the residual ≤ 0."""
         _, quats = as_poses(positions, quaternions_wxyz)
         a = axis_vector(self.axis)
-        ok = (quat_to_matrix(quats) @ a) @ self.reference_axis >= math.cos(self.max_angle)
+        ok = rotate(quats, a) @ self.reference_axis >= math.cos(self.max_angle)
         if self.max_twist is not None:
             error = self._error_quaternion(quats)
             ok &= np.abs(error[:, 1:] @ a) <= math.tan(self.max_twist / 2.0) * error[:, 0]

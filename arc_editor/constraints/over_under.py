@@ -44,9 +44,9 @@ from arc_editor.constraints.gizmo import (
     gizmo_z_axis,
     keep_axis,
     keep_vector,
-    quaternion_z_to,
     slider,
 )
+from arc_editor.geometry import quaternion_z_to
 
 RADIUS_RANGE = (0.005, 0.5)
 """Slider range of ``radius`` (m)."""

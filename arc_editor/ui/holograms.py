@@ -26,10 +26,11 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from arc_editor.constraints.base import Constraint, axis_vector, quat_to_matrix
+from arc_editor.constraints.base import Constraint, axis_vector
 from arc_editor.constraints.height import HeightConstraint
 from arc_editor.constraints.orientation import OrientationConstraint
 from arc_editor.constraints.over_under import OverUnderConstraint
+from arc_editor.geometry import quat_to_matrix
 from arc_editor.ui.state import Node, Rgb
 
 HOLOGRAM_COLOR: Rgb = (150, 60, 220)

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arc_editor.constraints import ConstraintSet
-from arc_editor.constraints.base import quat_to_matrix
+from arc_editor.geometry import quat_to_matrix
 from arc_editor.lfd.editing import SkillEditor
 from arc_editor.lfd.keyframe_model import LearnedKeyframe
 from arc_editor.lfd.reconstruction import Reconstruction
