@@ -14,25 +14,10 @@ from numpy.typing import NDArray
 
 from arc_editor.demos.io import fk_pose
 from arc_editor.demos.model import Demonstration
+from arc_editor.geometry import quaternion_angle
 
 if TYPE_CHECKING:
     from arc_editor.robot import Sawyer
-
-
-def quaternion_angle(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Geodesic angle (rad, in [0, π]) between rotations given as wxyz quaternions (…, 4).
-
-    ``atan2`` of the relative rotation rather than ``acos`` of the dot product: accurate for
-    small angles, and sign-blind (q and −q are the same rotation).
-    """
-    a = a / np.linalg.norm(a, axis=-1, keepdims=True)
-    b = b / np.linalg.norm(b, axis=-1, keepdims=True)
-    w1, v1 = a[..., :1], a[..., 1:]
-    w2, v2 = b[..., :1], b[..., 1:]
-    # relative rotation conj(a) * b
-    w = w1[..., 0] * w2[..., 0] + np.sum(v1 * v2, axis=-1)
-    v = w1 * v2 - w2 * v1 - np.cross(v1, v2)
-    return 2.0 * np.arctan2(np.linalg.norm(v, axis=-1), np.abs(w))
 
 
 def pose_errors(

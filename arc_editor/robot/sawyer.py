@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from arc_editor.geometry import matrix_to_quat
 from arc_editor.robot.assets import sawyer_urdf_text
 
 if TYPE_CHECKING:
@@ -44,12 +45,6 @@ class JointLimits(NamedTuple):
     def clip(self, q: ArrayLike) -> NDArray[np.float64]:
         """``q`` clamped into the limits."""
         return np.clip(np.asarray(q, dtype=float), self.lower, self.upper)
-
-
-def _rotation_to_quat_wxyz(rotation: NDArray[np.float64]) -> NDArray[np.float64]:
-    quat = np.empty(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rotation).reshape(9))
-    return quat
 
 
 class Sawyer:
@@ -124,11 +119,7 @@ class Sawyer:
     def fk_pose(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Tool position (…, 3) and quaternion (…, 4) in (w, x, y, z) order, hemisphere w ≥ 0."""
         transforms = self.fk(q)
-        flat = transforms.reshape(-1, 4, 4)
-        quats = np.array([_rotation_to_quat_wxyz(t[:3, :3]) for t in flat])
-        quats[quats[:, 0] < 0] *= -1.0
-        lead = transforms.shape[:-2]
-        return transforms[..., :3, 3], quats.reshape(*lead, 4)
+        return transforms[..., :3, 3], matrix_to_quat(transforms[..., :3, :3])
 
     def jacobian(self, q: ArrayLike) -> NDArray[np.float64]:
         """World-aligned geometric Jacobian (6, 7) of ``right_hand``: rows (v_x, v_y, v_z, ω).

@@ -59,7 +59,6 @@ touching the state. Both are logged (rate-limited, a teleoperation loop runs at 
 from __future__ import annotations
 
 import logging
-import math
 import threading
 import time
 from collections.abc import Sequence
@@ -70,6 +69,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.constraints.base import Constraint
+from arc_editor.geometry import is_unit_norm, quaternion_angle
 from arc_editor.robot.collision import CollisionShape, CollisionWorld, Contact
 from arc_editor.robot.sawyer import JOINT_NAMES, TOOL_FRAME, Sawyer
 from arc_editor.teleop.assist import ConstraintLimit, ConstraintTask, site_pose, term_jacobians
@@ -85,8 +85,6 @@ if TYPE_CHECKING:
 
 logger = logging.getLogger(__name__)
 
-UNIT_QUATERNION_TOLERANCE = 1e-3
-"""How far from norm 1 a target quaternion may be before it is refused (then normalised)."""
 COLLISION_DETECTION_BAND = 0.05
 """m beyond ``collision_distance`` at which a robot–scene pair starts to be constrained."""
 COLLISION_STEP_GAIN = 0.5
@@ -145,19 +143,12 @@ class _CollisionModel(NamedTuple):
     collision_limit: SceneCollisionLimit | None
 
 
-def _quat_angle(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
-    """Geodesic angle (rad) between unit quaternions: :math:`2\\,\\mathrm{atan2}(\\lVert v
-    \\rVert, |w|)` of :math:`\\bar a \\otimes b`."""
-    w = a[0] * b[0] + a[1:] @ b[1:]
-    v = a[0] * b[1:] - b[0] * a[1:] - np.cross(a[1:], b[1:])
-    return 2.0 * math.atan2(float(np.linalg.norm(v)), abs(float(w)))
-
-
 def check_target(
     position: ArrayLike, quaternion_wxyz: ArrayLike
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
     """The target as a position (3,) and a unit quaternion (4,), or ``None`` when it has
-    NaN/inf values, the wrong shape or a quaternion whose norm is not 1 (± 1e-3)."""
+    NaN/inf values, the wrong shape or a quaternion whose norm is not 1 (±
+    :data:`~arc_editor.geometry.UNIT_NORM_TOLERANCE`)."""
     try:
         p = np.asarray(position, dtype=float).reshape(3)
         quat = np.asarray(quaternion_wxyz, dtype=float).reshape(4)
@@ -166,7 +157,7 @@ def check_target(
     if not (np.all(np.isfinite(p)) and np.all(np.isfinite(quat))):
         return None
     norm = float(np.linalg.norm(quat))
-    if abs(norm - 1.0) > UNIT_QUATERNION_TOLERANCE:
+    if not is_unit_norm(norm):
         return None
     return p, quat / norm
 
@@ -455,7 +446,7 @@ class TeleopSolver:
             position_error = orientation_error = 0.0
         else:
             position_error = float(np.linalg.norm(self._target[0] - position))
-            orientation_error = _quat_angle(self._target[1], quat)
+            orientation_error = float(quaternion_angle(self._target[1], quat))
         elapsed = time.perf_counter() - start
         return StepResult(q, position, quat, position_error, orientation_error, status, elapsed)
 
