@@ -16,10 +16,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arc_editor.errors import DemonstrationError
+from arc_editor.geometry import is_unit_norm
 from arc_editor.validation import FieldOf, describe, is_number, number_array
 
 __all__ = [
-    "QUATERNION_NORM_TOLERANCE",
     "FieldOf",
     "check_times",
     "check_unit_quaternions",
@@ -30,9 +30,6 @@ __all__ = [
     "number_column",
     "vector_column",
 ]
-
-QUATERNION_NORM_TOLERANCE = 1e-3
-"""A recorded quaternion further than this from unit norm is corrupt (the real data: < 1e-15)."""
 
 
 def number_column(values: Sequence[Any], path: Path, field_of: FieldOf) -> NDArray[np.float64]:
@@ -48,10 +45,11 @@ def vector_column(
 
 
 def check_unit_quaternions(quats: NDArray[np.float64], path: Path, field_of: FieldOf) -> None:
-    """Reject quaternions that are not unit length (a corrupt recording, not a rounding error)."""
+    """Reject quaternions that are not unit length (a corrupt recording, not a rounding error:
+    the real data is unit within 1e-15)."""
     with np.errstate(over="ignore"):  # 1e300 components: an inf norm, refused below
         norms = np.linalg.norm(quats, axis=1)
-    bad = np.flatnonzero(np.abs(norms - 1.0) > QUATERNION_NORM_TOLERANCE)
+    bad = np.flatnonzero(~is_unit_norm(norms))
     if bad.size:
         index = int(bad[0])
         raise DemonstrationError(

@@ -15,6 +15,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from arc_editor.geometry import UNIT_NORM_TOLERANCE as QUATERNION_TOLERANCE
+from arc_editor.geometry import is_unit_norm
 from arc_editor.validation import (
     Invalid,
     Key,
@@ -56,8 +58,6 @@ __all__ = [
 
 SCHEMA_ID = "arc-editor/scene"
 SCHEMA_VERSION = 1
-QUATERNION_TOLERANCE = 1e-3
-"""How far ``‖q‖`` may be from 1 before a quaternion is rejected (typing rounds digits)."""
 
 
 def name() -> Validator:
@@ -81,7 +81,7 @@ def quaternion() -> Validator:
     def check(value: Any, path: str) -> tuple[float, float, float, float]:
         quat = four(value, path)
         norm = math.sqrt(sum(c * c for c in quat))
-        if abs(norm - 1.0) > QUATERNION_TOLERANCE:
+        if not is_unit_norm(norm):
             raise Invalid(
                 path,
                 f"expected a unit quaternion (w, x, y, z) with norm 1 ± {QUATERNION_TOLERANCE},"

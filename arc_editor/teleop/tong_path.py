@@ -32,12 +32,11 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from arc_editor.errors import InputFileError
 from arc_editor.fileio import atomic_write_json, read_json
+from arc_editor.geometry import is_unit_norm
 from arc_editor.paths import SCENES_DIR
 
 SCHEMA = "arc-editor/tong-path"
 VERSION = 1
-QUATERNION_NORM_TOLERANCE = 1e-3
-"""A quaternion further than this from norm 1 is corrupt, not rounded."""
 DEFAULT_RATE_HZ = 50.0
 MAX_DURATION_S = 3600.0
 """Longest tong path, first to last frame. The thesis's demonstrations last 15–60 s; an hour is
@@ -219,7 +218,7 @@ def tong_path_from_json(payload: Any, path: str | Path | None = None) -> TongPat
         )
     quats = _numbers(_column(frames, "quaternion_wxyz", n, where), 4, where, "quaternion_wxyz")
     norms = np.linalg.norm(quats, axis=1)
-    bad = np.flatnonzero(np.abs(norms - 1.0) > QUATERNION_NORM_TOLERANCE)
+    bad = np.flatnonzero(~is_unit_norm(norms))
     if bad.size:
         index = int(bad[0])
         raise _fail(
