@@ -8,13 +8,17 @@ actively: the tool rotation :math:`R(q)` maps tool-frame vectors into the base f
 the hemisphere :math:`w \ge 0` (:func:`positive_w`) and every comparison here is sign-blind.
 
 Every function takes stacks: a trailing axis of 4 (quaternions), 3 (vectors) or 3 × 3
-(matrices) after any leading axes. They are written in numpy rather than through
-``scipy.spatial.transform.Rotation`` or ``mink.SO3`` on purpose: the orientation constraint
-calls them per sample of a rejection sampler and the teleoperation IK per step at up to 1 kHz,
-with one pose at a time, where the per-call overhead of building a ``Rotation`` dominates
-(measured in ``tests/test_geometry.py``'s docstring), and they give bit-identical numbers to the
-code they replaced. :func:`to_rotation` / :func:`from_rotation` hand over to scipy where its
-slerp and rotation vectors are wanted.
+(matrices) after any leading axes. They are numpy written out rather than
+``scipy.spatial.transform.Rotation`` or ``mink.SO3``: the orientation constraint calls them per
+sample of a rejection sampler and the teleoperation IK several times per step at up to 1 kHz,
+mostly with one pose, where building a ``Rotation`` costs more than the maths (measured on the
+2-core test machine, one pose: :func:`rotate` 20 µs vs ``Rotation.apply`` 56 µs,
+:func:`quaternion_angle` 44 µs vs 128 µs, :func:`quat_multiply` 25 µs vs 135 µs). Where scipy is
+faster (``as_matrix`` of a stack; ``mink.SO3(q).as_matrix()``, MuJoCo's ``mju_quat2Mat``, for
+one pose) the last bits differ, and these functions reproduce the constraint, FK and demo
+code they replaced bit for bit, so every residual, sample and learnt skill stays the same.
+:func:`to_rotation` / :func:`from_rotation` hand over to scipy for its slerp and rotation
+vectors where speed does not matter.
 
 Importing this module imports numpy only, so any layer of the package may use it.
 """
@@ -33,9 +37,12 @@ UNIT_NORM_TOLERANCE = 1e-3
 """How far from norm 1 a quaternion (or unit axis) read from a file, a scene or a tong may be:
 closer is rounding of typed digits and is normalised; further is a mistake and is refused."""
 
+WXYZ_FROM_XYZW = (3, 0, 1, 2)
+"""Indices that reorder (x, y, z, w) into (w, x, y, z) (also for raw values before validation)."""
+XYZW_FROM_WXYZ = (1, 2, 3, 0)
+"""Indices that reorder (w, x, y, z) into (x, y, z, w)."""
+
 _CONJUGATE = np.array([1.0, -1.0, -1.0, -1.0])
-_WXYZ_FROM_XYZW = [3, 0, 1, 2]
-_XYZW_FROM_WXYZ = [1, 2, 3, 0]
 
 
 # --------------------------------------------------------------------------- norms
@@ -193,7 +200,7 @@ def matrix_to_quat(rotations: ArrayLike) -> NDArray[np.float64]:
     quats = np.empty((flat.shape[0], 4))
     for row, mat in zip(quats, flat, strict=True):
         mujoco.mju_mat2Quat(row, mat)
-    quats[quats[:, 0] < 0] *= -1.0
+    np.negative(quats, out=quats, where=quats[:, :1] < 0.0)
     return quats.reshape(*lead, 4)
 
 
@@ -255,12 +262,12 @@ def quat_to_axis_angle(
 
 def wxyz_to_xyzw(quaternions_wxyz: ArrayLike) -> NDArray[np.float64]:
     """(…, 4) scalar-first → scalar-last (cairo-lfd files, ``Rotation.from_quat``'s default)."""
-    return np.asarray(quaternions_wxyz, dtype=float)[..., _XYZW_FROM_WXYZ]
+    return np.asarray(quaternions_wxyz, dtype=float)[..., list(XYZW_FROM_WXYZ)]
 
 
 def xyzw_to_wxyz(quaternions_xyzw: ArrayLike) -> NDArray[np.float64]:
     """(…, 4) scalar-last → the project's scalar-first order."""
-    return np.asarray(quaternions_xyzw, dtype=float)[..., _WXYZ_FROM_XYZW]
+    return np.asarray(quaternions_xyzw, dtype=float)[..., list(WXYZ_FROM_XYZW)]
 
 
 def to_rotation(quaternions_wxyz: ArrayLike) -> Rotation:

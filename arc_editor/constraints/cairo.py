@@ -51,6 +51,7 @@ from arc_editor.constraints.over_under import OverUnderConstraint
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ConstraintError
 from arc_editor.fileio import read_json
+from arc_editor.geometry import WXYZ_FROM_XYZW
 from arc_editor.validation import describe, is_finite_number
 
 CONE_AXIS = "x"
@@ -90,8 +91,7 @@ class _Reader:
 def _xyzw_to_wxyz(value: Any, path: Path | None, field: str) -> tuple[float, ...]:
     if not isinstance(value, list | tuple) or len(value) != 4:
         raise ConstraintError(path, field, f"a quaternion [x, y, z, w] (got {describe(value)})")
-    x, y, z, w = value
-    return (w, x, y, z)
+    return tuple(value[i] for i in WXYZ_FROM_XYZW)  # raw: validated by the constraint
 
 
 def _upright_orientation(payload: Mapping[str, Any], path: Path | None) -> tuple[float, ...]:
