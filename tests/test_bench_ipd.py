@@ -7,17 +7,10 @@ import shutil
 from pathlib import Path
 
 import pytest
+from real_data import require_data
 
 from arc_editor.bench import ipd
 from arc_editor.cli import main
-from arc_editor.paths import data_dir
-
-
-def real(*parts: str) -> Path:
-    root = data_dir().joinpath(*parts)
-    if not root.is_dir():
-        pytest.skip(f"real data not found at {root} (set $ARC_EDITOR_DATA)")
-    return root
 
 
 def bench_json(capsys: pytest.CaptureFixture[str], *args: str) -> dict:
@@ -38,7 +31,7 @@ def test_every_condition_has_the_thesis_row_beside_it() -> None:
 
 
 def test_domain2_omega_optimization_beats_constraint_only(capsys) -> None:
-    real("cairo_2d_sim")
+    require_data("cairo_2d_sim")
     payload = bench_json(
         capsys, "--domain", "2", "--trials", "2", "--segment-time", "0.5", "--condition", "biased"
     )
@@ -53,7 +46,7 @@ def test_domain2_omega_optimization_beats_constraint_only(capsys) -> None:
 
 
 def test_any_participant_directory_of_the_same_layout_works(tmp_path: Path, capsys) -> None:
-    source = real("cairo_2d_sim", "participant_2")
+    source = require_data("cairo_2d_sim", "participant_2")
     mine = tmp_path / "lab_member_7"
     shutil.copytree(source, mine)
     picture = tmp_path / "paths.png"
@@ -84,7 +77,7 @@ def test_bad_arguments_are_named(tmp_path: Path, capsys) -> None:
 
 @pytest.mark.slow
 def test_domain3_omega_optimization_plans_through_the_narrow_gap(capsys) -> None:
-    participant = real("cairo_lfd", "ipd_pouring", "participant_1")
+    participant = require_data("cairo_lfd", "ipd_pouring", "participant_1")
     payload = bench_json(
         capsys,
         "--domain",

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from real_data import require_data
 
 from arc_editor.bench.oracle import (
     DEFAULT_SPILL_ANGLE_DEG,
@@ -78,8 +79,7 @@ def pour_demo(seed: int, pour_deg: float | None = 120.0, n: int = 200) -> Demons
 
 
 def load_dir(directory: Path, *, recursive: bool = False) -> list[Demonstration]:
-    if not directory.is_dir():
-        pytest.skip(f"real data not found at {directory}")
+    require_data(*directory.relative_to(data_dir()).parts)
     return [load_demonstration(p) for p in find_demo_files(directory, recursive=recursive)]
 
 

@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
+from real_data import require_data
 
 from arc_editor.bench.repair import conditions, load_repair_data
 from arc_editor.cli import main
@@ -15,13 +16,8 @@ from arc_editor.paths import CONSTRAINTS_DIR, data_dir
 DATA = data_dir() / "cairo_lfd" / "cup_pour_repair"
 
 
-def require_data() -> None:
-    if not DATA.is_dir():
-        pytest.skip(f"real data not found at {DATA}")
-
-
 def test_conditions_follow_table_2_2() -> None:
-    require_data()
+    require_data("cairo_lfd", "cup_pour_repair")
     data = load_repair_data(DATA)
     names = [(name, len(demos)) for name, demos in conditions(data)]
     assert names == [
@@ -37,7 +33,7 @@ def test_conditions_follow_table_2_2() -> None:
 
 
 def test_constrained_repairs_and_baseline_fails(tmp_path: Path, capsys) -> None:
-    require_data()
+    require_data("cairo_lfd", "cup_pour_repair")
     paths = tmp_path / "paths.json"
     edited = CONSTRAINTS_DIR / "cup_pour_upright20.json"
     code = main(
@@ -73,7 +69,7 @@ def test_constrained_repairs_and_baseline_fails(tmp_path: Path, capsys) -> None:
 
 
 def test_config_as_recorded_is_reported_not_changed(capsys) -> None:
-    require_data()
+    require_data("cairo_lfd", "cup_pour_repair")
     code = main(
         ["bench", "repair", "--data", str(DATA), "--trials", "1", "--condition", "Constrained"]
     )

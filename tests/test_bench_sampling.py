@@ -9,22 +9,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from real_data import require_data
 
 from arc_editor.bench import plots
 from arc_editor.bench import sampling as bench
 from arc_editor.cli import main
 from arc_editor.errors import ArcEditorError
 from arc_editor.lfd.keyframe_model import held_out_log_likelihood
-from arc_editor.paths import data_dir
 from arc_editor.robot import Sawyer
 
-IPD = data_dir() / bench.IPD_POURING
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-
-
-@pytest.fixture(scope="module")
-def robot() -> Sawyer:
-    return Sawyer()
 
 
 @pytest.fixture(scope="module")
@@ -66,8 +60,7 @@ def test_builtin_fallback_upright(robot: Sawyer, builtin_upright: bench.Conditio
 
 
 def test_real_upright_from_ipd_pouring(robot: Sawyer) -> None:
-    if not IPD.is_dir():
-        pytest.skip(f"real data not found at {IPD} (set $ARC_EDITOR_DATA)")
+    require_data(*bench.IPD_POURING.parts)
     condition = bench.upright_condition()
     assert condition.real_data and "real data" in condition.source
     (cone,) = condition.constraints

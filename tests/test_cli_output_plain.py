@@ -20,11 +20,12 @@ from typing import Any
 
 import numpy as np
 import pytest
+from real_data import require_data
 from skill_fixtures import save_tiny_skill
 
 from arc_editor.cli import main
 from arc_editor.commands._progress import Progress
-from arc_editor.paths import CONSTRAINTS_DIR, data_dir
+from arc_editor.paths import CONSTRAINTS_DIR
 from arc_editor.workspace import builtin_demo_dir
 
 CAIRO_DEMO = Path(__file__).parent / "data" / "demos" / "cairo_joints.json"
@@ -318,17 +319,10 @@ def test_bench_sampling_json_and_table(
     assert max(progress) < next(i for i, line in enumerate(lines) if line.startswith("Domain I"))
 
 
-def real_data(*parts: str) -> Path:
-    root = data_dir().joinpath(*parts)
-    if not root.is_dir():
-        pytest.skip(f"real data not found at {root} (set $ARC_EDITOR_DATA)")
-    return root
-
-
 def test_bench_repair_table_after_progress_and_json_only_with_json(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
-    real_data("cairo_lfd", "cup_pour_repair")
+    require_data("cairo_lfd", "cup_pour_repair")
     args = ["bench", "repair", "--trials", "2", "--condition", "Constrained"]
     code, lines = run_joined(args)
     assert code == 0
@@ -346,7 +340,7 @@ def test_bench_repair_table_after_progress_and_json_only_with_json(
 
 
 def test_bench_ipd_json_is_alone_on_stdout(capsys: pytest.CaptureFixture[str]) -> None:
-    participant = real_data("cairo_2d_sim", "participant_1")
+    participant = require_data("cairo_2d_sim", "participant_1")
     args = ["bench", "ipd", "--domain", "2", "--trials", "1", "--demos", str(participant)]
     code, out, err = run([*args, "--condition", "biased OO", "--json"], capsys)
     assert code == 0 and strict_only_json(out)["rows"] and "domain 2:" not in err

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from real_data import require_data
 
 from arc_editor.constraints import (
     CONE_AXIS,
@@ -24,12 +25,6 @@ from arc_editor.paths import CONSTRAINTS_DIR, PROJECT_ROOT, data_dir
 CAIRO = data_dir() / "cairo_lfd"
 
 
-def need(path: Path) -> Path:
-    if not path.exists():
-        pytest.skip(f"real data not found at {path}")
-    return path
-
-
 def totals(cs: ConstraintSet, demos: list) -> dict[str, tuple[int, int]]:
     out: dict[str, list[int]] = {}
     for demo in demos:
@@ -42,14 +37,14 @@ def totals(cs: ConstraintSet, demos: list) -> dict[str, tuple[int, int]]:
 
 @pytest.fixture(scope="module")
 def ipd_demos() -> list:
-    root = need(CAIRO / "ipd_pouring")
+    root = require_data("cairo_lfd", "ipd_pouring")
     files = [f for d in sorted(root.glob("participant_*")) for f in find_demo_files(d)]
     assert len(files) == 9
     return [load_demonstration(f) for f in files]
 
 
 def test_cup_pour_config() -> None:
-    cs = load_cairo_config(need(CAIRO / "cup_pour_repair" / "config.json.gz"))
+    cs = load_cairo_config(require_data("cairo_lfd", "cup_pour_repair", "config.json.gz"))
     assert list(cs) == ["1", "2"]
     height, upright = cs["1"], cs["2"]
     assert isinstance(height, HeightConstraint) and height.direction == "above"
@@ -66,7 +61,7 @@ def test_cup_pour_config() -> None:
 
 
 def test_ipd_pouring_config() -> None:
-    cs = load_cairo_config(need(CAIRO / "ipd_pouring" / "config.json.gz"))
+    cs = load_cairo_config(require_data("cairo_lfd", "ipd_pouring", "config.json.gz"))
     assert list(cs) == ["1", "2", "3"]
     cone, over, planar = cs["1"], cs["2"], cs["3"]
     assert isinstance(cone, OrientationConstraint)
@@ -80,7 +75,7 @@ def test_ipd_pouring_config() -> None:
 
 
 def test_cup_pour_labels_vs_constraints() -> None:
-    cs = load_cairo_config(need(CAIRO / "cup_pour_repair" / "config.json.gz"))
+    cs = load_cairo_config(require_data("cairo_lfd", "cup_pour_repair", "config.json.gz"))
     demo = load_demonstration(
         CAIRO / "cup_pour_repair" / "constrained" / "constrained_demonstration.json.gz"
     )

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from finite_differences import central_difference
 
 from arc_editor.constraints import (
     Constraint,
@@ -97,17 +98,20 @@ def test_moving_the_height_gizmo_moves_the_plane() -> None:
 
 def test_height_residual_follows_the_gizmo_by_finite_differences() -> None:
     """∂r/∂(gizmo offset δ along n) = −s for a fixed point (r = s(h − p·n), h = h₀ + δ)."""
+    point, quat = np.array([[0.1, 0.2, 0.3]]), IDENTITY[None]
     for direction, sign in (("above", 1.0), ("below", -1.0)):
         c = HeightConstraint(
             id="h", reference_height=0.2, axis=(0.0, 0.6, 0.8), direction=direction
         )
         position, q = c.gizmo_pose()
         n = axis_vector(c.axis)
-        point, quat = np.array([[0.1, 0.2, 0.3]]), IDENTITY[None]
-        step = 1e-4
-        up = c.with_gizmo_pose(position + step * n, q).residual(point, quat)[0]
-        down = c.with_gizmo_pose(position - step * n, q).residual(point, quat)[0]
-        assert (up - down) / (2 * step) == pytest.approx(sign, rel=1e-6)
+        slope = central_difference(
+            lambda at, c=c, q=q: c.with_gizmo_pose(at, q).residual(point, quat)[0],
+            position,
+            n,
+            1e-4,
+        )
+        assert slope == pytest.approx(sign, rel=1e-6)
 
 
 def test_rotating_the_height_gizmo_turns_the_normal() -> None:

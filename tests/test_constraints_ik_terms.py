@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from finite_differences import central_jacobian
 from scipy.spatial.transform import Rotation
 
 from arc_editor.constraints import HeightConstraint, OrientationConstraint, OverUnderConstraint
@@ -40,6 +41,14 @@ def test_ik_terms_have_the_same_sign_as_the_terms(constraint) -> None:
     assert np.array_equal(np.sign(exact[clear]), np.sign(smooth[clear]))
 
 
+def turned_terms(constraint, p: np.ndarray, q: np.ndarray, rotvec: np.ndarray) -> np.ndarray:
+    """The IK terms at ``p`` with orientation ``q`` (wxyz) turned by ``rotvec`` (world frame)."""
+    x, y, z, w = (
+        Rotation.from_rotvec(rotvec) * Rotation.from_quat(np.r_[q[0, 1:], q[0, 0]])
+    ).as_quat()
+    return constraint.ik_terms(p, np.array([[w, x, y, z]])).value[0]
+
+
 @pytest.mark.parametrize("constraint", CONSTRAINTS, ids=lambda c: c.id)
 def test_ik_term_gradients_match_finite_differences(constraint) -> None:
     positions, quats = poses(20, seed=1)
@@ -47,20 +56,11 @@ def test_ik_term_gradients_match_finite_differences(constraint) -> None:
     terms = constraint.ik_terms(positions, quats)
     for i in range(len(positions)):
         p, q = positions[i : i + 1], quats[i : i + 1]
-        for axis in range(3):
-            step = np.zeros(3)
-            step[axis] = eps
-            plus = constraint.ik_terms(p + step, q).value[0]
-            minus = constraint.ik_terms(p - step, q).value[0]
-            np.testing.assert_allclose(
-                (plus - minus) / (2 * eps), terms.d_position[i, :, axis], atol=1e-5
-            )
-            turn = Rotation.from_rotvec(step)
-            base = Rotation.from_quat(np.r_[q[0, 1:], q[0, 0]])
-            values = []
-            for rot in (turn * base, turn.inv() * base):
-                x, y, z, w = rot.as_quat()
-                values.append(constraint.ik_terms(p, np.array([[w, x, y, z]])).value[0])
-            np.testing.assert_allclose(
-                (values[0] - values[1]) / (2 * eps), terms.d_omega[i, :, axis], atol=1e-5
-            )
+        by_position = central_jacobian(
+            lambda x, q=q: constraint.ik_terms(x[None], q).value[0], p[0], eps
+        )
+        np.testing.assert_allclose(by_position, terms.d_position[i], atol=1e-5)
+        by_turn = central_jacobian(
+            lambda w, p=p, q=q: turned_terms(constraint, p, q, w), np.zeros(3), eps
+        )
+        np.testing.assert_allclose(by_turn, terms.d_omega[i], atol=1e-5)

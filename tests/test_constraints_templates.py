@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from finite_differences import central_jacobian
 
 from arc_editor.constraints import (
     Constraint,
@@ -40,11 +41,6 @@ CONSTRAINTS: list[Constraint] = [
         id="twist", reference_quaternion_wxyz=REF, axis="z", max_angle_deg=120, max_twist_deg=90
     ),
 ]
-
-
-@pytest.fixture(scope="module")
-def robot() -> Sawyer:
-    return Sawyer()
 
 
 @pytest.mark.parametrize("constraint", CONSTRAINTS, ids=lambda c: c.id)
@@ -130,16 +126,7 @@ def test_jacobian_matches_central_finite_differences(robot: Sawyer, constraint: 
             continue  # the max switches terms here
         jac = constraint.jacobian_q(robot, q)
         assert jac.shape == (7,)
-        numeric = np.array(
-            [
-                (
-                    constraint.residual_q(robot, q + eps * e)
-                    - constraint.residual_q(robot, q - eps * e)
-                )
-                / (2 * eps)
-                for e in np.eye(7)
-            ]
-        )
+        numeric = central_jacobian(lambda x: constraint.residual_q(robot, x), q, eps)
         np.testing.assert_allclose(jac, numeric, atol=1e-6)
         checked += 1
 

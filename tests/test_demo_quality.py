@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from real_data import require_data
 
 from arc_editor.commands import inspect as inspect_command
 from arc_editor.demos import Demonstration, load_demonstration
@@ -25,11 +26,6 @@ from arc_editor.scene import Obstacle, Pose, load_scene
 
 BUILTIN = PROJECT_ROOT / "scenes" / "pouring_demos"
 REAL = data_dir() / "cairo_lfd" / "ipd_pouring" / "participant_1"
-
-
-@pytest.fixture(scope="module")
-def robot() -> Sawyer:
-    return Sawyer()
 
 
 def _arc(noise: float = 0.0, seed: int = 0, n: int = 400) -> Demonstration:
@@ -139,8 +135,8 @@ def test_quality_report_matches_its_parts(robot: Sawyer) -> None:
     assert report["warping_distance"] == warping_distances(demos, gmr_mean_trajectory(demos))
 
 
-@pytest.mark.skipif(not REAL.is_dir(), reason=f"real ipd_pouring data not found at {REAL}")
 def test_cli_quality_on_real_demos(capsys: pytest.CaptureFixture[str]) -> None:
+    require_data(*REAL.relative_to(data_dir()).parts, what="real ipd_pouring data")
     report = _cli_json(capsys, "--quality", "--json", "--scene", "pouring", str(REAL))
     assert len(report["demos"]) == len(list(Path(REAL).glob("*.json.gz")))
     assert report["scene"] == "pouring" and report["feasibility"]["collision_checked"]

@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from arc_editor.cli import main
 from arc_editor.demogen import POURING_START_Q, generate_pouring_demos
@@ -13,11 +12,6 @@ from arc_editor.demos import find_demo_files, load_demonstration
 from arc_editor.robot import Sawyer
 from arc_editor.scene import load_scene
 from arc_editor.workspace import builtin_demo_dir
-
-
-@pytest.fixture(scope="module")
-def robot() -> Sawyer:
-    return Sawyer()
 
 
 def test_generation_is_deterministic_and_feasible(robot: Sawyer) -> None:

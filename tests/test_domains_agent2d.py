@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from finite_differences import central_jacobian
+from real_data import require_data
 
 from arc_editor.demos.cairo import load_2d_demonstration
 from arc_editor.domains.agent2d import (
@@ -36,7 +38,6 @@ from arc_editor.domains.agent2d import (
     wrap_heading,
 )
 from arc_editor.errors import ConstraintError, DemonstrationError, PlanningError
-from arc_editor.paths import data_dir
 from arc_editor.planning.space import PlanningProblem, densify
 
 PARTICIPANTS = ("participant_1", "participant_2", "participant_3")
@@ -46,10 +47,7 @@ STEP = 1e-5
 
 
 def root_2d() -> Path:
-    root = data_dir() / "cairo_2d_sim"
-    if not root.is_dir():
-        pytest.skip(f"real Domain II data not found at {root} (set $ARC_EDITOR_DATA)")
-    return root
+    return require_data("cairo_2d_sim", what="real Domain II data")
 
 
 def random_states(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -90,15 +88,6 @@ def away_from_kinks(constraint: LineConstraint2D, q: np.ndarray, margin: float =
     return True
 
 
-def numeric_jacobian(function, q: np.ndarray) -> np.ndarray:
-    columns = []
-    for j in range(3):
-        dq = np.zeros(3)
-        dq[j] = STEP
-        columns.append((function(q + dq) - function(q - dq)) / (2 * STEP))
-    return np.column_stack(columns)
-
-
 # --------------------------------------------------------------------------- constraints
 
 
@@ -114,7 +103,7 @@ def test_terms_jacobians_match_finite_differences(cid: str) -> None:
         terms = constraint.terms(q)
         assert terms.value.shape == (constraint.n_terms,)
         assert terms.jacobian.shape == (constraint.n_terms, 3)
-        numeric = numeric_jacobian(lambda x: constraint.terms(x).value, q)
+        numeric = central_jacobian(lambda x: constraint.terms(x).value, q, STEP)
         np.testing.assert_allclose(terms.jacobian, numeric, atol=1e-5, rtol=1e-5, err_msg=str(q))
         segments_seen.add(int(constraint.segment_distance(q[None]).segment[0]))
         checked += 1
@@ -130,7 +119,7 @@ def test_heading_jacobian_across_the_wrap() -> None:
         for offset, slope in ((179.0, 1.0), (-179.0, -1.0), (181.0, -1.0), (-181.0, 1.0)):
             q = np.array([*xy, float(wrap_heading(aim + offset))])
             terms = c2.terms(q)
-            numeric = numeric_jacobian(lambda x: c2.terms(x).value, q)
+            numeric = central_jacobian(lambda x: c2.terms(x).value, q, STEP)
             np.testing.assert_allclose(terms.jacobian, numeric, atol=1e-6)
             assert terms.jacobian[1, 2] == slope
             assert terms.value[1] == pytest.approx(179.0 - HEADING_TOLERANCE_DEG)
@@ -250,8 +239,8 @@ def test_candidate_distance_and_gradient() -> None:
         assert result.value[0] == pytest.approx(np.linalg.norm(q[:2] - candidate[:2]))
         assert result.value[1] == pytest.approx(abs(heading_difference(q[2], candidate[2])))
         if 1e-2 < result.value[1] < 180 - 1e-2:
-            numeric = numeric_jacobian(
-                lambda x, c=candidate: space.candidate_distance(x, c).value, q
+            numeric = central_jacobian(
+                lambda x, c=candidate: space.candidate_distance(x, c).value, q, STEP
             )
             np.testing.assert_allclose(result.gradient, numeric, atol=1e-5)
     # 350° and 370° are 20° apart, not 340°

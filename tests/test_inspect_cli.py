@@ -9,9 +9,9 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import pytest
+from real_data import require_data
 
 from arc_editor.commands import inspect as inspect_command
-from arc_editor.paths import data_dir
 
 FIXTURES = Path(__file__).parent / "data" / "demos"
 REPORT_FIELDS = {
@@ -50,18 +50,17 @@ def run_cli(argv: Sequence[str]) -> int:
 
 
 def real_files() -> list[Path]:
-    root = data_dir() / "cairo_lfd"
-    files = [
-        root / "cup_pour_repair" / "constrained" / "constrained_demonstration.json.gz",
-        root
-        / "ipd_pouring"
-        / "participant_2"
-        / "raw_demo_0e8721d2-9e28-4bc3-855e-e42231fb307c.json.gz",
+    return [
+        require_data(
+            "cairo_lfd", "cup_pour_repair", "constrained", "constrained_demonstration.json.gz"
+        ),
+        require_data(
+            "cairo_lfd",
+            "ipd_pouring",
+            "participant_2",
+            "raw_demo_0e8721d2-9e28-4bc3-855e-e42231fb307c.json.gz",
+        ),
     ]
-    missing = [path for path in files if not path.exists()]
-    if missing:
-        pytest.skip(f"real data not found at {missing[0]}")
-    return files
 
 
 @pytest.fixture

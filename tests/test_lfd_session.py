@@ -14,11 +14,6 @@ from arc_editor.lfd.skill_file import SkillFileError
 from arc_editor.robot import Sawyer
 
 
-@pytest.fixture(scope="module")
-def robot() -> Sawyer:
-    return Sawyer()
-
-
 def test_round_trip_reuses_the_arrays_of_an_unchanged_model(robot: Sawyer, tmp_path: Path) -> None:
     skill = small_skill(robot)
     path = tmp_path / "s.json"

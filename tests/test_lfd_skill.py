@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from real_data import require_data
 
 from arc_editor.bench.oracle import oracle_from_good_demos
 from arc_editor.cli import main
@@ -23,19 +24,9 @@ DATA = data_dir() / "cairo_lfd" / "cup_pour_repair"
 EDITED = CONSTRAINTS_DIR / "cup_pour_upright20.json"
 
 
-def require_data() -> None:
-    if not DATA.is_dir():
-        pytest.skip(f"real data not found at {DATA}")
-
-
-@pytest.fixture(scope="module")
-def robot() -> Sawyer:
-    return Sawyer()
-
-
 @pytest.fixture(scope="module")
 def demos() -> list:
-    require_data()
+    require_data("cairo_lfd", "cup_pour_repair")
     loaded, errors = load_demonstrations(
         [*find_demo_files(DATA / "poor"), *find_demo_files(DATA / "constrained")]
     )
@@ -202,7 +193,7 @@ def test_bad_build_inputs(demos: list, edited: ConstraintSet, robot: Sawyer) -> 
 
 
 def test_build_and_reconstruct_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    require_data()
+    require_data("cairo_lfd", "cup_pour_repair")
     skill_path = tmp_path / "skill.json"
     args = ["build", str(DATA / "poor"), str(DATA / "constrained"), "--constraints", str(EDITED)]
     assert main([*args, "-o", str(skill_path), "--json"]) == 0

@@ -93,11 +93,6 @@ def blocked_segment(robot: Sawyer, problem: PlanningProblem):
 
 
 @pytest.fixture(scope="module")
-def robot() -> Sawyer:
-    return Sawyer()
-
-
-@pytest.fixture(scope="module")
 def problem(robot: Sawyer) -> PlanningProblem:
     return builtin_problem(robot)
 

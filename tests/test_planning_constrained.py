@@ -17,11 +17,6 @@ from arc_editor.workspace import builtin_demo_dir
 pytestmark = pytest.mark.slow
 
 
-@pytest.fixture(scope="module")
-def robot() -> Sawyer:
-    return Sawyer()
-
-
 def upright_segment():
     demo = load_demonstration(find_demo_files(builtin_demo_dir("pouring"))[0])
     frames = [i for i, ids in enumerate(demo.applied) if "upright" in ids]

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from finite_differences import central_difference, central_jacobian
 
 from arc_editor.cli import main
 from arc_editor.constraints import HeightConstraint
@@ -22,11 +23,6 @@ from arc_editor.workspace import open_skill_editor, open_workspace
 
 
 @pytest.fixture(scope="module")
-def robot() -> Sawyer:
-    return Sawyer()
-
-
-@pytest.fixture(scope="module")
 def problem(robot: Sawyer) -> PlanningProblem:
     workspace = open_workspace(robot=robot)
     editor = open_skill_editor(workspace)
@@ -34,19 +30,10 @@ def problem(robot: Sawyer) -> PlanningProblem:
     return skill_problem(editor.model, robot, workspace.scene, name="built-in pouring")
 
 
-def fd_gradient(f, q: np.ndarray, eps: float = 1e-6) -> np.ndarray:
-    grad = np.zeros_like(q)
-    for i in range(len(q)):
-        e = np.zeros_like(q)
-        e[i] = eps
-        grad[i] = (f(q + e) - f(q - e)) / (2 * eps)
-    return grad
-
-
 def test_groove_loss_derivative_matches_finite_differences() -> None:
     x = np.linspace(-2, 2, 41)
     _, slope = groove_loss(x)
-    numeric = (groove_loss(x + 1e-6)[0] - groove_loss(x - 1e-6)[0]) / 2e-6
+    numeric = central_difference(lambda v: groove_loss(v)[0], x, 1.0, 1e-6)
     np.testing.assert_allclose(slope, numeric, atol=1e-4)
 
 
@@ -59,8 +46,8 @@ def test_candidate_distance_and_omega_gradients(robot: Sawyer, problem: Planning
         candidate = keyframe.points[rng.integers(len(keyframe.points))] + rng.normal(0, 0.2, 7)
         distance = space.candidate_distance(q, candidate)
         for row in range(2):
-            numeric = fd_gradient(
-                lambda x, c=candidate, r=row: space.candidate_distance(x, c).value[r], q
+            numeric = central_jacobian(
+                lambda x, c=candidate, r=row: space.candidate_distance(x, c).value[r], q, 1e-6
             )
             np.testing.assert_allclose(distance.gradient[row], numeric, atol=1e-5)
         objective = omega_objective(
@@ -72,7 +59,7 @@ def test_candidate_distance_and_omega_gradients(robot: Sawyer, problem: Planning
             scale=space.candidate_scale,
         )
         _, gradient = objective(q)
-        numeric = fd_gradient(lambda x, f=objective: f(x)[0], q)
+        numeric = central_jacobian(lambda x, f=objective: f(x)[0], q, 1e-6)
         np.testing.assert_allclose(gradient, numeric, rtol=1e-4, atol=1e-3)
 
 

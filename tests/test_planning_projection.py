@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from finite_differences import central_jacobian
 
 from arc_editor.constraints import ConstraintSet, HeightConstraint
 from arc_editor.demos import find_demo_files, load_demonstration
@@ -14,11 +15,6 @@ from arc_editor.workspace import builtin_demo_dir
 
 
 @pytest.fixture(scope="module")
-def robot() -> Sawyer:
-    return Sawyer()
-
-
-@pytest.fixture(scope="module")
 def pouring() -> ConstraintSet:
     return ConstraintSet.load(CONSTRAINTS_DIR / "pouring_builtin.json")
 
@@ -26,16 +22,8 @@ def pouring() -> ConstraintSet:
 def test_rows_match_finite_differences(robot: Sawyer, pouring: ConstraintSet) -> None:
     q = load_demonstration(find_demo_files(builtin_demo_dir("pouring"))[0]).q[80]
     _, rows = constraint_rows(robot, list(pouring.values()), q)
-    numeric = np.stack(
-        [
-            (
-                constraint_rows(robot, list(pouring.values()), q + e)[0]
-                - constraint_rows(robot, list(pouring.values()), q - e)[0]
-            )
-            / 2e-6
-            for e in np.eye(7) * 1e-6
-        ],
-        axis=1,
+    numeric = central_jacobian(
+        lambda x: constraint_rows(robot, list(pouring.values()), x)[0], q, 1e-6
     )
     np.testing.assert_allclose(rows, numeric, atol=1e-5)
 

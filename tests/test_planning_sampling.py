@@ -14,8 +14,7 @@ from arc_editor.robot import Sawyer
 from arc_editor.workspace import builtin_demo_dir
 
 
-def test_biased_seeds_need_fewer_projection_iterations() -> None:
-    robot = Sawyer()
+def test_biased_seeds_need_fewer_projection_iterations(robot: Sawyer) -> None:
     upright = ConstraintSet.load(CONSTRAINTS_DIR / "pouring_builtin.json")["upright"]
     demos = [load_demonstration(p) for p in find_demo_files(builtin_demo_dir("pouring"))]
     points = np.vstack(

@@ -6,14 +6,10 @@ import importlib.util
 
 import numpy as np
 import pytest
+from finite_differences import central_jacobian
 
 from arc_editor.errors import RobotAssetsMissingError
 from arc_editor.robot import JOINT_NAMES, CollisionShape, Sawyer, assets
-
-
-@pytest.fixture(scope="module")
-def robot() -> Sawyer:
-    return Sawyer()
 
 
 def random_configs(robot: Sawyer, n: int, seed: int = 0) -> np.ndarray:
@@ -70,13 +66,11 @@ def test_jacobian_matches_finite_differences(robot: Sawyer) -> None:
         jac = robot.jacobian(q)
         base = robot.fk(q)
         numeric = np.zeros((6, 7))
+        numeric[:3] = central_jacobian(lambda x: robot.fk(x)[:3, 3], q, eps)
+        d_rotation = central_jacobian(lambda x: robot.fk(x)[:3, :3], q, eps)  # (3, 3, 7)
         for j in range(7):
-            dq = np.zeros(7)
-            dq[j] = eps
-            plus, minus = robot.fk(q + dq), robot.fk(q - dq)
-            numeric[:3, j] = (plus[:3, 3] - minus[:3, 3]) / (2 * eps)
             # Angular velocity: vee of (dR/dq) R^T, world-aligned.
-            skew = (plus[:3, :3] - minus[:3, :3]) / (2 * eps) @ base[:3, :3].T
+            skew = d_rotation[..., j] @ base[:3, :3].T
             numeric[3:, j] = [skew[2, 1], skew[0, 2], skew[1, 0]]
         np.testing.assert_allclose(jac, numeric, atol=1e-5)
 

@@ -12,11 +12,12 @@ from typing import Any
 import numpy as np
 import pytest
 import trimesh
+from real_data import require_data
 from scipy.spatial.transform import Rotation
 
 from arc_editor.errors import SceneError
 from arc_editor.fileio import read_json
-from arc_editor.paths import SCENES_DIR, data_dir
+from arc_editor.paths import SCENES_DIR
 from arc_editor.robot import Sawyer
 from arc_editor.scene import (
     Scene,
@@ -32,11 +33,6 @@ Q_INTO_TABLE = np.array([0.5, 0.8, 0.0, 0.0, 0.0, 0.0, 0.0])
 """Shoulder pitched down, clear of the box: the forearm digs ~10 cm into the table."""
 Q_THROUGH_GAP_BOX = np.array([0.3114, 0.1253, -1.6609, 1.2869, 0.0032, -0.9777, 0.3599])
 """An ipd_pouring demo frame whose forearm is inside the narrow-gap box (and nothing else)."""
-
-
-@pytest.fixture(scope="module")
-def sawyer() -> Sawyer:
-    return Sawyer()
 
 
 @pytest.fixture(scope="module")
@@ -93,7 +89,7 @@ def test_builtin_files_are_in_canonical_form(tmp_path: Path) -> None:
         assert out.read_text() == (SCENES_DIR / f"{name}.json").read_text()
 
 
-def test_with_obstacle_enabled_is_a_copy(pouring: Scene, sawyer: Sawyer) -> None:
+def test_with_obstacle_enabled_is_a_copy(pouring: Scene, robot: Sawyer) -> None:
     enabled = pouring.with_obstacle_enabled("narrow_gap_box", True)
     assert pouring.obstacle("narrow_gap_box").enabled is False
     assert enabled.obstacle("narrow_gap_box").enabled is True
@@ -101,8 +97,8 @@ def test_with_obstacle_enabled_is_a_copy(pouring: Scene, sawyer: Sawyer) -> None
     assert "narrow_gap_box" not in names
     assert "narrow_gap_box" in [s.name for s in pouring.collision_shapes(include_disabled=True)]
     assert "narrow_gap_box" in [s.name for s in enabled.collision_shapes()]
-    assert not sawyer.in_collision(Q_THROUGH_GAP_BOX, pouring)
-    assert sawyer.in_collision(Q_THROUGH_GAP_BOX, enabled)
+    assert not robot.in_collision(Q_THROUGH_GAP_BOX, pouring)
+    assert robot.in_collision(Q_THROUGH_GAP_BOX, enabled)
     assert enabled.with_obstacle_enabled("narrow_gap_box", False) == pouring
     with pytest.raises(KeyError, match="no obstacle 'nope'"):
         pouring.with_obstacle_enabled("nope", True)
@@ -253,7 +249,7 @@ def _mesh_scene(tmp_path: Path) -> Path:
 
 
 def test_mesh_obstacle_collides_and_round_trips_from_another_directory(
-    tmp_path: Path, sawyer: Sawyer
+    tmp_path: Path, robot: Sawyer
 ) -> None:
     scene = load_scene(_mesh_scene(tmp_path))
     cube = scene.obstacle("cube")
@@ -261,7 +257,7 @@ def test_mesh_obstacle_collides_and_round_trips_from_another_directory(
     (shape,) = scene.collision_shapes()
     assert shape.kind == "mesh" and shape.vertices is not None
     assert np.allclose(np.ptp(shape.vertices, axis=0), (0.2, 0.1, 0.1))
-    assert sawyer.in_collision(Q_HOME, scene)
+    assert robot.in_collision(Q_HOME, scene)
     moved = tmp_path / "elsewhere" / "deeper" / "scene.json"
     save_scene(scene, moved)
     assert json.loads(moved.read_text())["obstacles"][0]["mesh"] == "../../meshes/cube.stl"
@@ -272,11 +268,11 @@ def test_mesh_obstacle_collides_and_round_trips_from_another_directory(
 
 
 @pytest.mark.parametrize("name", ["pouring", "cup_pour"])
-def test_table_collision(name: str, sawyer: Sawyer) -> None:
+def test_table_collision(name: str, robot: Sawyer) -> None:
     scene = load_scene(name)
-    assert not sawyer.in_collision(Q_HOME, scene)
-    assert sawyer.in_collision(Q_INTO_TABLE, scene)
-    world = sawyer.collision_world(scene.collision_shapes())
+    assert not robot.in_collision(Q_HOME, scene)
+    assert robot.in_collision(Q_INTO_TABLE, scene)
+    world = robot.collision_world(scene.collision_shapes())
     assert {c.obstacle for c in world.contacts(Q_INTO_TABLE)} == {"table"}
 
 
@@ -286,13 +282,6 @@ def test_held_cup_is_not_an_obstacle(cup_pour: Scene) -> None:
 
 
 # --- the real demonstrations -------------------------------------------------------------------
-
-
-def _data(sub: str) -> Path:
-    root = data_dir() / "cairo_lfd" / sub
-    if not root.is_dir():
-        pytest.skip(f"real data not found at {root}")
-    return root
 
 
 def _natural(path: Path) -> list[Any]:
@@ -305,34 +294,36 @@ def _joints(root: Path, pattern: str, key: str) -> dict[Path, np.ndarray]:
     return {f: np.array([frame["robot"][key] for frame in read_json(f)]) for f in files}
 
 
-def test_cup_pour_demos_are_collision_free(cup_pour: Scene, sawyer: Sawyer) -> None:
-    demos = _joints(_data("cup_pour_repair"), "*/*.json.gz", "joints")
+def test_cup_pour_demos_are_collision_free(cup_pour: Scene, robot: Sawyer) -> None:
+    demos = _joints(require_data("cairo_lfd", "cup_pour_repair"), "*/*.json.gz", "joints")
     assert len(demos) == 32
     for path, q in demos.items():
-        hits = sawyer.in_collision(q, cup_pour)
+        hits = robot.in_collision(q, cup_pour)
         assert not hits.any(), f"{path.name}: {hits.sum()} of {len(q)} frames collide"
 
 
-def test_pouring_demos_clear_table_receptacle_and_cylinder(pouring: Scene, sawyer: Sawyer) -> None:
+def test_pouring_demos_clear_table_receptacle_and_cylinder(pouring: Scene, robot: Sawyer) -> None:
     """The box and narrow-gap box came from simulation and do cross the real demos (the scene's
     description gives the fractions); everything else must be clear."""
-    demos = _joints(_data("ipd_pouring"), "participant_*/*.json.gz", "joint_angle")
+    demos = _joints(
+        require_data("cairo_lfd", "ipd_pouring"), "participant_*/*.json.gz", "joint_angle"
+    )
     assert len(demos) == 9
     shapes = [s for s in pouring.collision_shapes() if s.name not in {"box", "narrow_gap_box"}]
     assert {s.name for s in shapes} == {"table", "receptacle", "cylinder"}
-    world = sawyer.collision_world(shapes)
+    world = robot.collision_world(shapes)
     for path, q in demos.items():
         hits = world.in_collision(q)
         assert not hits.any(), f"{path.name}: {hits.sum()} of {len(q)} frames collide"
 
 
-def test_plate_is_below_where_the_good_demos_pour(cup_pour: Scene, sawyer: Sawyer) -> None:
-    root = _data("cup_pour_repair")
+def test_plate_is_below_where_the_good_demos_pour(cup_pour: Scene, robot: Sawyer) -> None:
+    root = require_data("cairo_lfd", "cup_pour_repair")
     config = read_json(root / "config.json.gz")
     upright = Rotation.from_quat(config["robots"][0]["init_args"]["upright_pose"]["orientation"])
     pours = []
     for q in _joints(root, "good/*.json.gz", "joints").values():
-        transforms = sawyer.fk(q)
+        transforms = robot.fk(q)
         tilt = (upright.inv() * Rotation.from_matrix(transforms[:, :3, :3])).magnitude()
         pours.append(transforms[np.argmax(tilt), :3, 3])
     pour = np.median(pours, axis=0)
@@ -342,10 +333,10 @@ def test_plate_is_below_where_the_good_demos_pour(cup_pour: Scene, sawyer: Sawye
     assert plate.pose.position[2] - plate.size[1] / 2 == pytest.approx(cup_pour.table.top_z)
 
 
-def test_pouring_start_point_is_fk_of_the_recording_start(pouring: Scene, sawyer: Sawyer) -> None:
-    config = read_json(_data("ipd_pouring") / "config.json.gz")
+def test_pouring_start_point_is_fk_of_the_recording_start(pouring: Scene, robot: Sawyer) -> None:
+    config = read_json(require_data("cairo_lfd", "ipd_pouring") / "config.json.gz")
     q0 = config["settings"]["recording_settings"]["start_configuration"]
-    position, quat = sawyer.fk_pose(np.array(q0))
+    position, quat = robot.fk_pose(np.array(q0))
     start = pouring.points["start"]
     assert np.allclose(start.position, position, atol=1e-4)
     assert start.quaternion_wxyz is not None

@@ -5,6 +5,7 @@ from __future__ import annotations
 import mink
 import numpy as np
 import pytest
+from finite_differences import central_jacobian
 
 from arc_editor.constraints import (
     Constraint,
@@ -22,11 +23,6 @@ from arc_editor.teleop.assist import (
 )
 
 FD_STEP = 1e-6
-
-
-@pytest.fixture(scope="module")
-def robot() -> Sawyer:
-    return Sawyer()
 
 
 TEMPLATES: dict[str, Constraint] = {
@@ -89,15 +85,7 @@ def ik_values(robot: Sawyer, constraint, q: np.ndarray) -> np.ndarray:
 
 def numeric_rows(robot: Sawyer, constraint, q: np.ndarray) -> np.ndarray:
     """Central differences of every IK term with respect to each joint, (k, 7)."""
-    columns = [
-        (
-            ik_values(robot, constraint, q + FD_STEP * e)
-            - ik_values(robot, constraint, q - FD_STEP * e)
-        )
-        / (2 * FD_STEP)
-        for e in np.eye(7)
-    ]
-    return np.stack(columns, axis=1)
+    return central_jacobian(lambda x: ik_values(robot, constraint, x), q, FD_STEP)
 
 
 @pytest.mark.parametrize("name", sorted(TEMPLATES))

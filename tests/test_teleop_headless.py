@@ -6,7 +6,6 @@ import json
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from arc_editor.cli import main
 from arc_editor.constraints import ConstraintSet
@@ -17,11 +16,6 @@ from arc_editor.scene import load_scene
 from arc_editor.teleop.headless import run_tong_path
 from arc_editor.teleop.solver import TeleopSolver
 from arc_editor.teleop.tong_path import load_tong_path, tong_path_file
-
-
-@pytest.fixture(scope="module")
-def robot() -> Sawyer:
-    return Sawyer()
 
 
 def run(robot: Sawyer, task: str, assist: bool):

@@ -18,11 +18,6 @@ TEMPLATES = {"horizontal": "orientation", "vertical": "orientation", "centred": 
 WORKSPACE = (np.array([0.4, -0.5, -0.2]), np.array([1.1, 0.6, 0.6]))
 
 
-@pytest.fixture(scope="module")
-def robot() -> Sawyer:
-    return Sawyer()
-
-
 @pytest.mark.parametrize("task", list(TASKS))
 def test_scene_and_constraints_load(task: str) -> None:
     spec = TASKS[task]

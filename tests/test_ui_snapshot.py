@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from real_data import require_data
 from snapshot_compare import differences, nodes_by_name
 
 from arc_editor.cli import main
@@ -80,11 +81,8 @@ def test_toggles_change_visibility(controller: EditorController) -> None:
 
 
 def test_snapshot_of_real_demonstrations(tmp_path: Path) -> None:
-    from arc_editor.paths import data_dir
-
-    files = sorted((data_dir() / "cairo_lfd" / "ipd_pouring" / "participant_1").glob("*.json.gz"))
-    if not files:
-        pytest.skip(f"real data not found at {data_dir()}")
+    directory = require_data("cairo_lfd", "ipd_pouring", "participant_1")
+    files = sorted(directory.glob("*.json.gz"))
     out = tmp_path / "real.json"
     assert main(["snapshot", "--demos", *map(str, files), "--frame", "100", "--out", str(out)]) == 0
     nodes = nodes_by_name(json.loads(out.read_text()))
