@@ -1,6 +1,7 @@
 """CC-LfD build and edit-rebuild times on the real cup-pour demos (3 poor + 1 constrained).
 
-Full build = DTW alignment, keyframe segmentation, KDEs, relearning and culling; the rebuild
+Full build = DTW alignment, keyframe segmentation, KDEs, relearning and culling (the alignment is
+also timed alone: ``tests/test_lfd_alignment.py`` used to assert it); the rebuild
 after one constraint edit (upright 20° → 15°) reuses the alignment and clustering. Baseline in
 the same run: the full build, so the rebuild's ratio says what the incremental path saves. Peak
 memory: the process's maximum resident set (ru_maxrss) after one build, against after import.
@@ -19,6 +20,7 @@ from _common import repeat, save, summary
 from arc_editor.constraints import ConstraintSet
 from arc_editor.demos import find_demo_files, load_demonstrations
 from arc_editor.lfd import build_skill
+from arc_editor.lfd.alignment import align_demonstrations
 from arc_editor.paths import CONSTRAINTS_DIR, data_dir
 from arc_editor.robot import Sawyer
 
@@ -48,6 +50,7 @@ def main() -> None:
     rss_after = max_rss_mb()
     builds = summary(repeat(lambda: build_skill(demos, constraints, robot=robot), args.repeats))
     rebuilds = summary(repeat(lambda: skill.rebuild(constraints=edited, robot=robot), args.repeats))
+    alignments = summary(repeat(lambda: align_demonstrations(demos), args.repeats))
     relearnt = skill.rebuild(constraints=edited, robot=robot).timings["relearnt_keyframes"]
     frames = sum(d.n_frames for d in demos)
     print(f"{len(demos)} demos, {frames} frames, {len(skill.keyframes)} keyframes")
@@ -55,6 +58,7 @@ def main() -> None:
         f"full build      : median {builds['median']:.3f} s, p95 {builds['p95']:.3f} s "
         f"(of {args.repeats})"
     )
+    print(f"DTW alignment   : median {alignments['median']:.3f} s, p95 {alignments['p95']:.3f} s")
     print(
         f"rebuild (1 edit): median {rebuilds['median']:.3f} s, p95 {rebuilds['p95']:.3f} s, "
         f"{relearnt} keyframes relearnt, {rebuilds['median'] / builds['median']:.2f}x the build"
@@ -71,6 +75,7 @@ def main() -> None:
             "keyframes": len(skill.keyframes),
             "build_s": builds,
             "rebuild_s": rebuilds,
+            "alignment_s": alignments,
             "relearnt_keyframes": relearnt,
             "rebuild_to_build_ratio": rebuilds["median"] / builds["median"],
             "traced_peak_mb": traced_peak / 2**20,

@@ -5,7 +5,9 @@ cylinder, with a ±20° tilt) so that the assist constraints of ``constraints/po
 (upright cone, clearance height, over the receptacle) are active part of the time; the solver has
 ConfigurationLimit, VelocityLimit, CollisionAvoidanceLimit (scene ``pouring``) and the three
 ConstraintLimits. Baseline in the same run: a FrameTask + ConfigurationLimit step on the same
-path (mink + daqp, nothing else). Aim: p99 ≤ 2 ms (the loop holds 200 Hz with margin).
+path (mink + daqp, nothing else). Aim: p99 ≤ 2 ms (the loop holds 200 Hz with margin). Also the
+collision-model rebuild when an obstacle is toggled (``TeleopSolver.set_scene``, the narrow-gap
+box on and off 20 times; ``tests/test_teleop_solver.py`` used to assert < 50 ms).
 
 python benchmarks/teleop_ik.py [--steps 5000]
 """
@@ -108,8 +110,17 @@ def main() -> None:
         configuration.integrate_inplace(velocity, DT)
         bare.append(time.perf_counter() - begin)
 
+    # Obstacle toggles: the solver rebuilds its collision model on the running configuration.
+    plain = solver.scene
+    gap = plain.with_obstacle_enabled("narrow_gap_box", True)
+    rebuild_s: list[float] = []
+    for i in range(20):
+        solver.set_scene(gap if i % 2 == 0 else plain)
+        rebuild_s.append(solver.rebuild_time_s)
+
     ours = percentiles(wall)
     baseline = percentiles(bare)
+    rebuild = percentiles(rebuild_s)
     print(
         f"teleop step, all limits + assist : p50 {ours['p50_ms']:.3f} ms, "
         f"p99 {ours['p99_ms']:.3f} ms, max {ours['max_ms']:.3f} ms ({args.steps} steps)"
@@ -121,6 +132,10 @@ def main() -> None:
     print(
         f"statuses {dict(statuses)}; tracking error median {np.median(errors) * 1e3:.1f} mm, "
         f"max {np.max(errors) * 1e3:.1f} mm; warm-up {warm_steps} steps"
+    )
+    print(
+        f"scene rebuild (obstacle toggle)  : p50 {rebuild['p50_ms']:.1f} ms, "
+        f"max {rebuild['max_ms']:.1f} ms (20 toggles)"
     )
     print("worst residual after 1 s:", {k: round(v, 5) for k, v in worst_residual.items()})
     print("p99 ≤ 2 ms:", "yes" if ours["p99_ms"] <= 2.0 else "NO")
@@ -134,6 +149,7 @@ def main() -> None:
             "teleop_step": ours,
             "teleop_step_inside_solver": percentiles(solve_s),
             "baseline_frame_task_step": baseline,
+            "scene_rebuild": rebuild,
             "statuses": dict(statuses),
             "worst_residual_after_settling": worst_residual,
             "tracking_error_median_m": float(np.median(errors)),

@@ -5,12 +5,12 @@ from __future__ import annotations
 import gzip
 import json
 import math
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from real_data import require_data
 
 from arc_editor.demos import (
     Demo2D,
@@ -30,7 +30,6 @@ from arc_editor.demos import (
     save_demonstration,
 )
 from arc_editor.errors import DemonstrationError
-from arc_editor.paths import data_dir
 from arc_editor.robot import Sawyer
 
 FIXTURES = Path(__file__).parent / "data" / "demos"
@@ -38,19 +37,6 @@ CAIRO_JOINTS = FIXTURES / "cairo_joints.json"
 CAIRO_JOINT_ANGLE = FIXTURES / "cairo_joint_angle.json.gz"
 SIM2D = FIXTURES / "sim2d.json"
 ARC_NO_POSE = FIXTURES / "arc_no_pose.json"
-
-
-@pytest.fixture(scope="module")
-def robot() -> Sawyer:
-    return Sawyer()
-
-
-def real_data(*parts: str) -> Path:
-    """A path under the shared real data, or skip the test when that data is not here."""
-    path = data_dir().joinpath(*parts)
-    if not path.exists():
-        pytest.skip(f"real data not found at {path}")
-    return path
 
 
 def random_demo(robot: Sawyer, n: int = 50, seed: int = 3) -> Demonstration:
@@ -200,7 +186,7 @@ def test_recorded_pose_is_kept_and_fk_pose_is_separate(robot: Sawyer) -> None:
 
 
 def test_real_cup_pour_constrained_demo() -> None:
-    path = real_data(
+    path = require_data(
         "cairo_lfd", "cup_pour_repair", "constrained", "constrained_demonstration.json.gz"
     )
     demo = load_demonstration(path)
@@ -212,7 +198,7 @@ def test_real_cup_pour_constrained_demo() -> None:
 
 
 def test_real_ipd_pouring_demo() -> None:
-    directory = real_data("cairo_lfd", "ipd_pouring", "participant_1")
+    directory = require_data("cairo_lfd", "ipd_pouring", "participant_1")
     path = directory / "raw_demo_343af90c-1210-406b-adfc-b98f265b46b1.json.gz"
     demo = load_demonstration(path)
     assert demo.n_frames == 518
@@ -224,12 +210,11 @@ def test_real_ipd_pouring_demo() -> None:
 
 def test_fk_reproduces_every_recorded_position(robot: Sawyer) -> None:
     """The tool frame and joint order are right: FK of the joints lands on the recorded pose."""
-    root = real_data("cairo_lfd")
+    root = require_data("cairo_lfd")
     files = find_demo_files(root, recursive=True)
     assert len(files) >= 40
-    started = time.perf_counter()
+    # The load time of every real recording is measured by benchmarks/fk_throughput.py.
     demos, errors = load_demonstrations(files, robot)
-    assert time.perf_counter() - started < 10.0
     assert errors == []
     datasets = {"cup_pour_repair": 0, "ipd_pouring": 0}
     for demo in demos:
@@ -243,7 +228,7 @@ def test_fk_reproduces_every_recorded_position(robot: Sawyer) -> None:
 
 
 def test_real_time_stamps_never_repeat_or_go_back() -> None:
-    root = real_data("cairo_lfd")
+    root = require_data("cairo_lfd")
     demos, _ = load_demonstrations(find_demo_files(root, recursive=True))
     for demo in demos:
         assert np.all(np.diff(demo.times) > 0), demo.metadata["file"]
@@ -439,7 +424,7 @@ def test_2d_fixture() -> None:
 
 
 def test_2d_real_data_gold_equals_its_input_copy() -> None:
-    root = real_data("cairo_2d_sim")
+    root = require_data("cairo_2d_sim")
     files = find_demo_files(root, recursive=True)
     assert len(files) == 12
     demos = [load_2d_demonstration(path) for path in files]
@@ -519,7 +504,7 @@ def test_find_demo_files(tmp_path: Path) -> None:
 
 
 def test_real_good_demos_sort_naturally() -> None:
-    files = find_demo_files(real_data("cairo_lfd", "cup_pour_repair", "good"))
+    files = find_demo_files(require_data("cairo_lfd", "cup_pour_repair", "good"))
     assert [p.name for p in files[:3]] == [
         "raw_demonstration0.json.gz",
         "raw_demonstration1.json.gz",

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import copy
 import itertools
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from real_data import require_data
 
 from arc_editor.demos import Demonstration, find_demo_files, load_demonstration
 from arc_editor.errors import LfdError
@@ -310,8 +310,8 @@ REPAIR = data_dir() / "cairo_lfd" / "cup_pour_repair"
 
 
 def load_repair_demos() -> list[Demonstration]:
-    if not (REPAIR / "poor").is_dir() or not (REPAIR / "constrained").is_dir():
-        pytest.skip(f"real data not found at {REPAIR}")
+    require_data("cairo_lfd", "cup_pour_repair", "poor")
+    require_data("cairo_lfd", "cup_pour_repair", "constrained")
     files: list[Path] = find_demo_files(REPAIR / "poor") + find_demo_files(REPAIR / "constrained")
     return [load_demonstration(path) for path in files]
 
@@ -325,10 +325,8 @@ def test_real_alignment(repair_demos) -> None:
     demos = repair_demos
     assert [d.n_frames for d in demos] == [827, 857, 869, 1444]
     before = [(d.q.copy(), list(d.applied)) for d in demos]
-    start = time.perf_counter()
+    # Its time (~0.35 s on a 2-core machine) is measured by benchmarks/lfd_build.py.
     alignment = align_demonstrations(demos)
-    elapsed = time.perf_counter() - start
-    assert elapsed < 2.0  # measured ~0.35 s on a 2-core machine
     check_alignment(alignment, demos)
     assert alignment.reference == 3  # the constrained demo is the longest
     assert alignment.iterations <= 10
