@@ -78,8 +78,9 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from arc_editor.constraints.base import AXIS_NAMES, as_poses, axis_vector, quat_to_matrix
+from arc_editor.constraints.base import AXIS_NAMES, as_poses, axis_vector
 from arc_editor.demos import Demonstration
+from arc_editor.geometry import quat_to_matrix, rotate, vector_angle
 
 DEFAULT_SPILL_ANGLE_DEG = 45.0
 """The tilt (degrees from upright) past which the cup spills; see the module docstring."""
@@ -104,18 +105,12 @@ class Verdict(NamedTuple):
     end_error_m: float
 
 
-def vector_angles(u: NDArray[np.float64], r: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Absolute angle (rad, [0, π]) between rows of ``u`` (N, 3) and ``r`` (3,): atan2 form."""
-    return np.arctan2(np.linalg.norm(np.cross(u, r), axis=-1), u @ r)
-
-
 def tilt_angles(
     quaternions_wxyz: ArrayLike, tool_axis: ArrayLike, upright_axis: ArrayLike
 ) -> NDArray[np.float64]:
     """Tilt (rad) of each pose: the angle between R·tool_axis and ``upright_axis``."""
     quats = np.asarray(quaternions_wxyz, dtype=float).reshape(-1, 4)
-    directions = quat_to_matrix(quats) @ np.asarray(tool_axis, dtype=float)
-    return vector_angles(directions, np.asarray(upright_axis, dtype=float))
+    return vector_angle(rotate(quats, tool_axis), upright_axis)
 
 
 def _unit(vector: ArrayLike, what: str) -> NDArray[np.float64]:
@@ -260,10 +255,10 @@ def cup_axis_scores(good: Sequence[Demonstration]) -> dict[str, dict[str, Any]]:
         mean = directions.mean(axis=0)
         norm = float(np.linalg.norm(mean))
         mean = mean / norm if norm > 1e-9 else VERTICAL
-        to_vertical = vector_angles(directions, VERTICAL)
+        to_vertical = vector_angle(directions, VERTICAL)
         scores[name] = {
             "mean_direction": mean.tolist(),
-            "spread_deg": float(np.degrees(vector_angles(directions, mean).mean())),
+            "spread_deg": float(np.degrees(vector_angle(directions, mean).mean())),
             "from_vertical_deg": float(
                 np.degrees(np.minimum(to_vertical, np.pi - to_vertical)).mean()
             ),

@@ -37,7 +37,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.errors import ConstraintError
 from arc_editor.geometry import UNIT_NORM_TOLERANCE, is_unit_norm
-from arc_editor.geometry import quat_to_matrix as quat_to_matrix  # for lfd/oracle.py until it moves
 from arc_editor.validation import describe, is_finite_number
 
 if TYPE_CHECKING:
