@@ -199,9 +199,11 @@ def test_a_burst_of_clicks_while_teleop_runs_is_applied_exactly_once_each(
     try:
         gripper = page.get_by_role("checkbox", name="Gripper")
         start = gripper.is_checked()
+        box = gripper.bounding_box()
         clicks = 15
-        for _ in range(clicks):
-            gripper.click()
+        for _ in range(clicks):  # a person clicking fast: the mouse, no waits in between
+            page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+            page.wait_for_timeout(60)
         assert wait_until(lambda: len(applied) == clicks, TIMEOUT_S), len(applied)
         time.sleep(1.0)
         assert len(applied) == clicks  # none dropped, none doubled

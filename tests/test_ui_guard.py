@@ -21,17 +21,17 @@ from websockets.sync.client import connect
 
 from arc_editor.commands import serve as serve_command
 from arc_editor.errors import ArcEditorError, ServeError, ViserGuardError
-from arc_editor.ui import guard
+from arc_editor.ui import guard, viser_hook
+from arc_editor.ui.bind import find_bindable_port
 from arc_editor.ui.guard import (
     TOKEN_COOKIE,
     GuardedServer,
     GuardPolicy,
-    check_viser_compat,
-    find_bindable_port,
     normalize_origin,
     open_server,
     validate_token,
 )
+from arc_editor.ui.viser_hook import check_viser_compat
 
 SUBPROTOCOL = f"viser-v{viser.__version__}"  # what viser's client offers (WebsocketClientWorker)
 TOKEN = "test-token-0123456789abcdef"
@@ -293,7 +293,8 @@ def test_tripwire_names_the_viser_version_and_what_changed(
 ) -> None:
     from viser.infra import _infra
 
-    monkeypatch.setattr(guard.inspect, "getsource", lambda _obj: "def _background_worker(): ...")
+    fake_source = "def _background_worker(): ..."
+    monkeypatch.setattr(viser_hook.inspect, "getsource", lambda _obj: fake_source)
     with pytest.raises(ViserGuardError, match=rf"viser {viser.__version__}: .*serve\(\)"):
         check_viser_compat()
     monkeypatch.undo()
@@ -304,15 +305,16 @@ def test_tripwire_names_the_viser_version_and_what_changed(
 
 
 def test_server_whose_handshake_was_not_hooked_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(guard, "_called_from_viser", lambda: False)
+    monkeypatch.setattr(viser_hook, "_called_from_viser", lambda: False)
     with pytest.raises(ViserGuardError, match=rf"viser {viser.__version__}: .*not in place"):
         open_server("127.0.0.1", 0)
 
 
 def test_other_websockets_servers_are_left_alone(monkeypatch: pytest.MonkeyPatch) -> None:
     """The process-wide hook wraps only viser's call, even while open_server is constructing."""
-    guard.install()
-    monkeypatch.setattr(guard, "_pending", guard._RequestGuard())
+    viser_hook.install()
+    request_guard = guard._RequestGuard()
+    monkeypatch.setattr(viser_hook, "_pending", request_guard.wrap)
 
     async def build() -> object:
         async def handler(_connection: object) -> None:
@@ -322,7 +324,7 @@ def test_other_websockets_servers_are_left_alone(monkeypatch: pytest.MonkeyPatch
             return server.process_request
 
     assert asyncio.run(build()) is None
-    assert not guard._pending.hooked
+    assert not request_guard.hooked
 
 
 # --- Bind probe ---------------------------------------------------------------------------------

@@ -103,8 +103,9 @@ def run(args: argparse.Namespace) -> int:
     from arc_editor.fileio import remove_stale_temp_files
     from arc_editor.paths import CONSTRAINTS_DIR
     from arc_editor.ui.app import EditorApp
+    from arc_editor.ui.bind import find_bindable_port
     from arc_editor.ui.controller import EditorController
-    from arc_editor.ui.guard import find_bindable_port, normalize_origin, validate_token
+    from arc_editor.ui.guard import normalize_origin, validate_token
 
     # Malformed guard options, a missing workspace or an address that cannot be bound stop
     # here, before the slow loading (EditorApp probes the port again when it starts viser).
