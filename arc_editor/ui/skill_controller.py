@@ -42,6 +42,7 @@ from arc_editor.ui.skill_nodes import (
     ghosts,
     path_node,
 )
+from arc_editor.ui.skill_view import hologram_ids, skill_gui_state
 from arc_editor.ui.state import SceneState
 
 HOLOGRAM_ROOT = "/holograms"
@@ -396,28 +397,13 @@ class SkillController:
         self._publish()
         self.list_changed()
 
-    def _hologram_ids(self) -> list[str]:
-        draft = self.editor.draft
-        ids: list[str] = []
-        if self.selected is not None:
-            ids += sorted(
-                draft.assignments.get(self.selected, frozenset()) & set(draft.constraints)
-            )
-        if (
-            self.editing is not None
-            and self.editing in draft.constraints
-            and self.editing not in ids
-        ):
-            ids.append(self.editing)
-        return ids
-
     def _refresh_holograms(self) -> None:
         self.state.remove(HOLOGRAM_ROOT)
         selected = next((g for g in self._table if g.keyframe == self.selected), None)
         tool = selected.position if selected is not None else None
         if tool is None and self._table:
             tool = self._table[0].position
-        for constraint_id in self._hologram_ids():
+        for constraint_id in hologram_ids(self.editor.draft, self.selected, self.editing):
             constraint = self.editor.draft.constraints[constraint_id]
             for node in hologram_nodes(
                 constraint, prefix=f"{HOLOGRAM_ROOT}/{constraint_id}", tool_position=tool
@@ -425,38 +411,11 @@ class SkillController:
                 self.state.put(node)
 
     def gui_state(self) -> dict[str, Any]:
-        editor = self.editor
-        selected = next((g for g in self._table if g.keyframe == self.selected), None)
-        status = editor.status
+        """What the Skill and Plan tabs show (:func:`~arc_editor.ui.skill_view.skill_gui_state`)."""
         return {
-            "selected": self.selected,
-            "selected_info": selected.describe() if selected is not None else "",
-            "editing": self.editing,
-            "constraints": list(editor.draft.constraints),
-            "keyframes": self.drawn_keyframes(),
-            "red": [g.keyframe for g in self._table if g.red],
-            "skipped": [g.keyframe for g in self._table if g.state == "skipped"],
-            "dirty": editor.dirty,
-            "can_undo": editor.can_undo,
-            "can_redo": editor.can_redo,
-            "session": str(self.session_path.resolve()) if self.session_path else None,
-            "rebuild": {
-                "running": status.running,
-                "progress": status.progress,
-                "message": status.message,
-                "error": status.last_error,
-            },
-            "demos": [
-                {
-                    "key": entry.key,
-                    "name": entry.name,
-                    "frames": entry.frames,
-                    "in_training": entry.in_training,
-                    "origin": entry.origin,
-                }
-                for entry in editor.listed_demos
-            ],
-            "demos_pending": editor.pending_demos is not None,
+            **skill_gui_state(
+                self.editor, self._table, self.selected, self.editing, self.session_path
+            ),
             **self.preview.gui_state(),
         }
 

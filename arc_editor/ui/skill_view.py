@@ -1,0 +1,66 @@
+"""The Skill tab's state as plain data: what the GUI mirrors and snapshot tests compare.
+
+Pure functions of the skill editor and the selection (no viser, no scene state), so the
+controller stays about commands and this stays about what they look like.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from arc_editor.lfd.editing import Draft, SkillEditor
+from arc_editor.ui.skill_nodes import Ghost
+
+
+def hologram_ids(draft: Draft, selected: int | None, editing: str | None) -> list[str]:
+    """The constraints whose holograms are drawn: the selected keyframe's, then the one being
+    edited (once)."""
+    ids: list[str] = []
+    if selected is not None:
+        ids += sorted(draft.assignments.get(selected, frozenset()) & set(draft.constraints))
+    if editing is not None and editing in draft.constraints and editing not in ids:
+        ids.append(editing)
+    return ids
+
+
+def skill_gui_state(
+    editor: SkillEditor,
+    table: list[Ghost],
+    selected_index: int | None,
+    editing: str | None,
+    session_path: Path | None,
+) -> dict[str, Any]:
+    """Selection, constraints, ghost states, history, rebuild status and the demonstration list."""
+    selected = next((g for g in table if g.keyframe == selected_index), None)
+    status = editor.status
+    return {
+        "selected": selected_index,
+        "selected_info": selected.describe() if selected is not None else "",
+        "editing": editing,
+        "constraints": list(editor.draft.constraints),
+        "keyframes": [g.keyframe for g in table],
+        "red": [g.keyframe for g in table if g.red],
+        "skipped": [g.keyframe for g in table if g.state == "skipped"],
+        "dirty": editor.dirty,
+        "can_undo": editor.can_undo,
+        "can_redo": editor.can_redo,
+        "session": str(session_path.resolve()) if session_path else None,
+        "rebuild": {
+            "running": status.running,
+            "progress": status.progress,
+            "message": status.message,
+            "error": status.last_error,
+        },
+        "demos": [
+            {
+                "key": entry.key,
+                "name": entry.name,
+                "frames": entry.frames,
+                "in_training": entry.in_training,
+                "origin": entry.origin,
+            }
+            for entry in editor.listed_demos
+        ],
+        "demos_pending": editor.pending_demos is not None,
+    }
