@@ -11,9 +11,14 @@ from arc_editor.workspace import open_skill_editor, open_workspace
 
 
 def make_controller(
-    *, session: Path | None = None, scene_edit: Callable[[Any], Any] | None = None
+    *,
+    session: Path | None = None,
+    scene_edit: Callable[[Any], Any] | None = None,
+    teleop_dir: Path | None = None,
 ) -> EditorController:
-    """A headless editor on the default scene (``scene_edit`` changes the scene first)."""
+    """A headless editor on the default scene (``scene_edit`` changes the scene first); with
+    ``teleop_dir``, Teleop annotates with the skill's constraints and keeps recordings there (as
+    ``serve`` does)."""
     workspace = open_workspace()
     if scene_edit is not None:
         workspace.scene = scene_edit(workspace.scene)
@@ -24,4 +29,7 @@ def make_controller(
         workspace.demos,
         skill_editor=editor,
         session_path=session,
+        teleop_constraints=editor.draft.constraints if teleop_dir is not None else None,
+        demo_dir=teleop_dir,
+        demo_origin="built-in",
     )

@@ -23,12 +23,11 @@ from browser import (
     require_chromium,
     wait_until,
 )
+from editor_fixtures import make_controller
 
 from arc_editor.ui.app import EditorApp
-from arc_editor.ui.controller import EditorController
 from arc_editor.ui.scene_nodes import ROBOT_NODE, robot_node
 from arc_editor.ui.teleop_controller import ERROR_LABEL
-from arc_editor.workspace import open_skill_editor, open_workspace
 
 pytestmark = [pytest.mark.slow, pytest.mark.browser]
 TIMEOUT_S = 30.0
@@ -37,17 +36,7 @@ TIMEOUT_S = 30.0
 @pytest.fixture(scope="module")
 def app(tmp_path_factory: pytest.TempPathFactory) -> Iterator[EditorApp]:
     require_chromium()
-    workspace = open_workspace()
-    editor = open_skill_editor(workspace)
-    controller = EditorController(
-        workspace.robot,
-        workspace.scene,
-        workspace.demos,
-        skill_editor=editor,
-        teleop_constraints=editor.draft.constraints,
-        demo_dir=tmp_path_factory.mktemp("kept"),
-        demo_origin="built-in",
-    )
+    controller = make_controller(teleop_dir=tmp_path_factory.mktemp("kept"))
     editor_app = EditorApp(controller, port=free_port())
     yield editor_app
     editor_app.stop()
