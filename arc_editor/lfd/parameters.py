@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, fields
 from typing import Any, NoReturn
 
 from arc_editor.errors import LearningParameterError, LfdError
@@ -169,6 +169,3 @@ class LearningParameters:
                 unknown[0], f"unknown learning parameters {unknown}; known: {sorted(known)}"
             )
         return cls(**payload)
-
-    def with_changes(self, **changes: Any) -> LearningParameters:
-        return replace(self, **changes)

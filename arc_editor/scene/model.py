@@ -17,7 +17,6 @@ from types import MappingProxyType
 
 import numpy as np
 import trimesh
-from numpy.typing import NDArray
 
 from arc_editor.robot.collision import CollisionShape
 from arc_editor.scene.schema import IDENTITY_QUATERNION, OBJECT_GEOMETRY
@@ -32,12 +31,6 @@ class Pose:
 
     position: Vec3 = (0.0, 0.0, 0.0)
     quaternion_wxyz: Quat = IDENTITY_QUATERNION
-
-    def matrix(self) -> NDArray[np.float64]:
-        """The 4×4 homogeneous transform (for drawing and for composing with FK)."""
-        transform = trimesh.transformations.quaternion_matrix(self.quaternion_wxyz)
-        transform[:3, 3] = self.position
-        return transform
 
     @property
     def is_identity(self) -> bool:
