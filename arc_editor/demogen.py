@@ -44,7 +44,7 @@ UPRIGHT_XYZW = (0.724142324757704, -0.011632070356660449, 0.687893404040879, 0.0
 
 
 @dataclass(frozen=True)
-class Waypoint:
+class ScriptPose:
     """A task-space key pose of the script: time (s), tool position, roll about world x (rad)."""
 
     time: float
@@ -53,7 +53,9 @@ class Waypoint:
     applied: frozenset[str]
 
 
-def pouring_script(receptacle_xy: tuple[float, float], rng: np.random.Generator) -> list[Waypoint]:
+def pouring_script(
+    receptacle_xy: tuple[float, float], rng: np.random.Generator
+) -> list[ScriptPose]:
     """The pouring task's waypoints, varied per demonstration.
 
     Cruise height 0.24–0.40 m, pour point anywhere within 5 cm of the receptacle centre, pour
@@ -95,13 +97,13 @@ def pouring_script(receptacle_xy: tuple[float, float], rng: np.random.Generator)
         pos = tuple(float(v) for v in position)
         if index == len(key) - 1:
             pos = points[-1].position
-        points.append(Waypoint(time * stretch, pos, float(roll), applied))
+        points.append(ScriptPose(time * stretch, pos, float(roll), applied))
     return points
 
 
 def track_script(
     robot: Sawyer,
-    waypoints: list[Waypoint],
+    waypoints: list[ScriptPose],
     *,
     q_start: NDArray[np.float64],
     rate_hz: float = 20.0,

@@ -40,7 +40,7 @@ def main() -> None:
         seconds = time.perf_counter() - start
         rows = repair.condition_rows(conditions)
         print(f"{label}: {seconds:.1f} s")
-        print(repair.format_table(rows))
+        print(repair.format_repair_table(rows))
         results[label] = {"seconds": seconds, "conditions": rows}
     print(f"saved {save('repair_table', {'trials': args.trials, 'runs': results})}")
 

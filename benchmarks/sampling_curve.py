@@ -46,7 +46,7 @@ def main() -> None:
             )
         )
         print(f"{condition.name}: {time.perf_counter() - began:.0f} s")
-    print(sampling.format_table(results, args.repeats))
+    print(sampling.format_sampling_table(results, args.repeats))
     fairness = sampling.bandwidth_fairness(conditions)
     sensitivity = sampling.bandwidth_sensitivity(
         robot, conditions, count=args.count, seed=args.seed

@@ -22,17 +22,17 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.fixture(scope="module")
-def builtin_upright(tmp_path_factory: pytest.TempPathFactory) -> bench.Condition:
+def builtin_upright(tmp_path_factory: pytest.TempPathFactory) -> bench.SamplingCondition:
     """The fallback, forced by pointing the data directory at an empty folder."""
     return bench.upright_condition(tmp_path_factory.mktemp("no_data"))
 
 
 @pytest.fixture(scope="module")
-def glue(robot: Sawyer) -> bench.Condition:
+def glue(robot: Sawyer) -> bench.SamplingCondition:
     return bench.glue_condition(robot)
 
 
-def run_small(robot: Sawyer, condition: bench.Condition) -> bench.ConditionResult:
+def run_small(robot: Sawyer, condition: bench.SamplingCondition) -> bench.ConditionResult:
     return bench.run_condition(robot, condition, count=20, repeats=1, fractions=(0.0, 1.0))
 
 
@@ -51,7 +51,7 @@ def check_curve(robot: Sawyer, result: bench.ConditionResult) -> None:
     assert biased.iterations[0] < uniform.iterations[0]
 
 
-def test_builtin_fallback_upright(robot: Sawyer, builtin_upright: bench.Condition) -> None:
+def test_builtin_fallback_upright(robot: Sawyer, builtin_upright: bench.SamplingCondition) -> None:
     assert not builtin_upright.real_data
     assert builtin_upright.source.startswith("FALLBACK")
     assert [c.id for c in builtin_upright.constraints] == ["upright"]
@@ -69,7 +69,7 @@ def test_real_upright_from_ipd_pouring(robot: Sawyer) -> None:
     check_curve(robot, run_small(robot, condition))
 
 
-def test_glue_is_stricter_and_biasing_helps(robot: Sawyer, glue: bench.Condition) -> None:
+def test_glue_is_stricter_and_biasing_helps(robot: Sawyer, glue: bench.SamplingCondition) -> None:
     assert [c.id for c in glue.constraints] == ["vertical", "on_board_min", "on_board_max"]
     assert glue.constraints[0].max_angle_deg == 5.0  # type: ignore[attr-defined]
     low, high = glue.constraints[1].reference_height, glue.constraints[2].reference_height  # type: ignore[attr-defined]
@@ -81,14 +81,14 @@ def test_glue_is_stricter_and_biasing_helps(robot: Sawyer, glue: bench.Condition
     check_curve(robot, run_small(robot, glue))
 
 
-def test_default_bandwidth_is_a_fair_fit(glue: bench.Condition) -> None:
+def test_default_bandwidth_is_a_fair_fit(glue: bench.SamplingCondition) -> None:
     """Held out, the default beats a replaying (0.02) and an over-smoothed (0.3) bandwidth."""
     default = held_out_log_likelihood(glue.groups, bench.DEFAULT_BANDWIDTH)
     assert default > held_out_log_likelihood(glue.groups, 0.02)
     assert default > held_out_log_likelihood(glue.groups, 0.3)
 
 
-def test_deterministic_given_seed(robot: Sawyer, builtin_upright: bench.Condition) -> None:
+def test_deterministic_given_seed(robot: Sawyer, builtin_upright: bench.SamplingCondition) -> None:
     runs = [
         bench.run_condition(
             robot, builtin_upright, count=5, repeats=2, fractions=(0.5,), seed=seed
@@ -100,7 +100,9 @@ def test_deterministic_given_seed(robot: Sawyer, builtin_upright: bench.Conditio
     assert not np.array_equal(runs[0].configurations[0], runs[2].configurations[0])
 
 
-def test_plot_is_a_png(robot: Sawyer, builtin_upright: bench.Condition, tmp_path: Path) -> None:
+def test_plot_is_a_png(
+    robot: Sawyer, builtin_upright: bench.SamplingCondition, tmp_path: Path
+) -> None:
     from matplotlib.image import imread
 
     result = bench.run_condition(

@@ -38,7 +38,7 @@ TRIAL_SEED_STRIDE = 1000
 """Trial ``t`` of the ``p``-th participant (sorted by name) uses seed ``seed + 1000 p + t``."""
 
 
-class Condition(NamedTuple):
+class IpdCondition(NamedTuple):
     sampling: str
     method: str
     narrow_gap: bool | None = None
@@ -52,7 +52,7 @@ class Condition(NamedTuple):
 
 class Trial(NamedTuple):
     participant: str
-    condition: Condition
+    condition: IpdCondition
     seed: int
     success: bool
     reason: str
@@ -78,10 +78,10 @@ class Case(NamedTuple):
     narrow_gap: bool | None
 
 
-def conditions(domain: int) -> list[Condition]:
+def conditions(domain: int) -> list[IpdCondition]:
     gaps: list[bool | None] = [None] if domain == 2 else [True, False]
     return [
-        Condition(sampling, method, gap)
+        IpdCondition(sampling, method, gap)
         for sampling in ("biased", "uniform")
         for gap in gaps
         for method in METHOD_ORDER
@@ -104,7 +104,9 @@ def participant_dirs(root: str | Path, *, marker: Callable[[Path], bool]) -> lis
     return children
 
 
-def domain_settings(domain: int, condition: Condition, segment_time: float | None) -> IpdSettings:
+def domain_settings(
+    domain: int, condition: IpdCondition, segment_time: float | None
+) -> IpdSettings:
     """Thesis §4.3.4.1 tolerances: Domain II ε = 50 px; Domain III OO tolerance 0.075, and the
     relaxed tolerance of KF points the CBiRRT2 ε-tolerance 0.15 rad (:class:`IpdSettings`)."""
     if domain == 2:
@@ -263,7 +265,7 @@ def _cell(stats: dict[str, float] | None, digits: int) -> str:
     return f"{stats['mean']:.{digits}f} ± {stats['std']:.{digits}f}"
 
 
-def format_table(domain: int, rows: list[dict[str, Any]]) -> str:
+def format_ipd_table(domain: int, rows: list[dict[str, Any]]) -> str:
     """The thesis's table layout, ours beside theirs (``ours | thesis``)."""
     unit = TASK_UNIT[domain]
     head = "Sampling  " + ("Gap  " if domain == 3 else "") + "Pt  "
@@ -304,7 +306,7 @@ def format_report(
     )
     lines = [
         header,
-        format_table(domain, rows),
+        format_ipd_table(domain, rows),
         f"planner samples drawn per trial (median): {drawn}",
     ]
     for row in rows:

@@ -165,7 +165,7 @@ def condition_rows(results: Sequence[ConditionResult]) -> list[dict[str, Any]]:
     ]
 
 
-def format_table(rows: Sequence[dict[str, Any]]) -> str:
+def format_repair_table(rows: Sequence[dict[str, Any]]) -> str:
     """The rows of :func:`condition_rows` as a table, ours beside the thesis's."""
     lines = [f"{'condition':14} {'demos':>5} {'success':>8} {'thesis':>7}  failures"]
     for row in rows:

@@ -69,7 +69,7 @@ UPRIGHT_ID = "1"
 """The cone's id in the ipd_pouring data (config.json and the frames' applied sets)."""
 
 
-class Condition(NamedTuple):
+class SamplingCondition(NamedTuple):
     """A constraint set and the demonstrated configurations its KDE is fitted on."""
 
     name: str
@@ -111,7 +111,7 @@ class FractionResult(NamedTuple):
 
 
 class ConditionResult(NamedTuple):
-    condition: Condition
+    condition: SamplingCondition
     bandwidth: float
     count: int
     fractions: tuple[FractionResult, ...]
@@ -130,7 +130,7 @@ def _frames_with(demo: Any, constraint_id: str) -> NDArray[np.float64]:
     return np.asarray(demo.q[rows], dtype=float)
 
 
-def upright_condition(data: str | Path | None = None) -> Condition:
+def upright_condition(data: str | Path | None = None) -> SamplingCondition:
     """The orientation cone with the real ipd_pouring demonstrations, else the built-in ones."""
     root = Path(data) if data is not None else data_dir()
     pouring = root / IPD_POURING
@@ -160,7 +160,7 @@ def upright_condition(data: str | Path | None = None) -> Condition:
         )
         real = False
     groups = tuple(g for g in groups if len(g))
-    return Condition(
+    return SamplingCondition(
         "upright",
         (cone,),
         np.vstack(groups),
@@ -210,7 +210,7 @@ def _glue_demonstration_q() -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     return q, assisted
 
 
-def glue_condition(robot: Sawyer) -> Condition:
+def glue_condition(robot: Sawyer) -> SamplingCondition:
     """The glue constraints with the frames of the scripted assisted tracing that satisfy them."""
     constraints = glue_constraints()
     q, assisted = _glue_demonstration_q()
@@ -222,7 +222,7 @@ def glue_condition(robot: Sawyer) -> Condition:
             "the scripted glue tracing kept fewer than 2 frames on its constraints"
         )
     band = constraints[1].reference_height, constraints[2].reference_height  # type: ignore[attr-defined]
-    return Condition(
+    return SamplingCondition(
         "glue",
         constraints,
         points,
@@ -263,7 +263,7 @@ def run_seed(seed: int, repeat: int) -> int:
 
 def run_condition(
     robot: Sawyer,
-    condition: Condition,
+    condition: SamplingCondition,
     *,
     count: int = FIG_4_12_COUNT,
     repeats: int = 3,
@@ -336,7 +336,7 @@ def result_to_json(result: ConditionResult) -> dict[str, Any]:
     }
 
 
-def format_table(results: Sequence[ConditionResult], repeats: int) -> str:
+def format_sampling_table(results: Sequence[ConditionResult], repeats: int) -> str:
     """The curve as text, each condition headed by the thesis's figure for it."""
     lines = []
     for result in results:
@@ -363,7 +363,7 @@ def format_table(results: Sequence[ConditionResult], repeats: int) -> str:
 
 
 def bandwidth_fairness(
-    conditions: Sequence[Condition], bandwidths: Sequence[float] = BANDWIDTHS
+    conditions: Sequence[SamplingCondition], bandwidths: Sequence[float] = BANDWIDTHS
 ) -> dict[str, dict[str, float]]:
     """Held-out log-likelihood of each bandwidth per condition (one group left out at a time):
     whether the chosen bandwidth is a fair fit and not one that flatters biasing."""
@@ -375,7 +375,7 @@ def bandwidth_fairness(
 
 def bandwidth_sensitivity(
     robot: Sawyer,
-    conditions: Sequence[Condition],
+    conditions: Sequence[SamplingCondition],
     bandwidths: Sequence[float] = BANDWIDTHS,
     *,
     count: int = FIG_4_12_COUNT,

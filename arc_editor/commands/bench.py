@@ -264,7 +264,7 @@ def run_sampling(args: argparse.Namespace) -> int:
         f"Domain I (thesis §4.4.1, Fig. 4.12): biased seeds + Jacobian projection, "
         f"seed {args.seed}\n"
     )
-    print(sampling.format_table(results, args.repeats))
+    print(sampling.format_sampling_table(results, args.repeats))
     if plot:
         print(f"wrote {plot}", file=sys.stderr)
     return 0
@@ -327,7 +327,7 @@ def run_repair(args: argparse.Namespace) -> int:
         )
         return 0
     print(f"skill repair on {directory} ({args.trials} trials per condition)")
-    print(repair.format_table(rows))
+    print(repair.format_repair_table(rows))
     print(repair.oracle_summary(oracle))
     if args.paths_out:
         print(f"wrote {args.paths_out}", file=sys.stderr)

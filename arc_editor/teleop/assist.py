@@ -31,8 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arc_editor.constraints.base import Constraint
-
-TOOL_FRAME = "right_hand"
+from arc_editor.robot.sawyer import TOOL_FRAME
 
 
 class TermJacobians(NamedTuple):

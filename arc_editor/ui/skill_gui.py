@@ -26,7 +26,7 @@ NO_SELECTION = "(none)"
 STATE_TAGS = {"ok": "", "violating": " (violating)", "skipped": " (skipped)", "culled": " (culled)"}
 """How the Keyframe dropdown marks a ghost's state (see :attr:`Ghost.state`)."""
 HINT = "Click a ghost or choose a keyframe; shift-click a ghost to extend From–To."
-METHODS = {"OO": "oo", "KF": "kf", "CO": "co"}
+METHOD_LABELS = {"OO": "oo", "KF": "kf", "CO": "co"}
 """Method dropdown label → IPD-Relaxation intersection-point method (thesis §4.2): Omega
 Optimisation, keyframe samples, constraint-only optimisation."""
 SAMPLINGS = ("biased", "uniform")
@@ -97,7 +97,7 @@ class SkillPanels:
             )
             self.preview_info = gui.add_markdown("")
             self.method = gui.add_dropdown(
-                "Method", list(METHODS), initial_value="OO", hint="intersection-point method"
+                "Method", list(METHOD_LABELS), initial_value="OO", hint="intersection-point method"
             )
             self.sampling = gui.add_dropdown(
                 "Sampling", list(SAMPLINGS), initial_value="biased", hint="segment sampling"
@@ -184,7 +184,7 @@ class SkillPanels:
         target.add_notification(title="Loaded", body=str(path), auto_close_seconds=4.0)
 
     def _plan(self) -> None:
-        self.skill.preview.plan(METHODS[self.method.value], self.sampling.value)
+        self.skill.preview.plan(METHOD_LABELS[self.method.value], self.sampling.value)
 
     def _toggle_preview(self) -> None:
         if self.skill.preview.playback.playing:

@@ -99,7 +99,7 @@ def target_heading(xy: ArrayLike, target: ArrayLike) -> TargetHeading:
 
 # --------------------------------------------------------------------------- constraints
 
-Segment = tuple[tuple[float, float], tuple[float, float]]
+LineSegment2D = tuple[tuple[float, float], tuple[float, float]]
 
 
 class SegmentDistance(NamedTuple):
@@ -149,7 +149,7 @@ class LineConstraint2D:
     """
 
     id: str
-    segments: tuple[Segment, ...]
+    segments: tuple[LineSegment2D, ...]
     tolerance_px: float = EPSILON_PX
     heading_target: tuple[float, float] | None = None
     heading_tolerance_deg: float = HEADING_TOLERANCE_DEG
@@ -163,7 +163,7 @@ class LineConstraint2D:
             raise ConstraintError(
                 None, f"{where}.segments", "at least one segment [[x, y], [x, y]]"
             )
-        segments: list[Segment] = []
+        segments: list[LineSegment2D] = []
         for s, segment in enumerate(raw):
             field = f"{where}.segments[{s}]"
             if not isinstance(segment, list | tuple) or len(segment) != 2:
