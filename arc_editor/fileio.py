@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from arc_editor.errors import InputFileError
+from arc_editor.validation import json_kind
 
 MAX_FILE_BYTES = 256 * 1024 * 1024
 """Default cap on a file read and on its decompressed size (256 MiB), used when a reader passes
@@ -409,7 +410,7 @@ def npz_arrays(
 
 def check_header(
     payload: Any,
-    path: str | Path,
+    path: str | Path | None,
     *,
     schema: str,
     version: int,
@@ -417,7 +418,9 @@ def check_header(
     what: str,
 ) -> dict[str, Any]:
     """The payload of a versioned JSON file, or ``error`` naming the schema/version field."""
-    if not isinstance(payload, dict) or payload.get("schema") != schema:
+    if not isinstance(payload, dict):
+        raise error(path, "", f"a JSON object ({what}), got {json_kind(payload)}")
+    if payload.get("schema") != schema:
         raise error(path, "schema", f'"{schema}" (this is not {what})')
     found = payload.get("version")
     if type(found) is not int or found != version:  # true == 1 in Python, not in JSON

@@ -497,6 +497,23 @@ def expect_bool(value: Any, path: FilePath, field: str, error: ErrorType) -> boo
     return expect(boolean(), value, path, field, error)
 
 
+def expect_column(
+    frames: Mapping[str, Any], key: str, n: int | None, path: FilePath, error: ErrorType
+) -> list[Any]:
+    """Column ``frames.<key>`` of a columnar file: a list with one entry per frame (``n``
+    entries when the frame count is known), or ``error`` naming the key path."""
+    column = expect_list(
+        expect_key(frames, key, path, "frames", error),
+        path,
+        f"frames.{key}",
+        error,
+        what="a list with one entry per frame",
+    )
+    if n is not None and len(column) != n:
+        raise error(path, f"frames.{key}", f"{n} entries, one per time stamp (got {len(column)})")
+    return column
+
+
 # --------------------------------------------------------------------------- arrays
 
 _NUMBER_TYPES = frozenset({int, float})

@@ -236,9 +236,9 @@ FILE_CASES: dict[str, list[Case]] = {
         Case("constraints_2d_tolerance_bool.json", "constraints[0].tolerance_px", "got True"),
     ],
     "scene": [
-        Case("null_top_level.json", "", "a scene object"),
-        Case("top_level_list.json", "", "a scene object"),
-        Case("version_true.json", "version", "an integer"),
+        Case("null_top_level.json", "", "a JSON object (a scene), got null"),
+        Case("top_level_list.json", "", "a JSON object (a scene), got a list"),
+        Case("version_true.json", "version", "the file has True"),
         Case("name_is_number.json", "name", "a name"),
         Case("unknown_key.json", "tabel", "unknown key"),
         Case("objects_is_object.json", "objects", "expected a list"),
@@ -253,7 +253,7 @@ FILE_CASES: dict[str, list[Case]] = {
         Case("size_is_string.json", "objects[0].size", "a list of numbers"),
     ],
     "trajectory": [
-        Case("null_top_level.json", "schema", "not an ARC Editor trajectory"),
+        Case("null_top_level.json", "", "a JSON object (an ARC Editor trajectory), got null"),
         Case("version_true.json", "version", "True"),
         Case("state_holds_is_string.json", "state_holds", "a list"),
         Case("state_holds_numbers.json", "state_holds[0]", "true or false"),
@@ -337,8 +337,8 @@ SKILL_CASES = [
     ),
     Case("constraints_is_list.json", "constraints", "a constraint set object"),
     Case("scene_is_number.json", "scene", "a scene name or null"),
-    Case("top_level_list.json", "schema", "not a skill file"),
-    Case("top_level_null.json", "schema", "not a skill file"),
+    Case("top_level_list.json", "", "a JSON object (a skill file), got a list"),
+    Case("top_level_null.json", "", "a JSON object (a skill file), got null"),
     Case("version_true.json", "version", "True"),
 ]
 

@@ -172,7 +172,7 @@ BAD_SCENES: list[tuple[str, Callable[[dict[str, Any]], None], str, str]] = [
     ("unknown kind", _set("objects[0].kind", "teapot"), "objects[0].kind", "'receptacle'"),
     ("missing mesh", _mesh_obstacle, "obstacles[0].mesh", "not found"),
     ("mesh on a box", _set("obstacles[1].mesh", "box.stl"), "obstacles[1].mesh", "not allowed"),
-    ("bad version", _set("version", 2), "version", "expected 1"),
+    ("bad version", _set("version", 2), "version", "1 (the file has 2)"),
     ("bad schema", _set("schema", "arc-editor/skill"), "schema", "arc-editor/scene"),
     ("duplicate name", _set("obstacles[1].name", "cylinder"), "obstacles[1].name", "unique name"),
     ("name clash with table", _set("objects[0].name", "table"), "objects[0].name", "unique"),
@@ -218,7 +218,7 @@ def test_truncated_json_is_rejected(tmp_path: Path) -> None:
 def test_not_an_object_is_rejected(tmp_path: Path) -> None:
     path = tmp_path / "list.json"
     path.write_text("[]")
-    with pytest.raises(SceneError, match="expected a scene object"):
+    with pytest.raises(SceneError, match=r"a JSON object \(a scene\), got a list"):
         load_scene(path)
 
 

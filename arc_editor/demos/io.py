@@ -38,7 +38,12 @@ from arc_editor.demos.cairo import demonstration_from_cairo, is_cairo_2d, is_cai
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import DemonstrationError
 from arc_editor.fileio import atomic_write_json, read_json
-from arc_editor.validation import expect_dict, expect_key, expect_list, expect_str
+from arc_editor.validation import (
+    expect_column,
+    expect_dict,
+    expect_key,
+    expect_str,
+)
 
 if TYPE_CHECKING:
     from arc_editor.robot import Sawyer
@@ -144,21 +149,6 @@ METADATA_STRINGS: tuple[str, ...] = ("name", "source", "format", "robot", "pose_
 """Metadata keys the editor reads as text (``scene`` may also be ``null``)."""
 
 
-def _column(frames: dict[str, Any], key: str, n: int | None, path: Path) -> list[Any]:
-    column = expect_list(
-        expect_key(frames, key, path, "frames", DemonstrationError),
-        path,
-        f"frames.{key}",
-        DemonstrationError,
-        what="a list with one entry per frame",
-    )
-    if n is not None and len(column) != n:
-        raise DemonstrationError(
-            path, f"frames.{key}", f"{n} entries, one per time stamp (got {len(column)})"
-        )
-    return column
-
-
 def _check_metadata(metadata: dict[str, Any], path: Path) -> None:
     for key in METADATA_STRINGS:
         if key in metadata:
@@ -197,27 +187,37 @@ def demonstration_from_json(
                 path, f"frames.{key}", f"one of the columns {', '.join(FRAME_COLUMNS)}"
             )
 
-    raw_times = _column(frames, "time", None, path)
+    raw_times = expect_column(frames, "time", None, path, DemonstrationError)
     n = len(raw_times)
     if n == 0:
         raise DemonstrationError(path, "frames.time", "at least one frame (the demo is empty)")
     times = number_column(raw_times, path, lambda i: f"frames.time[{i}]")
     check_times(times, path, lambda i: f"frames.time[{i}]")
     q = vector_column(
-        _column(frames, "q", n, path), 7, path, lambda i: f"frames.q[{i}]", "joint angles"
+        expect_column(frames, "q", n, path, DemonstrationError),
+        7,
+        path,
+        lambda i: f"frames.q[{i}]",
+        "joint angles",
     )
     gripper = number_column(
-        _column(frames, "gripper", n, path), path, lambda i: f"frames.gripper[{i}]"
+        expect_column(frames, "gripper", n, path, DemonstrationError),
+        path,
+        lambda i: f"frames.gripper[{i}]",
     )
     cache: dict[tuple[Any, ...], frozenset[str]] = {}
     applied = [
         constraint_ids(ids, path, f"frames.applied_constraints[{i}]", cache)
-        for i, ids in enumerate(_column(frames, "applied_constraints", n, path))
+        for i, ids in enumerate(
+            expect_column(frames, "applied_constraints", n, path, DemonstrationError)
+        )
     ]
     triggered = (
         [
             constraint_ids(ids, path, f"frames.triggered_constraints[{i}]", cache)
-            for i, ids in enumerate(_column(frames, "triggered_constraints", n, path))
+            for i, ids in enumerate(
+                expect_column(frames, "triggered_constraints", n, path, DemonstrationError)
+            )
         ]
         if "triggered_constraints" in frames
         else []
@@ -225,14 +225,17 @@ def demonstration_from_json(
     fk: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
     if "position" in frames:
         positions = vector_column(
-            _column(frames, "position", n, path), 3, path, lambda i: f"frames.position[{i}]"
+            expect_column(frames, "position", n, path, DemonstrationError),
+            3,
+            path,
+            lambda i: f"frames.position[{i}]",
         )
     else:
         fk = (robot or default_robot()).fk_pose(q)
         positions = fk[0]
     if "quaternion_wxyz" in frames:
         quats = vector_column(
-            _column(frames, "quaternion_wxyz", n, path),
+            expect_column(frames, "quaternion_wxyz", n, path, DemonstrationError),
             4,
             path,
             lambda i: f"frames.quaternion_wxyz[{i}]",

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from arc_editor.errors import SceneError
-from arc_editor.fileio import MAX_FILE_BYTES, atomic_write_bytes, read_json
+from arc_editor.fileio import MAX_FILE_BYTES, atomic_write_bytes, check_header, read_json
 from arc_editor.paths import SCENES_DIR
 from arc_editor.scene.model import Obstacle, PointOfInterest, Pose, Scene, SceneObject, Table
 from arc_editor.scene.schema import (
@@ -26,7 +26,6 @@ from arc_editor.scene.schema import (
     SCHEMA_VERSION,
     SIZE_MEANING,
     Invalid,
-    check_header,
     child,
 )
 
@@ -63,8 +62,10 @@ def scene_from_dict(payload: Any, path: str | Path | None = None) -> Scene:
     """Validate parsed JSON and build the scene; ``path`` names the file in errors and anchors
     relative mesh paths (``None``: in-memory data, meshes relative to the working directory)."""
     source = None if path is None else Path(path)
+    check_header(
+        payload, source, schema=SCHEMA_ID, version=SCHEMA_VERSION, error=SceneError, what="a scene"
+    )
     try:
-        check_header(payload)
         values = SCENE(payload, "")
         return _build(values, source)
     except Invalid as exc:

@@ -24,7 +24,6 @@ from arc_editor.validation import (
     boolean,
     child,
     integer,
-    json_kind,
     list_of,
     mapping_of,
     numbers,
@@ -179,11 +178,6 @@ POINT = record(
     }
 )
 
-HEADER = record(
-    {"schema": Key(one_of([SCHEMA_ID])), "version": Key(integer())},
-    what="a scene object",
-)
-
 SCENE = record(
     {
         "schema": Key(one_of([SCHEMA_ID])),
@@ -200,15 +194,5 @@ SCENE = record(
     },
     what="a scene object",
 )
-"""The whole file. Validated in two steps: :data:`HEADER` first, so a file of another schema or
-version says so instead of listing the keys it does not know."""
-
-
-def check_header(payload: Any) -> None:
-    """Reject another file type or version before looking at the rest of the file."""
-    if not isinstance(payload, dict):
-        raise Invalid("", f"expected a scene object, got {json_kind(payload)}")
-    header = {key: payload[key] for key in ("schema", "version") if key in payload}
-    values = HEADER(header, "")
-    if values["version"] != SCHEMA_VERSION:
-        raise Invalid("version", f"expected {SCHEMA_VERSION}, got {values['version']}")
+"""The whole file, after :func:`arc_editor.fileio.check_header` (so a file of another schema or
+version says so instead of listing the keys it does not know)."""

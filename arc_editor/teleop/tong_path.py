@@ -34,6 +34,7 @@ from arc_editor.errors import InputFileError
 from arc_editor.fileio import atomic_write_json, read_json
 from arc_editor.geometry import is_unit_norm
 from arc_editor.paths import SCENES_DIR
+from arc_editor.validation import expect_column
 
 SCHEMA = "arc-editor/tong-path"
 VERSION = 1
@@ -112,17 +113,6 @@ def _fail(path: Path | None, field_name: str, expected: str) -> TongPathError:
     return TongPathError(path, field_name, expected)
 
 
-def _column(frames: dict[str, Any], key: str, n: int | None, path: Path | None) -> list[Any]:
-    if key not in frames:
-        raise _fail(path, f"frames.{key}", "a list with one entry per frame (missing)")
-    column = frames[key]
-    if not isinstance(column, list):
-        raise _fail(path, f"frames.{key}", f"a list with one entry per frame (got {type(column)})")
-    if n is not None and len(column) != n:
-        raise _fail(path, f"frames.{key}", f"{n} entries, one per time stamp (got {len(column)})")
-    return column
-
-
 def _fits_float(value: int) -> bool:
     """JSON integers are unbounded; 10**400 would be an ``OverflowError`` in ``float()``."""
     try:
@@ -185,7 +175,7 @@ def tong_path_from_json(payload: Any, path: str | Path | None = None) -> TongPat
     for key in frames:
         if key not in ("time", "position", "quaternion_wxyz", "gripper_open", "toggles"):
             raise _fail(where, f"frames.{key}", "unknown column")
-    raw_time = _column(frames, "time", None, where)
+    raw_time = expect_column(frames, "time", None, where, TongPathError)
     n = len(raw_time)
     if n < 2:
         raise _fail(where, "frames.time", f"at least 2 frames (got {n})")
@@ -206,7 +196,9 @@ def tong_path_from_json(payload: Any, path: str | Path | None = None) -> TongPat
             f"at most {MAX_DURATION_S:g} s from the first to the last frame (got {duration:.6g} s;"
             " are the times in seconds?)",
         )
-    position = _numbers(_column(frames, "position", n, where), 3, where, "position")
+    position = _numbers(
+        expect_column(frames, "position", n, where, TongPathError), 3, where, "position"
+    )
     far = np.flatnonzero(np.abs(position).max(axis=1) > MAX_POSITION_M)
     if far.size:
         index = int(far[0])
@@ -216,7 +208,12 @@ def tong_path_from_json(payload: Any, path: str | Path | None = None) -> TongPat
             f"coordinates within ±{MAX_POSITION_M:g} m of the robot base (got "
             f"{position[index].tolist()}; are they in metres?)",
         )
-    quats = _numbers(_column(frames, "quaternion_wxyz", n, where), 4, where, "quaternion_wxyz")
+    quats = _numbers(
+        expect_column(frames, "quaternion_wxyz", n, where, TongPathError),
+        4,
+        where,
+        "quaternion_wxyz",
+    )
     norms = np.linalg.norm(quats, axis=1)
     bad = np.flatnonzero(~is_unit_norm(norms))
     if bad.size:
@@ -226,12 +223,12 @@ def tong_path_from_json(payload: Any, path: str | Path | None = None) -> TongPat
             f"frames.quaternion_wxyz[{index}]",
             f"a unit quaternion (w, x, y, z) (got norm {norms[index]:.6g})",
         )
-    gripper = _column(frames, "gripper_open", n, where)
+    gripper = expect_column(frames, "gripper_open", n, where, TongPathError)
     for index, value in enumerate(gripper):
         if not isinstance(value, bool):
             raise _fail(where, f"frames.gripper_open[{index}]", f"true or false (got {value!r})")
     toggles: list[tuple[str, ...]] = []
-    for index, ids in enumerate(_column(frames, "toggles", n, where)):
+    for index, ids in enumerate(expect_column(frames, "toggles", n, where, TongPathError)):
         if not isinstance(ids, list) or not all(isinstance(i, str) and i for i in ids):
             raise _fail(
                 where, f"frames.toggles[{index}]", f"a list of constraint ids (got {ids!r})"
