@@ -35,7 +35,6 @@ from arc_editor.errors import (
 from arc_editor.fileio import (
     atomic_write_bytes,
     atomic_write_json,
-    npz_arrays,
     read_bytes,
     read_versioned_json,
 )
@@ -44,6 +43,7 @@ from arc_editor.lfd.keyframe_model import LearnedKeyframe
 from arc_editor.lfd.keyframes import KeyframeSpec
 from arc_editor.lfd.parameters import LearningParameters
 from arc_editor.lfd.skill import DemoReference, Skill
+from arc_editor.npz_file import npz_arrays
 from arc_editor.validation import (
     Key,
     check_array,
