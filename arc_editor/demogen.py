@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,8 +24,11 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError
-from arc_editor.robot import Sawyer
+from arc_editor.robot import CollisionWorld, Sawyer
 from arc_editor.robot.ik import PoseIK
+
+if TYPE_CHECKING:
+    from arc_editor.scene import Scene
 
 # The lab's recording start configuration for the pouring task (ipd_pouring config.json,
 # settings.recording_settings.start_configuration).
@@ -153,7 +157,7 @@ def track_script(
 
 def generate_pouring_demos(
     robot: Sawyer,
-    scene: object,
+    scene: Scene,
     *,
     count: int,
     seed: int,
@@ -168,6 +172,7 @@ def generate_pouring_demos(
     ``max_attempts_per_demo`` times) so the set never contains an infeasible demonstration.
     """
     rng = np.random.default_rng(seed)
+    world = CollisionWorld.for_scene(robot, scene)
     demos: list[Demonstration] = []
     for index in range(count):
         last_error = ""
@@ -178,7 +183,7 @@ def generate_pouring_demos(
             except ArcEditorError as exc:
                 last_error = str(exc)
                 continue
-            hits = robot.in_collision(demo.q, scene)
+            hits = world.in_collision(demo.q)
             if np.any(hits):
                 last_error = f"{int(np.sum(hits))} frames in collision"
                 continue

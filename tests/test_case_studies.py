@@ -12,6 +12,7 @@ import numpy as np
 from editor_fixtures import make_controller
 
 from arc_editor.demos import quaternion_angle
+from arc_editor.robot import CollisionWorld
 from arc_editor.scene.model import Obstacle, Pose
 from arc_editor.ui.controller import EditorController
 from arc_editor.ui.skill_controller import SkillController
@@ -71,8 +72,8 @@ def test_case_ii_height_constraint_lifts_the_skill_over_a_new_obstacle() -> None
             return abs(position[0] - 0.78) < 0.1 + margin and abs(position[1] - 0.05) < 0.1 + margin
 
         def box_hits(qs: np.ndarray) -> int:
-            world = robot.collision_world(
-                [s for s in scene.collision_shapes() if s.name == "foam_blocks"]
+            world = CollisionWorld(
+                robot, [s for s in scene.collision_shapes() if s.name == "foam_blocks"]
             )
             return int(np.sum(world.in_collision(qs)))
 

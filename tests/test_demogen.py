@@ -9,7 +9,7 @@ import numpy as np
 from arc_editor.cli import main
 from arc_editor.demogen import POURING_START_Q, generate_pouring_demos
 from arc_editor.demos import find_demo_files, load_demonstration
-from arc_editor.robot import Sawyer
+from arc_editor.robot import CollisionWorld, Sawyer
 from arc_editor.scene import load_scene
 from arc_editor.workspace import builtin_demo_dir
 
@@ -24,7 +24,7 @@ def test_generation_is_deterministic_and_feasible(robot: Sawyer) -> None:
         np.testing.assert_array_equal(a.q, b.q)
     assert not np.allclose(first[0].q[-1], other[0].q[-1])
     for demo in first:
-        assert not np.any(robot.in_collision(demo.q, scene))
+        assert not np.any(CollisionWorld.for_scene(robot, scene).in_collision(demo.q))
         assert robot.joint_limits.contains(demo.q).all()
         np.testing.assert_allclose(demo.q[0], POURING_START_Q, atol=1e-3)
         step = np.abs(np.diff(demo.q, axis=0)).max(axis=0) / np.diff(demo.times).min()

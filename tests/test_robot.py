@@ -1,7 +1,9 @@
-"""The Sawyer model: drawing and kinematics agree, Jacobians match finite differences."""
+"""The Sawyer model: drawing and kinematics agree, Jacobians match finite differences; its
+collision worlds answer per scene."""
 
 from __future__ import annotations
 
+import gc
 import importlib.util
 
 import numpy as np
@@ -9,7 +11,9 @@ import pytest
 from finite_differences import central_jacobian
 
 from arc_editor.errors import RobotAssetsMissingError
-from arc_editor.robot import JOINT_NAMES, CollisionShape, Sawyer, assets
+from arc_editor.robot import JOINT_NAMES, CollisionShape, CollisionWorld, Sawyer, assets
+from arc_editor.robot.collision import MAX_CACHED_WORLDS
+from arc_editor.scene import Obstacle, Pose, Scene
 
 
 def random_configs(robot: Sawyer, n: int, seed: int = 0) -> np.ndarray:
@@ -85,7 +89,7 @@ def test_collision_world_against_primitives(robot: Sawyer) -> None:
     tool = robot.fk(home)[:3, 3]
     around_tool = CollisionShape("probe", "sphere", tuple(tool), size=(0.05,))
     far_away = CollisionShape("far", "box", (3.0, 3.0, 3.0), size=(0.1, 0.1, 0.1))
-    world = robot.collision_world([around_tool, far_away])
+    world = CollisionWorld(robot, [around_tool, far_away])
     assert world.in_collision(home)
     contacts = world.contacts(home)
     assert contacts and {c.obstacle for c in contacts} == {"probe"}
@@ -97,7 +101,7 @@ def test_collision_world_against_primitives(robot: Sawyer) -> None:
         "r_finger",
         "right_l5",
     }
-    empty = robot.collision_world([far_away])
+    empty = CollisionWorld(robot, [far_away])
     assert not empty.in_collision(home)
     batch = world.in_collision(np.stack([home, home]))
     assert batch.tolist() == [True, True]
@@ -119,3 +123,48 @@ def test_missing_robosuite_names_the_fix(monkeypatch: pytest.MonkeyPatch) -> Non
     finally:
         monkeypatch.undo()
         assets.find_robot_assets.cache_clear()
+
+
+def probe_scene(robot: Sawyer, blocked: bool, name: str = "probe") -> Scene:
+    """A scene with a ball around the home tool position (``blocked``) or far from it."""
+    tool = robot.fk(np.zeros(7))[:3, 3]
+    where = tuple(tool) if blocked else (3.0, 3.0, 3.0)
+    ball = Obstacle("ball", "sphere", Pose(where), size=(0.05,))  # type: ignore[arg-type]
+    return Scene(name=name, obstacles=(ball,))
+
+
+def test_worlds_of_two_scenes_give_independent_verdicts(robot: Sawyer) -> None:
+    blocked = CollisionWorld.for_scene(robot, probe_scene(robot, True))
+    free = CollisionWorld.for_scene(robot, probe_scene(robot, False))
+    home = np.zeros(7)
+    assert blocked is not free
+    assert blocked.in_collision(home) and not free.in_collision(home)
+    assert blocked.in_collision(home) and not free.in_collision(home)  # order does not matter
+    # an equal scene (another object, same value) shares the world; None has no obstacles
+    assert CollisionWorld.for_scene(robot, probe_scene(robot, True)) is blocked
+    assert not CollisionWorld.for_scene(robot, None).in_collision(np.stack([home, home])).any()
+
+
+def test_world_cache_survives_garbage_collected_scenes(robot: Sawyer) -> None:
+    """Scenes dropped from the cache and collected free their ``id()`` for the next scene; a
+    cache keyed by ``id()`` would then answer with the old scene's world."""
+    home = np.zeros(7)
+    ids: list[int] = []
+    for index in range(4 * MAX_CACHED_WORLDS):
+        blocked = index % 2 == 0
+        scene = probe_scene(robot, blocked, name=f"probe {index % 3}")
+        ids.append(id(scene))
+        assert CollisionWorld.for_scene(robot, scene).in_collision(home) == blocked, index
+        del scene
+        gc.collect()
+    assert len(set(ids)) < len(ids)  # ids were reused, so the loop did test that case
+
+
+def test_motion_check_samples_the_straight_line(robot: Sawyer) -> None:
+    start, end = np.zeros(7), np.full(7, 0.3)
+    middle = robot.fk(0.5 * (start + end))[:3, 3]
+    world = CollisionWorld(robot, [CollisionShape("ball", "sphere", tuple(middle), size=(0.04,))])
+    assert not world.in_collision(np.stack([start, end])).any()
+    assert world.motion_in_collision(start, end, step=0.05)
+    assert not world.motion_in_collision(start, end, step=1.0)  # ends only: the ball is missed
+    assert not world.motion_in_collision(start, start, step=0.05)

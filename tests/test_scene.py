@@ -18,7 +18,7 @@ from scipy.spatial.transform import Rotation
 from arc_editor.errors import SceneError
 from arc_editor.fileio import read_json
 from arc_editor.paths import SCENES_DIR
-from arc_editor.robot import Sawyer
+from arc_editor.robot import CollisionWorld, Sawyer
 from arc_editor.scene import (
     Scene,
     builtin_scenes,
@@ -97,8 +97,8 @@ def test_with_obstacle_enabled_is_a_copy(pouring: Scene, robot: Sawyer) -> None:
     assert "narrow_gap_box" not in names
     assert "narrow_gap_box" in [s.name for s in pouring.collision_shapes(include_disabled=True)]
     assert "narrow_gap_box" in [s.name for s in enabled.collision_shapes()]
-    assert not robot.in_collision(Q_THROUGH_GAP_BOX, pouring)
-    assert robot.in_collision(Q_THROUGH_GAP_BOX, enabled)
+    assert not CollisionWorld.for_scene(robot, pouring).in_collision(Q_THROUGH_GAP_BOX)
+    assert CollisionWorld.for_scene(robot, enabled).in_collision(Q_THROUGH_GAP_BOX)
     assert enabled.with_obstacle_enabled("narrow_gap_box", False) == pouring
     with pytest.raises(KeyError, match="no obstacle 'nope'"):
         pouring.with_obstacle_enabled("nope", True)
@@ -257,7 +257,7 @@ def test_mesh_obstacle_collides_and_round_trips_from_another_directory(
     (shape,) = scene.collision_shapes()
     assert shape.kind == "mesh" and shape.vertices is not None
     assert np.allclose(np.ptp(shape.vertices, axis=0), (0.2, 0.1, 0.1))
-    assert robot.in_collision(Q_HOME, scene)
+    assert CollisionWorld.for_scene(robot, scene).in_collision(Q_HOME)
     moved = tmp_path / "elsewhere" / "deeper" / "scene.json"
     save_scene(scene, moved)
     assert json.loads(moved.read_text())["obstacles"][0]["mesh"] == "../../meshes/cube.stl"
@@ -270,9 +270,9 @@ def test_mesh_obstacle_collides_and_round_trips_from_another_directory(
 @pytest.mark.parametrize("name", ["pouring", "cup_pour"])
 def test_table_collision(name: str, robot: Sawyer) -> None:
     scene = load_scene(name)
-    assert not robot.in_collision(Q_HOME, scene)
-    assert robot.in_collision(Q_INTO_TABLE, scene)
-    world = robot.collision_world(scene.collision_shapes())
+    assert not CollisionWorld.for_scene(robot, scene).in_collision(Q_HOME)
+    assert CollisionWorld.for_scene(robot, scene).in_collision(Q_INTO_TABLE)
+    world = CollisionWorld(robot, scene.collision_shapes())
     assert {c.obstacle for c in world.contacts(Q_INTO_TABLE)} == {"table"}
 
 
@@ -298,7 +298,7 @@ def test_cup_pour_demos_are_collision_free(cup_pour: Scene, robot: Sawyer) -> No
     demos = _joints(require_data("cairo_lfd", "cup_pour_repair"), "*/*.json.gz", "joints")
     assert len(demos) == 32
     for path, q in demos.items():
-        hits = robot.in_collision(q, cup_pour)
+        hits = CollisionWorld.for_scene(robot, cup_pour).in_collision(q)
         assert not hits.any(), f"{path.name}: {hits.sum()} of {len(q)} frames collide"
 
 
@@ -311,7 +311,7 @@ def test_pouring_demos_clear_table_receptacle_and_cylinder(pouring: Scene, robot
     assert len(demos) == 9
     shapes = [s for s in pouring.collision_shapes() if s.name not in {"box", "narrow_gap_box"}]
     assert {s.name for s in shapes} == {"table", "receptacle", "cylinder"}
-    world = robot.collision_world(shapes)
+    world = CollisionWorld(robot, shapes)
     for path, q in demos.items():
         hits = world.in_collision(q)
         assert not hits.any(), f"{path.name}: {hits.sum()} of {len(q)} frames collide"

@@ -11,7 +11,7 @@ from arc_editor.cli import main
 from arc_editor.constraints import ConstraintSet
 from arc_editor.demos import load_demonstration
 from arc_editor.paths import CONSTRAINTS_DIR
-from arc_editor.robot import Sawyer
+from arc_editor.robot import CollisionWorld, Sawyer
 from arc_editor.scene import load_scene
 from arc_editor.teleop.headless import run_tong_path
 from arc_editor.teleop.solver import TeleopSolver
@@ -41,7 +41,7 @@ def test_recorded_demo_has_the_toggled_annotations_and_is_collision_free(robot: 
     assert demo.metadata["scene"] == "mailbox"
     assert any("horizontal" in ids for ids in demo.applied)
     assert any(ids for ids in demo.triggered)
-    assert not np.any(robot.in_collision(demo.q, load_scene("mailbox")))
+    assert not np.any(CollisionWorld.for_scene(robot, load_scene("mailbox")).in_collision(demo.q))
     assert robot.joint_limits.contains(demo.q).all()
 
 

@@ -8,7 +8,7 @@ import pytest
 from arc_editor.constraints import ConstraintSet
 from arc_editor.demos.inspect import quaternion_angle
 from arc_editor.paths import CONSTRAINTS_DIR
-from arc_editor.robot import Sawyer
+from arc_editor.robot import CollisionWorld, Sawyer
 from arc_editor.robot.ik import PoseIK
 from arc_editor.scene import load_scene
 from arc_editor.teleop.tong_path import TASKS, scripted_tong_path
@@ -46,7 +46,7 @@ def test_named_poses_are_reachable_and_collision_free(task: str, robot: Sawyer) 
     start = scene.points["start"]
     assert np.linalg.norm(position - start.position) < 1e-3
     assert np.degrees(quaternion_angle(quat, np.asarray(start.quaternion_wxyz))) < 0.5
-    assert not robot.in_collision(q_start, scene)
+    assert not CollisionWorld.for_scene(robot, scene).in_collision(q_start)
     assert robot.joint_limits.contains(q_start)
     ik = PoseIK(robot)
     poses = {n: p for n, p in scene.points.items() if p.quaternion_wxyz is not None}
@@ -54,7 +54,7 @@ def test_named_poses_are_reachable_and_collision_free(task: str, robot: Sawyer) 
     for name, point in poses.items():
         result = ik.solve(point.position, point.quaternion_wxyz, q_start, max_iterations=300)
         assert result.converged, (name, result.position_error, result.orientation_error)
-        assert not robot.in_collision(result.q, scene), name
+        assert not CollisionWorld.for_scene(robot, scene).in_collision(result.q), name
         if spec.constraint_id != "centred":  # the cylinder is about one point only
             assert constraint.test([point.position], [point.quaternion_wxyz])[0], name
     if "target" in scene.points:
@@ -76,6 +76,6 @@ def test_clean_tong_path_is_tracked_collision_free(task: str, robot: Sawyer) -> 
     for i in range(0, path.n_frames, step):
         result = ik.solve(path.position[i], path.quaternion_wxyz[i], q, posture=q0)
         assert result.position_error < 2e-3, (path.time[i], result.position_error)
-        assert not robot.in_collision(result.q, scene), path.time[i]
+        assert not CollisionWorld.for_scene(robot, scene).in_collision(result.q), path.time[i]
         assert np.all(np.abs(result.q - q) / dt <= robot.joint_limits.velocity), path.time[i]
         q = result.q

@@ -18,7 +18,7 @@ from arc_editor.constraints import (
     OverUnderConstraint,
 )
 from arc_editor.demogen import POURING_START_Q
-from arc_editor.robot import Sawyer
+from arc_editor.robot import CollisionWorld, Sawyer
 from arc_editor.scene import Obstacle, Pose, Scene, load_scene
 from arc_editor.teleop import StepResult, TeleopLoop, TeleopSolver, solve_until
 from arc_editor.teleop.solver import ASSIST_RECOVERY_RATE
@@ -102,12 +102,14 @@ def test_an_obstacle_between_the_tong_and_the_robot_is_not_penetrated(
     path = [(1 - a) * start[0] + a * behind_box for a in ramp(300, 1000)]
 
     blind = TeleopSolver(robot, None, q0=POURING_START_Q)  # no scene: goes straight through
-    assert any(robot.in_collision(blind.step(p, start[1]).q, scene) for p in path)
+    assert any(
+        CollisionWorld.for_scene(robot, scene).in_collision(blind.step(p, start[1]).q) for p in path
+    )
 
     solver = TeleopSolver(robot, scene, q0=POURING_START_Q)
     for position in path:
         result = solver.step(position, start[1])
-        assert not robot.in_collision(result.q, scene)
+        assert not CollisionWorld.for_scene(robot, scene).in_collision(result.q)
     assert result.position_error > 0.1  # held off by the box, and the error shows it
 
 
@@ -121,7 +123,7 @@ def test_an_extra_sphere_obstacle_keeps_its_clearance(
     target = centre + np.array([0.0, -0.02, 0.0])  # inside the ball
     for a in ramp(200, 500):
         result = solver.step((1 - a) * start[0] + a * target, start[1])
-        assert not robot.in_collision(result.q, crowded)
+        assert not CollisionWorld.for_scene(robot, crowded).in_collision(result.q)
     gripper_to_centre = np.linalg.norm(result.position - centre)
     assert gripper_to_centre > 0.05  # the tool never reached the sphere
     assert result.position_error > 0.05
@@ -365,7 +367,9 @@ def test_set_scene_follows_an_obstacle_toggle_without_a_jump(
     solver = TeleopSolver(robot, scene, q0=POURING_START_Q, assist=True, constraints=[loose])
     solve_until(solver, GAP_SIDE, quat)
     through = sweep(solver, GAP_SIDE, GAP_FAR_SIDE, quat)
-    assert np.any(robot.in_collision(qs_of(through), gap))  # disabled: straight through it
+    assert np.any(
+        CollisionWorld.for_scene(robot, gap).in_collision(qs_of(through))
+    )  # disabled: straight through it
     assert through[-1].position_error < 1e-3
     sweep(solver, GAP_FAR_SIDE, GAP_SIDE, quat)  # and back, the way a user would
     solve_until(solver, GAP_SIDE, quat)
@@ -381,7 +385,9 @@ def test_set_scene_follows_an_obstacle_toggle_without_a_jump(
 
     held_off = sweep(solver, GAP_SIDE, GAP_FAR_SIDE, quat)
     qs = qs_of(held_off)
-    assert not np.any(robot.in_collision(qs, gap))  # enabled: no step penetrates it
+    assert not np.any(
+        CollisionWorld.for_scene(robot, gap).in_collision(qs)
+    )  # enabled: no step penetrates it
     assert_continuous(robot, np.vstack([q_before, qs]))
     assert held_off[-1].position_error > 0.3  # stopped at the box, the error shows it
     assert held_off[-1].position[1] > 0.025  # still on the +y side of the box
@@ -400,7 +406,7 @@ def test_an_obstacle_enabled_around_the_arm_is_released_until_the_arm_is_out(
 ) -> None:
     quat = start[1]
     gap = scene.with_obstacle_enabled("narrow_gap_box", True)
-    world = robot.collision_world(gap.collision_shapes())
+    world = CollisionWorld(robot, gap.collision_shapes())
     solver = TeleopSolver(robot, scene, q0=POURING_START_Q)
     solve_until(solver, GAP_SIDE, quat)
     solve_until(solver, GAP_INSIDE, quat)  # disabled: the gripper goes into it
@@ -420,7 +426,7 @@ def test_an_obstacle_enabled_around_the_arm_is_released_until_the_arm_is_out(
     assert solver.released_obstacles == set()  # re-armed once out of it
 
     back_in = sweep(solver, GAP_BELOW, GAP_INSIDE, quat)  # and avoided again
-    assert not np.any(robot.in_collision(qs_of(back_in), gap))
+    assert not np.any(CollisionWorld.for_scene(robot, gap).in_collision(qs_of(back_in)))
     assert back_in[-1].position_error > 0.1
     assert solver.set_scene(scene) == [] and solver.released_obstacles == set()
 

@@ -15,7 +15,7 @@ from arc_editor.demogen import POURING_START_Q
 from arc_editor.demos import load_demonstration
 from arc_editor.errors import ArcEditorError
 from arc_editor.paths import CONSTRAINTS_DIR
-from arc_editor.robot import Sawyer
+from arc_editor.robot import CollisionWorld, Sawyer
 from arc_editor.scene import Obstacle, Pose, load_scene
 from arc_editor.teleop import StepResult
 from arc_editor.ui.controller import EditorController
@@ -240,7 +240,9 @@ def test_an_obstacle_switched_on_is_avoided_by_the_live_ik(ball_scene: EditorCon
     mark = len(trace)  # switched off: the tool goes straight through the ball
     drive(teleop, p0, p0 + SWEEP)
     assert wait_for(reached(teleop, p0 + SWEEP))
-    assert np.any(robot.in_collision(np.array([r.q for r in trace[mark:]]), ball_on))
+    assert np.any(
+        CollisionWorld.for_scene(robot, ball_on).in_collision(np.array([r.q for r in trace[mark:]]))
+    )
     assert np.min(tool_to_centre(trace[mark:])) < 0.01
     drive(teleop, p0 + SWEEP, p0)
     assert wait_for(reached(teleop, p0))
@@ -262,7 +264,9 @@ def test_an_obstacle_switched_on_is_avoided_by_the_live_ik(ball_scene: EditorCon
     assert wait_for(reached(teleop, p0 + SWEEP))
     around = trace[mark:]
     assert len(around) > 200 and all(r.status == "ok" for r in around)
-    assert not np.any(robot.in_collision(np.array([r.q for r in around]), ctl.scene))
+    assert not np.any(
+        CollisionWorld.for_scene(robot, ctl.scene).in_collision(np.array([r.q for r in around]))
+    )
     assert np.min(tool_to_centre(around)) > 0.05  # the tool point never entered the ball
     assert max(r.position_error for r in around) > 0.03  # it left the tong to get round
     assert teleop.recorder.recording and teleop.recorder.active == {"1"}
@@ -280,7 +284,7 @@ def test_an_obstacle_switched_on_around_the_arm_is_reported_and_released(
 ) -> None:
     ctl, teleop, robot = ball_scene, ball_scene.teleop, ball_scene.robot
     ball_on = ctl.scene.with_obstacle_enabled("ball", True)
-    world = robot.collision_world(ball_on.collision_shapes())
+    world = CollisionWorld(robot, ball_on.collision_shapes())
     home = robot.fk_pose(POURING_START_Q)[0] + HOME_LIFT
     centre = home + BALL_OFFSET
     trace: list[StepResult] = []

@@ -27,6 +27,7 @@ from arc_editor.errors import LfdError
 from arc_editor.lfd.parameters import LearningParameters
 from arc_editor.lfd.skill import build_skill
 from arc_editor.robot import Sawyer
+from arc_editor.scene import Scene
 
 GOOD_STEP = 7
 
@@ -106,7 +107,7 @@ def run_benchmark(
     trials: int,
     params: LearningParameters | None = None,
     robot: Sawyer | None = None,
-    scene: object | None = None,
+    scene: Scene | None = None,
     keep_paths: bool = False,
     progress: Callable[[str, int, int], None] | None = None,
     only: Sequence[str] | None = None,

@@ -151,7 +151,9 @@ def demo_feasibility(
     if scene is None:
         checks["collision"] = None
     else:
-        hits = np.asarray(robot.in_collision(demo.q, scene), dtype=bool)
+        from arc_editor.robot import CollisionWorld  # lazily, as demos.io: reading loads no MuJoCo
+
+        hits = np.asarray(CollisionWorld.for_scene(robot, scene).in_collision(demo.q), dtype=bool)
         checks["collision"] = {
             "ok": not hits.any(),
             "frames": int(hits.sum()),

@@ -37,7 +37,7 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,6 +52,9 @@ from arc_editor.lfd.reconstruction import Reconstruction
 from arc_editor.lfd.skill import Skill, build_skill
 from arc_editor.robot import Sawyer
 from arc_editor.validation import expect_dict, expect_key, expect_str_list
+
+if TYPE_CHECKING:
+    from arc_editor.scene import Scene
 
 
 class DraftError(InputFileError):
@@ -140,7 +143,7 @@ class ModelJob(NamedTuple):
     draft: Draft
     model: Skill
     robot: Sawyer
-    scene: object | None
+    scene: Scene | None
     demos: tuple[Any, ...] = ()
 
 
@@ -215,7 +218,7 @@ class SkillEditor:
 
     model: Skill
     robot: Sawyer
-    scene: object | None = None
+    scene: Scene | None = None
     reconstruction: Reconstruction | None = None
     demos: DemoSet = field(default_factory=DemoSet)
     """The session's demonstrations; ``in_training`` is what :attr:`model` was learnt from."""

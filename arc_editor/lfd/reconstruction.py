@@ -17,7 +17,7 @@ reported, not hidden (IPD-Relaxation replaces this step).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,7 +30,10 @@ from arc_editor.lfd.keyframe_model import (
     keyframe_seed,
 )
 from arc_editor.lfd.parameters import LearningParameters
-from arc_editor.robot import Sawyer
+from arc_editor.robot import CollisionWorld, Sawyer
+
+if TYPE_CHECKING:
+    from arc_editor.scene import Scene
 
 
 class Waypoint(NamedTuple):
@@ -89,7 +92,7 @@ def choose_waypoint(
     constraints: ConstraintSet,
     params: LearningParameters,
     seed: int,
-    scene: object | None,
+    scene: Scene | None,
     trial: int = 0,
 ) -> tuple[Waypoint | None, dict[str, int]]:
     """The most likely valid sample of ``keyframe``, or ``None`` with the rejection counts."""
@@ -103,7 +106,7 @@ def choose_waypoint(
     violations = dict(validity.violations)
     if scene is not None and np.any(valid):
         hits = np.zeros(len(samples), dtype=bool)
-        hits[valid] = robot.in_collision(samples[valid], scene)
+        hits[valid] = CollisionWorld.for_scene(robot, scene).in_collision(samples[valid])
         violations["collision"] = int(np.sum(hits))
         valid &= ~hits
     if not np.any(valid):
@@ -149,7 +152,7 @@ def reconstruct(
     constraints: ConstraintSet,
     params: LearningParameters,
     seed: int,
-    scene: object | None = None,
+    scene: Scene | None = None,
 ) -> Reconstruction:
     """One reconstruction of the skill: waypoints per keyframe, then the checked path."""
     waypoints: list[Waypoint] = []
@@ -196,10 +199,10 @@ def reconstruct(
     )
 
 
-def _collisions(robot: Sawyer, qs: NDArray[np.float64], scene: object | None) -> NDArray[np.bool_]:
+def _collisions(robot: Sawyer, qs: NDArray[np.float64], scene: Scene | None) -> NDArray[np.bool_]:
     if scene is None:
         return np.zeros(len(qs), dtype=bool)
-    return np.asarray(robot.in_collision(qs, scene), dtype=bool)
+    return np.asarray(CollisionWorld.for_scene(robot, scene).in_collision(qs), dtype=bool)
 
 
 def checked_path(
@@ -208,7 +211,7 @@ def checked_path(
     robot: Sawyer,
     constraints: ConstraintSet,
     params: LearningParameters,
-    scene: object | None,
+    scene: Scene | None,
 ) -> Path:
     """Interpolate between waypoints and check every step against its segment's constraints."""
     by_index = {k.index: k for k in keyframes}

@@ -11,6 +11,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 from arc_editor.constraints import ConstraintSet
 from arc_editor.demos.model import Demonstration
@@ -21,6 +22,9 @@ from arc_editor.lfd.keyframes import keyframe_points, segment_keyframes
 from arc_editor.lfd.parameters import LearningParameters
 from arc_editor.lfd.reconstruction import Reconstruction, reconstruct
 from arc_editor.robot import Sawyer
+
+if TYPE_CHECKING:
+    from arc_editor.scene import Scene
 
 Progress = Callable[[str, int, int], None]
 """Called as ``progress(stage, done, total)`` during long work."""
@@ -105,7 +109,7 @@ class Skill:
         return replace(self, constraints=new_constraints, keyframes=keyframes, timings=timings)
 
     def reconstruct(
-        self, robot: Sawyer, *, seed: int | None = None, scene: object | None = None
+        self, robot: Sawyer, *, seed: int | None = None, scene: Scene | None = None
     ) -> Reconstruction:
         """One reconstruction (deterministic given ``seed``, default the skill's seed)."""
         return reconstruct(

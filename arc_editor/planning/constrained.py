@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterable, Sequence
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -50,6 +50,9 @@ from arc_editor.planning.cbirrt import (
 from arc_editor.planning.projection import project_nearby, project_onto
 from arc_editor.planning.space import PlanningSpace, SawyerSpace, densify
 from arc_editor.robot import Sawyer
+
+if TYPE_CHECKING:
+    from arc_editor.scene import Scene
 
 PLAN_MARGIN = 2e-3
 """How far inside their bounds projected states are pushed (in the terms' units: rad, m, px)."""
@@ -101,7 +104,7 @@ def _seed_once(ou: object, seed: int) -> None:
 
 
 def path_compliance(
-    robot: Sawyer, constraints: Sequence[Constraint], qs: NDArray[np.float64], scene: object | None
+    robot: Sawyer, constraints: Sequence[Constraint], qs: NDArray[np.float64], scene: Scene | None
 ) -> tuple[float, int]:
     """Fraction of states meeting every constraint's Boolean test, and colliding states."""
     if len(qs) == 0:

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 from arc_editor.errors import ArcEditorError
 from arc_editor.lfd.skill import Skill
@@ -28,6 +28,9 @@ from arc_editor.planning.omega import METHODS
 from arc_editor.planning.skill_problem import skill_problem
 from arc_editor.robot import Sawyer
 
+if TYPE_CHECKING:
+    from arc_editor.scene import Scene
+
 
 class PlanRequest(NamedTuple):
     """One plan to run off the owner thread."""
@@ -35,7 +38,7 @@ class PlanRequest(NamedTuple):
     generation: int
     skill: Skill
     robot: Sawyer
-    scene: object | None
+    scene: Scene | None
     method: str
     sampling: str
     seed: int
@@ -105,7 +108,7 @@ class PlanRunner:
         self,
         skill: Skill,
         robot: Sawyer,
-        scene: object | None,
+        scene: Scene | None,
         method: str,
         sampling: str,
         seed: int | None = None,

@@ -22,7 +22,7 @@ from arc_editor.lfd.skill import Skill, build_skill
 from arc_editor.paths import CONSTRAINTS_DIR
 from arc_editor.planning.space import PlanningKeyframe, PlanningProblem, SawyerSpace
 from arc_editor.robot import Sawyer
-from arc_editor.scene import load_scene
+from arc_editor.scene import Scene, load_scene
 
 IPD_BANDWIDTH = 0.15
 """Thesis §4.3.4.1: the KDE bandwidth of keyframes and intermediate distributions (rad)."""
@@ -31,7 +31,7 @@ IPD_BANDWIDTH = 0.15
 def skill_problem(
     skill: Skill,
     robot: Sawyer,
-    scene: object | None,
+    scene: Scene | None,
     *,
     bandwidth: float = IPD_BANDWIDTH,
     name: str = "",

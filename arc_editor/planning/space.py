@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Iterable, Mapping
-from typing import NamedTuple, Protocol, TypeVar
+from typing import TYPE_CHECKING, NamedTuple, Protocol, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,7 +20,10 @@ from sklearn.neighbors import KernelDensity
 
 from arc_editor.constraints.base import Constraint
 from arc_editor.errors import PlanningError
-from arc_editor.robot import Sawyer
+from arc_editor.robot import CollisionWorld, Sawyer
+
+if TYPE_CHECKING:
+    from arc_editor.scene import Scene
 
 C = TypeVar("C")
 
@@ -140,8 +143,8 @@ class SawyerSpace:
 
     ``terms`` are the constraints' IK forms (same zero sets as their Boolean tests) chained
     through the world Jacobian by :meth:`Constraint.ik_rows`, as the teleop assist does;
-    ``collides`` uses the scene's MuJoCo collision world; the task space is the tool position in
-    metres.
+    ``collides`` uses the scene's collision world (:meth:`CollisionWorld.for_scene`, got once
+    here; none without a scene); the task space is the tool position in metres.
     """
 
     task_unit = "m"
@@ -152,13 +155,14 @@ class SawyerSpace:
         self,
         robot: Sawyer,
         constraints: Mapping[str, Constraint],
-        scene: object | None = None,
+        scene: Scene | None = None,
         *,
         resolution: float = 0.05,
     ) -> None:
         self.robot = robot
         self.constraints = dict(constraints)
         self.scene = scene
+        self.world = None if scene is None else CollisionWorld.for_scene(robot, scene)
         self.dof = robot.dof
         self.lower = np.asarray(robot.joint_limits.lower, dtype=float)
         self.upper = np.asarray(robot.joint_limits.upper, dtype=float)
@@ -195,9 +199,9 @@ class SawyerSpace:
 
     def collides(self, qs: NDArray[np.float64]) -> NDArray[np.bool_]:
         qs = np.atleast_2d(qs)
-        if self.scene is None or len(qs) == 0:
+        if self.world is None or len(qs) == 0:
             return np.zeros(len(qs), dtype=bool)
-        return np.atleast_1d(np.asarray(self.robot.in_collision(qs, self.scene), dtype=bool))
+        return np.atleast_1d(np.asarray(self.world.in_collision(qs), dtype=bool))
 
     def task_points(self, qs: NDArray[np.float64]) -> NDArray[np.float64]:
         positions, _ = self.robot.fk_pose(np.atleast_2d(qs))

@@ -1,4 +1,4 @@
-"""The Rethink Sawyer model: assets, kinematics and collision checking."""
+"""The Rethink Sawyer model: assets, kinematics and the collision worlds built on it."""
 
 from arc_editor.robot.assets import ROBOSUITE_FIX, find_robot_assets, sawyer_urdf_text
 from arc_editor.robot.collision import CollisionShape, CollisionWorld, Contact

@@ -1,13 +1,41 @@
-"""Robot-versus-scene collision checking with MuJoCo geoms.
+"""Robot-versus-scene collision checking: a :class:`CollisionWorld` per (robot, scene).
 
-One implementation serves every caller (reconstruction, planning, teleoperation): the scene's
-obstacles become static geoms added to the robot's own MuJoCo spec. Robot geoms only collide with
-scene geoms (``contype``/``conaffinity`` bits), never with each other or scene with scene.
+One implementation serves every caller (reconstruction, planning, demo generation,
+teleoperation). A caller that checks collisions gets its world explicitly with
+:meth:`CollisionWorld.for_scene` (``None`` → a world without obstacles) and keeps it, or builds one
+from explicit shapes with ``CollisionWorld(robot, shapes)``; :class:`~arc_editor.robot.Sawyer`
+itself is pure kinematics and knows nothing of scenes.
+
+The interface callers rely on, kept narrow so that the backend can change (a later issue puts
+python-fcl behind it: exact mesh collision and certified continuous motion checks, where MuJoCo
+collides with convex hulls and checks motions at discrete samples):
+
+- :meth:`CollisionWorld.in_collision` — does ``q`` (7,) / each row of ``q`` (N, 7) penetrate an
+  obstacle (contact distance < 0 with the world's ``margin``, 0 by default);
+- :meth:`CollisionWorld.contacts` — the penetrating (robot link, obstacle, depth) pairs at ``q``;
+- :meth:`CollisionWorld.motion_in_collision` — does the joint-space straight line ``q0 → q1``
+  collide; today checked at samples at most ``step`` apart (joint ∞-norm), both ends included.
+
+``model``, ``robot_geom_ids`` and ``scene_geom_ids`` are MuJoCo specifics used only by the
+teleoperation IK (mink's collision limit is built on the same model).
+
+MuJoCo backend: the scene's obstacles become static geoms added to the robot's own MuJoCo spec.
+Robot geoms only collide with scene geoms (``contype``/``conaffinity`` bits), never with each
+other or scene with scene.
+
+Worlds of :meth:`CollisionWorld.for_scene` are cached here, keyed by the scene *value* (scenes are
+frozen, hashable dataclasses; the GUI edits by copying), the robot class (the robot's spec is a
+static method of it) and the modification times of mesh files the scene refers to — never by
+``id()``, which Python reuses once a scene is garbage-collected. The key holds the scene itself,
+so an equal scene shares the world and a different one never gets it.
 """
 
 from __future__ import annotations
 
+import os
 import threading
+from collections import OrderedDict
+from collections.abc import Hashable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal, NamedTuple
 
@@ -17,6 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 
 if TYPE_CHECKING:
     from arc_editor.robot.sawyer import Sawyer
+    from arc_editor.scene import Scene
 
 ShapeKind = Literal["box", "cylinder", "sphere", "mesh"]
 
@@ -80,8 +109,19 @@ def _add_shape(spec: mujoco.MjSpec, shape: CollisionShape) -> None:
         raise ValueError(f"unknown shape kind {shape.kind!r}")
 
 
+MAX_CACHED_WORLDS = 8
+"""Worlds :meth:`CollisionWorld.for_scene` keeps (least recently used dropped): each obstacle
+toggle in the GUI makes a new scene value, so the cache must stay bounded."""
+
+_worlds: OrderedDict[Hashable, CollisionWorld] = OrderedDict()
+_worlds_lock = threading.Lock()
+
+
 class CollisionWorld:
-    """The robot among static obstacles; answers "does configuration q touch anything?"."""
+    """The robot among static obstacles; answers "does configuration q touch anything?".
+
+    Thread-safe: each thread gets its own ``MjData``.
+    """
 
     def __init__(self, robot: Sawyer, shapes: list[CollisionShape], margin: float = 0.0) -> None:
         spec = robot.build_spec()
@@ -102,6 +142,27 @@ class CollisionWorld:
         self.robot_geom_ids = np.array(
             [i for i in range(self.model.ngeom) if i not in set(scene_geoms)], dtype=int
         )
+
+    @classmethod
+    def for_scene(cls, robot: Sawyer, scene: Scene | None) -> CollisionWorld:
+        """The world of ``robot`` among ``scene``'s collision shapes (none for ``None``), built
+        once per scene value and shared (see the module docstring for the cache key)."""
+        key = _cache_key(robot, scene)
+        if key is not None:
+            with _worlds_lock:
+                world = _worlds.get(key)
+                if world is not None:
+                    _worlds.move_to_end(key)
+                    return world
+        shapes = scene.collision_shapes() if scene is not None else []
+        world = cls(robot, shapes)
+        if key is not None:
+            with _worlds_lock:  # built outside the lock: a concurrent twin is merely dropped
+                world = _worlds.setdefault(key, world)
+                _worlds.move_to_end(key)
+                while len(_worlds) > MAX_CACHED_WORLDS:
+                    _worlds.popitem(last=False)
+        return world
 
     @property
     def _data(self) -> mujoco.MjData:
@@ -129,6 +190,15 @@ class CollisionWorld:
                 hits[index] = bool(np.any(data.contact.dist < 0.0))
         return bool(hits[0]) if array.ndim == 1 else hits
 
+    def motion_in_collision(self, q0: ArrayLike, q1: ArrayLike, step: float) -> bool:
+        """Whether the joint-space straight line ``q0 → q1`` collides, checked at both ends and
+        at evenly spaced samples no joint moves more than ``step`` (rad) between."""
+        start = np.asarray(q0, dtype=float)
+        end = np.asarray(q1, dtype=float)
+        count = max(1, int(np.ceil(np.max(np.abs(end - start)) / step)))
+        fractions = np.linspace(0.0, 1.0, count + 1)[:, None]
+        return bool(np.any(self.in_collision(start + fractions * (end - start))))
+
     def contacts(self, q: ArrayLike) -> list[Contact]:
         """Every penetrating (robot link, obstacle) pair at ``q`` (7,), deepest first."""
         data = self._collide(np.asarray(q, dtype=float))
@@ -144,3 +214,28 @@ class CollisionWorld:
             obstacle = self.model.geom(second).name.removeprefix("scene/")
             found.append(Contact(link, obstacle, float(-dist)))
         return sorted(found, key=lambda c: -c.depth)
+
+
+def _cache_key(robot: Sawyer, scene: Scene | None) -> Hashable | None:
+    """The cache key of ``scene``'s world, or ``None`` for "do not cache" (an object that is not
+    a hashable :class:`~arc_editor.scene.Scene`, e.g. a test double)."""
+    from arc_editor.scene.model import Scene  # the scene package imports this module
+
+    if scene is None:
+        return (type(robot), None)
+    if not isinstance(scene, Scene):
+        return None
+    meshes = tuple((str(o.mesh), _mtime_ns(o.mesh)) for o in scene.obstacles if o.mesh is not None)
+    key = (type(robot), scene, meshes)
+    try:
+        hash(key)
+    except TypeError:  # a scene built by hand with a list or an array somewhere
+        return None
+    return key
+
+
+def _mtime_ns(path: os.PathLike[str]) -> int:
+    try:
+        return os.stat(path).st_mtime_ns
+    except OSError:  # building the world reports the missing mesh itself
+        return -1

@@ -1,8 +1,10 @@
-"""The Sawyer arm: forward kinematics, world-frame Jacobians, limits and collision checks.
+"""The Sawyer arm: forward kinematics, world-frame Jacobians and limits — pure kinematics.
 
 MuJoCo is compiled from the composed URDF (:func:`arc_editor.robot.assets.sawyer_urdf_text`), so
 the model drawn in the browser and the model used for kinematics are the same text. The world
 frame is the robot base frame ``right_arm_base_link``; the tool frame is the site ``right_hand``.
+Collision checks live in :mod:`arc_editor.robot.collision` (a world per scene, owned by the
+caller), which builds on :meth:`Sawyer.build_spec`; this module does not import it.
 """
 
 from __future__ import annotations
@@ -21,12 +23,9 @@ from arc_editor.robot.assets import sawyer_urdf_text
 if TYPE_CHECKING:
     import yourdfpy
 
-    from arc_editor.robot.collision import CollisionShape, CollisionWorld
-
 JOINT_NAMES: tuple[str, ...] = tuple(f"right_j{i}" for i in range(7))
 TOOL_FRAME = "right_hand"
 BASE_FRAME = "right_arm_base_link"
-MAX_CACHED_WORLDS = 8
 
 
 class JointLimits(NamedTuple):
@@ -59,7 +58,6 @@ class Sawyer:
         self.model = self.build_spec().compile()
         self._tool_site = self.model.site(TOOL_FRAME).id
         self._local = threading.local()
-        self._worlds: dict[int, tuple[object, CollisionWorld]] = {}
         lower, upper = self.model.jnt_range[: self.dof].T.copy()
         self.joint_limits = JointLimits(lower, upper, self._velocity_limits())
 
@@ -138,28 +136,6 @@ class Sawyer:
         jac_rot = np.zeros((3, self.model.nv))
         mujoco.mj_jacSite(self.model, data, jac_pos, jac_rot, self._tool_site)
         return np.vstack([jac_pos, jac_rot])[:, : self.dof]
-
-    def collision_world(self, shapes: list[CollisionShape]) -> CollisionWorld:
-        """A MuJoCo collision world of this robot among ``shapes`` (see :mod:`.collision`)."""
-        from arc_editor.robot.collision import CollisionWorld
-
-        return CollisionWorld(self, shapes)
-
-    def in_collision(self, q: ArrayLike, scene: object) -> bool | NDArray[np.bool_]:
-        """Whether the robot at ``q`` (7,) or (N, 7) touches any obstacle of ``scene``.
-
-        ``scene`` is anything with a ``collision_shapes()`` method (a loaded
-        :class:`arc_editor.scene.Scene`); its collision world is built once and cached.
-        """
-        cached = self._worlds.get(id(scene))
-        if cached is None or cached[0] is not scene:
-            world = self.collision_world(scene.collision_shapes())  # type: ignore[attr-defined]
-            if len(self._worlds) >= MAX_CACHED_WORLDS:  # scenes are edited by copying: bound it
-                self._worlds.pop(next(iter(self._worlds)))
-            self._worlds[id(scene)] = (scene, world)
-        else:
-            world = cached[1]
-        return world.in_collision(q)
 
     @cached_property
     def urdf(self) -> yourdfpy.URDF:

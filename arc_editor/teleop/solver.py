@@ -215,7 +215,7 @@ class TeleopSolver:
         """A MuJoCo model of the robot among ``shapes`` and everything bound to it: the
         ``mink.Configuration``, the joint, velocity and collision limits. Touches no state."""
         start = time.perf_counter()
-        world = self.robot.collision_world(shapes)
+        world = CollisionWorld(self.robot, shapes)
         model = world.model
         velocities = dict(zip(JOINT_NAMES, self.robot.joint_limits.velocity.tolist(), strict=True))
         limits: list[mink.Limit] = [

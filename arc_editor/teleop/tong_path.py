@@ -23,7 +23,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -34,6 +34,9 @@ from arc_editor.errors import InputFileError
 from arc_editor.fileio import atomic_write_json, read_json
 from arc_editor.geometry import is_unit_norm
 from arc_editor.paths import SCENES_DIR
+
+if TYPE_CHECKING:
+    from arc_editor.scene import Scene
 
 SCHEMA = "arc-editor/tong-path"
 VERSION = 1
@@ -370,11 +373,11 @@ class Key:
     toggles: tuple[str, ...] = ()
 
 
-def _point(scene: Any, name: str) -> tuple[float, float, float]:
+def _point(scene: Scene, name: str) -> tuple[float, float, float]:
     return tuple(scene.points[name].position)  # type: ignore[return-value]
 
 
-def _mailbox_keys(scene: Any) -> list[Key]:
+def _mailbox_keys(scene: Scene) -> list[Key]:
     """Grasp the letter off its stand, post it through the slot level, let go, back off."""
     h = HORIZONTAL_WXYZ
     names = ("start", "letter_grasp", "pre_post", "slot")
@@ -395,7 +398,7 @@ def _mailbox_keys(scene: Any) -> list[Key]:
     ]
 
 
-def _glue_keys(scene: Any) -> list[Key]:
+def _glue_keys(scene: Scene) -> list[Key]:
     """Take the stick from its holder, trace around the block on the board, put it back."""
     d = DOWN_WXYZ
     start, holder = _point(scene, "start"), _point(scene, "holder")
@@ -424,7 +427,7 @@ def _glue_keys(scene: Any) -> list[Key]:
     ]
 
 
-def _stacking_keys(scene: Any) -> list[Key]:
+def _stacking_keys(scene: Scene) -> list[Key]:
     """Pick each corner block in order and lower it, centred, onto the growing stack."""
     d = DOWN_WXYZ
     start = _point(scene, "start")
@@ -503,7 +506,7 @@ def scripted_tong_path(
     seed: int = 0,
     noise: float = 1.0,
     rate_hz: float = DEFAULT_RATE_HZ,
-    scene: Any = None,
+    scene: Scene | None = None,
 ) -> TongPath:
     """A human-like tong path of ``task`` (``mailbox``, ``glue_tracing`` or ``stacking``).
 
