@@ -21,7 +21,7 @@ from) still load; saving writes version 3.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from arc_editor.demos.demo_set import DemoSet, trained_by
 from arc_editor.errors import ArcEditorError, InputFileError
@@ -38,6 +38,9 @@ from arc_editor.lfd.skill_file import (
     write_arrays,
 )
 from arc_editor.robot import Sawyer
+
+if TYPE_CHECKING:
+    from arc_editor.scene import Scene
 
 SESSION_SCHEMA = "arc-editor/session"
 SESSION_VERSION = 3
@@ -145,7 +148,7 @@ def read_session(path: str | Path, *, known_demos: DemoSet | None = None) -> Ses
 def load_session(
     path: str | Path,
     robot: Sawyer,
-    scene: object | None = None,
+    scene: Scene | None = None,
     *,
     known_demos: DemoSet | None = None,
 ) -> LoadedSession:

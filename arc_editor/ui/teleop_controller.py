@@ -11,7 +11,7 @@ import math
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -29,6 +29,9 @@ from arc_editor.ui.owner import Owner, owned
 from arc_editor.ui.playback import Playback
 from arc_editor.ui.scene_nodes import ROBOT_NODE, robot_node
 from arc_editor.ui.state import Node, Rgb, SceneState
+
+if TYPE_CHECKING:
+    from arc_editor.scene import Scene
 
 TONG_NODE = "/teleop/tong"
 ERROR_LABEL = "/teleop/error"
@@ -66,7 +69,7 @@ class TeleopController:
     def __init__(
         self,
         robot: Sawyer,
-        scene: Any,
+        scene: Scene | None,
         state: SceneState,
         owner: Owner,
         constraints: ConstraintSet,
@@ -149,7 +152,7 @@ class TeleopController:
         return self.loop.set_target(p, q / norm)
 
     @owned
-    def set_scene(self, scene: Any) -> None:
+    def set_scene(self, scene: Scene | None) -> None:
         """Collide with the edited ``scene`` (an obstacle switched on or off) from the next IK
         step on, running or not; ``q``, tong, gripper, assist and recording carry on.
 
@@ -300,5 +303,5 @@ class TeleopController:
             self.loop.stop()
 
 
-def _scene_name(scene: Any) -> str | None:
+def _scene_name(scene: Scene | None) -> str | None:
     return getattr(scene, "name", None)
