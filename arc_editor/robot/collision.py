@@ -11,7 +11,7 @@ python-fcl behind it: exact mesh collision and certified continuous motion check
 collides with convex hulls and checks motions at discrete samples):
 
 - :meth:`CollisionWorld.in_collision` — does ``q`` (7,) / each row of ``q`` (N, 7) penetrate an
-  obstacle (contact distance < 0 with the world's ``margin``, 0 by default);
+  obstacle (a contact at distance < 0; touching within ``margin`` does not count);
 - :meth:`CollisionWorld.contacts` — the penetrating (robot link, obstacle, depth) pairs at ``q``;
 - :meth:`CollisionWorld.motion_in_collision` — does the joint-space straight line ``q0 → q1``
   collide; today checked at samples at most ``step`` apart (joint ∞-norm), both ends included.
