@@ -2,7 +2,7 @@
 
 Everything is in the robot base frame (``right_arm_base_link``), metres, quaternions (w, x, y, z).
 Scenes are immutable so that a scene can be shared between threads and used as a cache key
-(:meth:`arc_editor.robot.Sawyer.in_collision` keeps one collision world per scene object); the
+(:meth:`arc_editor.robot.collision.CollisionWorld.for_scene` keys its worlds by scene value); the
 GUI edits by making a changed copy (:meth:`Scene.with_obstacle_enabled`).
 """
 
