@@ -2,13 +2,23 @@
 
 One template per module (:mod:`~arc_editor.constraints.height`,
 :mod:`~arc_editor.constraints.orientation`, :mod:`~arc_editor.constraints.over_under`), all
-derived from :class:`~arc_editor.constraints.base.Constraint`.
+derived from :class:`~arc_editor.constraints.base.Constraint` and listed in
+:data:`~arc_editor.constraints.registry.TEMPLATES`. Each knows its terms, defaults, gizmo,
+sliders, hologram and cairo-lfd import; the modules import one another without a cycle::
+
+    _checks, hologram, cairo_entry, expression   (no package imports)
+    gizmo → _checks
+    base → _checks, gizmo
+    height, orientation, over_under → _checks, base, cairo_entry, gizmo, hologram
+    registry → _checks, base, templates
+    constraint_set → _checks, base, expression, registry
+    cairo → base, cairo_entry, constraint_set, registry
+    annotation → constraint_set
 """
 
 from arc_editor.constraints.annotation import propagate_applied, toggle_applied
 from arc_editor.constraints.base import Constraint, Terms
 from arc_editor.constraints.cairo import (
-    CONE_AXIS,
     constraints_from_cairo_config,
     label_consistency,
     load_cairo_config,
@@ -24,7 +34,7 @@ from arc_editor.constraints.expression import (
     parse_expression,
 )
 from arc_editor.constraints.height import HeightConstraint
-from arc_editor.constraints.orientation import OrientationConstraint
+from arc_editor.constraints.orientation import CONE_AXIS, OrientationConstraint
 from arc_editor.constraints.over_under import OverUnderConstraint
 from arc_editor.constraints.registry import TEMPLATES, constraint_from_json
 

@@ -1,4 +1,4 @@
-"""The abstract :class:`Constraint` every template derives from, and its shared helpers.
+"""The abstract :class:`Constraint` every template derives from.
 
 A constraint is a frozen dataclass whose fields *are* its parameters, in the units a person types
 (metres, degrees in keys ending ``_deg``). Every template reduces to one method, :meth:`terms`,
@@ -21,13 +21,17 @@ Jacobian :math:`J = [J_v; J_\\omega]` (6 × 7),
 
 The residual is therefore continuous everywhere and differentiable wherever one term is strictly
 largest (and the term itself is smooth, see each template).
+
+**A template is one class.** Besides its terms it knows its defaults at a tool pose
+(:meth:`Constraint.default_at`), its gizmo pose and sliders, its hologram as plain shapes
+(:meth:`Constraint.hologram`, :mod:`~arc_editor.constraints.hologram`) and the cairo-lfd classes it
+imports (:attr:`Constraint.cairo_classes`, :meth:`Constraint.from_cairo`). Adding one is its module
+and a row of :data:`~arc_editor.constraints.registry.TEMPLATES`; nothing else names templates.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
-import re
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple, Self
@@ -35,25 +39,26 @@ from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple, Self
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from arc_editor.errors import ConstraintError
-from arc_editor.geometry import UNIT_NORM_TOLERANCE, is_unit_norm
-from arc_editor.validation import describe, is_finite_number
+from arc_editor.constraints._checks import (
+    AXIS_NAMES,
+    Axis,
+    as_poses,
+    axis_vector,
+    check_id,
+    fail,
+    jsonable,
+)
+from arc_editor.constraints.gizmo import Slider, clamp_slider
+from arc_editor.validation import describe
 
 if TYPE_CHECKING:
-    from arc_editor.constraints.gizmo import Slider
+    from arc_editor.constraints.cairo_entry import CairoEntry
+    from arc_editor.constraints.hologram import HologramPart
     from arc_editor.robot import Sawyer
 
-ID_PATTERN = re.compile(r"[A-Za-z0-9_]+")
-"""Constraint ids: letters, digits, underscores (all-digit ids such as cairo-lfd's ``"1"`` too)."""
-
-RESERVED_IDS = frozenset({"and", "or", "not"})
-AXIS_NAMES: dict[str, tuple[float, float, float]] = {
-    "x": (1.0, 0.0, 0.0),
-    "y": (0.0, 1.0, 0.0),
-    "z": (0.0, 0.0, 1.0),
-}
-
-Axis = str | tuple[float, float, float]
+__all__ = ["AXIS_NAMES", "Axis", "Constraint", "Terms", "as_poses", "axis_vector"]
+"""The axis and pose helpers of :mod:`~arc_editor.constraints._checks` are re-exported here for
+code outside the package."""
 
 
 class Terms(NamedTuple):
@@ -62,105 +67,6 @@ class Terms(NamedTuple):
     value: NDArray[np.float64]
     d_position: NDArray[np.float64]
     d_omega: NDArray[np.float64]
-
-
-# --------------------------------------------------------------------------- validation helpers
-
-
-def fail(field: str, expected: str) -> ConstraintError:
-    """A :class:`ConstraintError` about ``field`` of in-memory data (no file yet)."""
-    return ConstraintError(None, field, expected)
-
-
-def check_id(value: Any, field: str = "id") -> str:
-    if not isinstance(value, str) or not ID_PATTERN.fullmatch(value) or value in RESERVED_IDS:
-        raise fail(
-            field,
-            "an identifier of letters, digits and underscores, not and/or/not "
-            f"(got {describe(value)})",
-        )
-    return value
-
-
-def check_number(value: Any, field: str) -> float:
-    """A finite JSON number (``true``, ``null``, ``"1"``, NaN, ``1e400`` and integers beyond the
-    float range are refused)."""
-    if not is_finite_number(value):
-        raise fail(field, f"a finite number (got {describe(value)})")
-    return float(value)
-
-
-def check_positive(value: Any, field: str, unit: str) -> float:
-    number = check_number(value, field)
-    if number <= 0.0:
-        raise fail(field, f"a number > 0 {unit} (got {number})")
-    return number
-
-
-def check_angle_deg(value: Any, field: str) -> float:
-    number = check_number(value, field)
-    if not 0.0 < number < 180.0:
-        raise fail(field, f"an angle in degrees strictly between 0 and 180 (got {number})")
-    return number
-
-
-def check_vector(value: Any, size: int, field: str) -> tuple[float, ...]:
-    if not isinstance(value, list | tuple | np.ndarray):
-        raise fail(field, f"a list of {size} numbers (got {describe(value)})")
-    if isinstance(value, np.ndarray) and value.ndim != 1:
-        raise fail(field, f"a list of {size} numbers (got an array of shape {value.shape})")
-    if len(value) != size:
-        raise fail(field, f"a list of {size} numbers (got {len(value)} values)")
-    return tuple(check_number(item, f"{field}[{index}]") for index, item in enumerate(value))
-
-
-def check_unit(value: Any, size: int, field: str, what: str) -> tuple[float, ...]:
-    vector = check_vector(value, size, field)
-    norm = math.sqrt(sum(item * item for item in vector))
-    if not is_unit_norm(norm):
-        raise fail(field, f"a unit {what} (norm 1 ± {UNIT_NORM_TOLERANCE}, got norm {norm:.6g})")
-    return tuple(item / norm for item in vector)
-
-
-def check_axis(value: Any, field: str) -> Axis:
-    """``"x"``, ``"y"``, ``"z"`` (kept as the name) or a unit 3-vector (normalised)."""
-    if isinstance(value, str) or not isinstance(value, list | tuple | np.ndarray):
-        if not isinstance(value, str) or value not in AXIS_NAMES:
-            raise fail(field, f'"x", "y", "z" or a unit vector [x, y, z] (got {describe(value)})')
-        return value
-    return check_unit(value, 3, field, "vector")  # type: ignore[return-value]
-
-
-def check_choice(value: Any, choices: tuple[str, ...], field: str) -> str:
-    if not isinstance(value, str) or value not in choices:
-        raise fail(field, f"one of {', '.join(repr(c) for c in choices)} (got {describe(value)})")
-    return str(value)
-
-
-def axis_vector(axis: Axis) -> NDArray[np.float64]:
-    return np.array(AXIS_NAMES[axis] if isinstance(axis, str) else axis, dtype=float)
-
-
-def jsonable(value: Any) -> Any:
-    if isinstance(value, tuple | list):
-        return [jsonable(item) for item in value]
-    return value
-
-
-def as_poses(
-    positions: ArrayLike, quaternions_wxyz: ArrayLike
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Validate shapes: positions (N, 3) and quaternions (N, 4) → positions, unit quaternions."""
-    p = np.asarray(positions, dtype=float)
-    quats = np.asarray(quaternions_wxyz, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise ValueError(f"positions must have shape (N, 3), got {p.shape}")
-    if quats.shape != (p.shape[0], 4):
-        raise ValueError(f"quaternions_wxyz must have shape ({p.shape[0]}, 4), got {quats.shape}")
-    norms = np.linalg.norm(quats, axis=1, keepdims=True)
-    if np.any(norms == 0.0) or not np.all(np.isfinite(quats)):
-        raise ValueError("quaternions_wxyz must be finite and non-zero")
-    return p, quats / norms
 
 
 # --------------------------------------------------------------------------- the base class
@@ -179,6 +85,8 @@ class Constraint(ABC):
     name: str = ""
     template: ClassVar[str]
     """The template's name in files (``"height"``, ``"orientation"``, ``"over_under"``)."""
+    cairo_classes: ClassVar[tuple[str, ...]] = ()
+    """The cairo-lfd constraint classes :meth:`from_cairo` imports (none by default)."""
 
     def __post_init__(self) -> None:
         check_id(self.id)
@@ -308,10 +216,43 @@ class Constraint(ABC):
 
         Returns the clamped value too, so the GUI shows what was actually applied.
         """
-        from arc_editor.constraints.gizmo import clamp_slider
-
         clamped = clamp_slider(self.sliders(), param, value)
         return self.with_params(**{param: clamped}), clamped
+
+    # ------------------------------------------------------------------ defaults and hologram
+
+    @classmethod
+    @abstractmethod
+    def default_at(
+        cls,
+        constraint_id: str,
+        position: NDArray[np.float64],
+        quaternion_wxyz: NDArray[np.float64],
+    ) -> Self:
+        """A new constraint a person can start from, placed at a tool pose (3,), (4,)."""
+
+    @abstractmethod
+    def hologram(
+        self, tool_position: NDArray[np.float64] | None, extent: float
+    ) -> list[HologramPart]:
+        """The shapes that draw this constraint, in the base frame.
+
+        Args:
+            tool_position: the selected keyframe's finite tool position (m), or ``None``; a
+                template places its shapes near it where its own parameters leave them free.
+            extent: a finite length > 0 (m) for shapes the parameters leave unbounded.
+        """
+
+    # ------------------------------------------------------------------ cairo-lfd import
+
+    @classmethod
+    def from_cairo(cls, entry: CairoEntry) -> Self:
+        """The constraint for one cairo-lfd entry whose class is in :attr:`cairo_classes`.
+
+        Raises:
+            ConstraintError: naming the entry's key path, for a missing or malformed argument.
+        """
+        raise NotImplementedError(f"the {cls.template} template imports no cairo-lfd class")
 
     # ------------------------------------------------------------------ parameters and JSON
 
@@ -364,10 +305,3 @@ class Constraint(ABC):
         payload["template"] = self.template
         payload["params"] = self.params()
         return payload
-
-    @staticmethod
-    def from_json(payload: Any) -> Constraint:
-        """Any template from ``{"id", "name"?, "template", "params"}`` (see :data:`TEMPLATES`)."""
-        from arc_editor.constraints.registry import constraint_from_json
-
-        return constraint_from_json(payload)

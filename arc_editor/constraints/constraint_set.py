@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from arc_editor.constraints.base import Constraint, check_id
+from arc_editor.constraints._checks import check_id
+from arc_editor.constraints.base import Constraint
 from arc_editor.constraints.expression import Expression, parse_expression
 from arc_editor.constraints.registry import constraint_from_json
 from arc_editor.errors import ConstraintError

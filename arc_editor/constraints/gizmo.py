@@ -18,7 +18,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from arc_editor.constraints.base import AXIS_NAMES, Axis, axis_vector, fail
+from arc_editor.constraints._checks import AXIS_NAMES, Axis, axis_vector, fail
 from arc_editor.geometry import quat_to_matrix
 
 AXIS_KEEP_TOLERANCE = 1e-6

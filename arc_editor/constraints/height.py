@@ -15,6 +15,10 @@ The residual is the signed distance (m) to the plane, ≤ 0 on the allowed side.
 :math:`+z = n` (the allowed side is the ``direction``, not the orientation). Moving the gizmo to
 :math:`(p, R)` gives :math:`n' = R\\hat z` and :math:`h' = p \\cdot n'`: the plane through
 :math:`p` with normal :math:`n'`.
+
+**Hologram.** A thin square of side ``extent`` on the plane (under/over the tool when its position
+is known: the gizmo pose nearest the tool), its outline, and arrows from the plane toward the
+allowed side (:math:`+n` for ``"above"``, :math:`-n` for ``"below"``).
 """
 
 from __future__ import annotations
@@ -25,16 +29,16 @@ from typing import ClassVar, Literal, Self
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from arc_editor.constraints.base import (
+from arc_editor.constraints._checks import (
     Axis,
-    Constraint,
-    Terms,
     as_poses,
     axis_vector,
     check_axis,
     check_choice,
     check_number,
 )
+from arc_editor.constraints.base import Constraint, Terms
+from arc_editor.constraints.cairo_entry import CairoEntry
 from arc_editor.constraints.gizmo import (
     Slider,
     check_gizmo_pose,
@@ -43,11 +47,19 @@ from arc_editor.constraints.gizmo import (
     keep_number,
     slider,
 )
-from arc_editor.geometry import quaternion_z_to
+from arc_editor.constraints.hologram import Arrows, Box, HologramPart, Polyline
+from arc_editor.geometry import quat_to_matrix, quaternion_z_to
+from arc_editor.validation import describe
 
 DIRECTIONS = ("above", "below")
 HEIGHT_RANGE = (-1.0, 1.5)
 """Slider range of ``reference_height`` (m): below the table to above the robot's reach."""
+DEFAULT_DROP = 0.05
+"""A new height plane lies this far (m) below the tool."""
+PLANE_THICKNESS = 0.002
+"""Thickness of the hologram's square (m)."""
+ARROW_LENGTH_FRACTION = 0.2
+"""Hologram arrow length as a fraction of ``extent``."""
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -55,6 +67,7 @@ class HeightConstraint(Constraint):
     """The tool origin stays above (or below) ``reference_height`` along ``axis``."""
 
     template: ClassVar[str] = "height"
+    cairo_classes: ClassVar[tuple[str, ...]] = ("HeightConstraint", "PlanarConstraint")
     reference_height: float
     direction: Literal["above", "below"] = "above"
     axis: Axis = "z"
@@ -125,3 +138,89 @@ class HeightConstraint(Constraint):
 
     def choices(self) -> dict[str, tuple[str, ...]]:
         return {"direction": DIRECTIONS}
+
+    # ------------------------------------------------------------------ defaults and hologram
+
+    @classmethod
+    def default_at(
+        cls,
+        constraint_id: str,
+        position: NDArray[np.float64],
+        quaternion_wxyz: NDArray[np.float64],
+    ) -> Self:
+        """A plane :data:`DEFAULT_DROP` (5 cm) below the tool along z; the tool is above it."""
+        return cls(
+            id=constraint_id,
+            reference_height=float(position[2]) - DEFAULT_DROP,
+            direction="above",
+        )
+
+    def hologram(
+        self, tool_position: NDArray[np.float64] | None, extent: float
+    ) -> list[HologramPart]:
+        """Square ``plane`` and its ``outline`` on the plane, ``arrows`` to the allowed side."""
+        position, quat = self.gizmo_pose_near(tool_position)
+        normal = axis_vector(self.axis)
+        rotation = quat_to_matrix(quat)
+        e1, e2 = rotation[:, 0], rotation[:, 1]
+        half = extent / 2.0
+        corners = [
+            position + sx * half * e1 + sy * half * e2
+            for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))
+        ]
+        length = ARROW_LENGTH_FRACTION * extent
+        offsets = [(0.0, 0.0), (-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)]
+        starts = np.array([position + half * (ox * e1 + oy * e2) for ox, oy in offsets])
+        arrows = np.stack([starts, starts + self.sign * length * normal], axis=1)
+        return [
+            Box("plane", position, quat, (extent, extent, PLANE_THICKNESS)),
+            Polyline("outline", np.array([*corners, corners[0]])),
+            Arrows("arrows", arrows, length),
+        ]
+
+    # ------------------------------------------------------------------ cairo-lfd import
+
+    @classmethod
+    def from_cairo(cls, entry: CairoEntry) -> Self:
+        """cairo-lfd's ``HeightConstraint`` and ``PlanarConstraint``.
+
+        ``HeightConstraint(reference_height, threshold_distance)``
+            → above ``reference_height + threshold_distance`` along z, named ``above_table``. On
+            ``cup_pour_repair`` (0.0 + 0.25) every frame labelled ``1`` of the constrained demo
+            is at z ≥ 0.253 m (0 of 298 frames violate), and the label drops when z falls below
+            0.25.
+        ``PlanarConstraint(reference_position, threshold_distance, direction, axis)``
+            → along ``axis``: ``"positive"`` → above ``reference_position +
+            threshold_distance``, ``"negative"`` → below ``reference_position −
+            threshold_distance`` (the threshold treated as for ``HeightConstraint``; the only
+            real config has threshold 0, so the sign convention of a non-zero threshold is not
+            checked by data), named ``clearance``. ``ipd_pouring`` (z ≥ 0.15): 0 of 2,121
+            labelled frames violate.
+        """
+        if entry.cls_name == "HeightConstraint":
+            ref = entry.number("reference_height", "the reference height (m)")
+            threshold = entry.number("threshold_distance", "the threshold distance (m)")
+            return entry.wrap(
+                lambda: cls(
+                    id=entry.id,
+                    name="above_table",
+                    reference_height=ref + threshold,
+                    direction="above",
+                )
+            )
+        ref = entry.number("reference_position", "the plane position along the axis (m)")
+        threshold = entry.number("threshold_distance", "the threshold distance (m)")
+        direction = entry.get("direction", '"positive" or "negative"')
+        if direction not in ("positive", "negative"):
+            raise entry.error("direction", f'"positive" or "negative" (got {describe(direction)})')
+        axis = entry.args.get("axis", "z")
+        above = direction == "positive"
+        return entry.wrap(
+            lambda: cls(
+                id=entry.id,
+                name="clearance",
+                reference_height=ref + threshold if above else ref - threshold,
+                direction="above" if above else "below",
+                axis=axis,
+            )
+        )

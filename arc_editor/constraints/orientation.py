@@ -47,6 +47,13 @@ residual is :math:`\\max(r_{cone}, r_{twist})` (radians), so it is satisfied onl
 
 **Gizmo.** The cone is drawn at the tool, so only the gizmo's rotation matters: it *is*
 ``reference_quaternion_wxyz`` (the position is shown as the origin and ignored when moved).
+
+**Hologram.** An open cone with its apex at the tool, axis :math:`r` and half-angle
+:math:`\\theta_{max}`: the ring is :math:`o + L(\\cos\\theta_{max}\\,r +
+\\sin\\theta_{max}(\\cos\\phi\\,e_1 + \\sin\\phi\\,e_2))` with slant length :math:`L`, so
+:math:`\\operatorname{atan2}(\\text{radius}, \\text{axial length}) = \\theta_{max}` for any
+angle in (0°, 180°); with ``max_twist_deg`` a flat fan of :math:`\\pm\\varphi_{max}` about
+:math:`r` starting from the reference tool frame's perpendicular axis.
 """
 
 from __future__ import annotations
@@ -58,17 +65,18 @@ from typing import ClassVar, Self
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from arc_editor.constraints.base import (
+from arc_editor.constraints._checks import (
     Axis,
-    Constraint,
-    Terms,
     as_poses,
     axis_vector,
     check_angle_deg,
     check_axis,
     check_unit,
 )
+from arc_editor.constraints.base import Constraint, Terms
+from arc_editor.constraints.cairo_entry import CairoEntry
 from arc_editor.constraints.gizmo import Slider, check_gizmo_pose, keep_quaternion, slider
+from arc_editor.constraints.hologram import Cone, Fan, HologramPart, Polyline, perpendicular_basis
 from arc_editor.geometry import (
     cross,
     positive_w,
@@ -81,6 +89,21 @@ from arc_editor.geometry import (
 
 ANGLE_RANGE_DEG = (0.5, 179.5)
 """Slider range of ``max_angle_deg`` and ``max_twist_deg`` (validation needs 0 < angle < 180)."""
+DEFAULT_ANGLE_DEG = 15.0
+"""The cone half-angle of a new orientation constraint."""
+DEFAULT_AXIS = "x"
+"""The tool axis of a new orientation constraint: the cup axis of the built-in tasks."""
+CONE_AXIS = "x"
+"""The tool axis of cairo-lfd's ``ConeConstraint`` (chosen from the data, see
+:meth:`OrientationConstraint.from_cairo`)."""
+CONE_LENGTH = 0.15
+"""Slant length of the hologram's cone (m)."""
+CONE_SEGMENTS = 48
+FAN_RADIUS = 0.08
+"""Radius of the hologram's twist fan (m)."""
+FAN_MAX_SEGMENTS = 48
+FAN_SEGMENT_DEG = 7.5
+"""The twist fan has one segment per this many degrees (at least 2, at most the maximum)."""
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -88,6 +111,11 @@ class OrientationConstraint(Constraint):
     """Tool axis within ``max_angle_deg`` of its reference; twist optionally within bound."""
 
     template: ClassVar[str] = "orientation"
+    cairo_classes: ClassVar[tuple[str, ...]] = (
+        "UprightConstraint",
+        "OrientationConstraint",
+        "ConeConstraint",
+    )
     reference_quaternion_wxyz: tuple[float, float, float, float]
     max_angle_deg: float
     axis: Axis = "z"
@@ -225,3 +253,87 @@ class OrientationConstraint(Constraint):
                 slider("max_twist_deg", "twist", *ANGLE_RANGE_DEG, 0.5, self.max_twist_deg, "°")
             )
         return items
+
+    # ------------------------------------------------------------------ defaults and hologram
+
+    @classmethod
+    def default_at(
+        cls,
+        constraint_id: str,
+        position: NDArray[np.float64],
+        quaternion_wxyz: NDArray[np.float64],
+    ) -> Self:
+        """A cone of :data:`DEFAULT_ANGLE_DEG` (15°) around the tool's orientation, about the
+        tool axis :data:`DEFAULT_AXIS` (x), free twist."""
+        return cls(
+            id=constraint_id,
+            reference_quaternion_wxyz=tuple(float(v) for v in quaternion_wxyz),
+            max_angle_deg=DEFAULT_ANGLE_DEG,
+            axis=DEFAULT_AXIS,
+        )
+
+    def hologram(
+        self, tool_position: NDArray[np.float64] | None, extent: float
+    ) -> list[HologramPart]:
+        """The ``cone`` and its ``rim`` at the tool (the origin without one), the twist ``fan``."""
+        apex, _ = self.gizmo_pose_near(tool_position)
+        axis = self.reference_axis
+        axis = axis / np.linalg.norm(axis)
+        e1, e2 = perpendicular_basis(axis)
+        phi = np.linspace(0.0, 2.0 * np.pi, CONE_SEGMENTS + 1)  # closed ring: last = first
+        ring_dirs = np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2
+        alpha = self.max_angle
+        rim = apex + CONE_LENGTH * (math.cos(alpha) * axis + math.sin(alpha) * ring_dirs)
+        parts: list[HologramPart] = [Cone("cone", apex, rim), Polyline("rim", rim)]
+        if self.max_twist is not None:
+            # twist φ turns the reference tool frame about a, i.e. the world frame about r
+            tool_axis = axis_vector(self.axis)
+            start_local, _ = perpendicular_basis(tool_axis / np.linalg.norm(tool_axis))
+            start = quat_to_matrix(np.asarray(self.reference_quaternion_wxyz)) @ start_local
+            side = np.cross(axis, start)
+            segments = math.ceil(2.0 * self.max_twist / math.radians(FAN_SEGMENT_DEG))
+            count = max(2, min(FAN_MAX_SEGMENTS, segments))
+            angles = np.linspace(-self.max_twist, self.max_twist, count + 1)
+            arc = apex + FAN_RADIUS * (
+                np.cos(angles)[:, None] * start + np.sin(angles)[:, None] * side
+            )
+            parts.append(Fan("fan", apex, arc))
+        return parts
+
+    # ------------------------------------------------------------------ cairo-lfd import
+
+    @classmethod
+    def from_cairo(cls, entry: CairoEntry) -> Self:
+        """cairo-lfd's ``OrientationConstraint``, ``UprightConstraint`` and ``ConeConstraint``.
+
+        ``OrientationConstraint(threshold_angle, axis)`` / ``UprightConstraint(threshold_angle,
+        axis)``
+            → the reference orientation ``robots[0].init_args.upright_pose.orientation``
+            (x, y, z, w), tool ``axis`` ("x"/"y"/"z"), ``max_angle_deg = threshold_angle``, free
+            twist, named ``upright``. On ``cup_pour_repair`` the config says 5° while the
+            recording behaved like ~20° (see :func:`~arc_editor.constraints.cairo.
+            label_consistency`): most labelled frames violate the 5° constraint. The threshold is
+            imported unchanged — fixing it is an edit the user makes and sees.
+        ``ConeConstraint(threshold_angle, reference_orientation)``
+            → around ``reference_orientation`` (x, y, z, w) with tool axis :data:`CONE_AXIS` =
+            ``"x"``, named ``upright``. The config names no axis; over the nine ``ipd_pouring``
+            demonstrations the fraction of frames labelled ``1`` that pass our 15° test (recorded
+            poses) is x: 3811/4197 = 90.8 %, y: 3674/4197 = 87.5 %, z: 3406/4197 = 81.2 %, so the
+            lab's cone used the tool x axis (the same axis as its ``OrientationConstraint``).
+        """
+        angle = entry.get("threshold_angle", "the threshold angle (degrees)")
+        if entry.cls_name == "ConeConstraint":
+            axis = CONE_AXIS
+            reference = entry.quaternion("reference_orientation")
+        else:
+            axis = entry.get("axis", '"x", "y" or "z"')
+            reference = entry.upright_orientation()
+        return entry.wrap(
+            lambda: cls(
+                id=entry.id,
+                name="upright",
+                reference_quaternion_wxyz=reference,
+                axis=axis,
+                max_angle_deg=angle,
+            )
+        )

@@ -16,20 +16,22 @@ maximum; none depends on the orientation (:math:`\\partial r/\\partial \\omega =
 
 **Gizmo.** Shown at :math:`c` with local :math:`+z = n`; moving it to :math:`(p, R)` gives
 :math:`c' = p`, :math:`n' = R\\hat z` (heights stay measured from the centre along the axis).
+
+**Hologram.** A cylinder of the validity radius about the axis through the centre, spanning
+``height_min`` … ``height_max`` (or ``extent`` where a bound is unset), and its axis line.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from typing import ClassVar, Self
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from arc_editor.constraints.base import (
+from arc_editor.constraints._checks import (
     Axis,
-    Constraint,
-    Terms,
     as_poses,
     axis_vector,
     check_axis,
@@ -38,6 +40,8 @@ from arc_editor.constraints.base import (
     check_vector,
     fail,
 )
+from arc_editor.constraints.base import Constraint, Terms
+from arc_editor.constraints.cairo_entry import CairoEntry
 from arc_editor.constraints.gizmo import (
     Slider,
     check_gizmo_pose,
@@ -46,6 +50,7 @@ from arc_editor.constraints.gizmo import (
     keep_vector,
     slider,
 )
+from arc_editor.constraints.hologram import Cylinder, HologramPart, Polyline
 from arc_editor.geometry import quaternion_z_to
 
 RADIUS_RANGE = (0.005, 0.5)
@@ -53,6 +58,8 @@ RADIUS_RANGE = (0.005, 0.5)
 HEIGHT_RANGE = (-1.0, 1.0)
 """Slider range of ``height_min`` / ``height_max`` (m along the axis from the centre)."""
 HEIGHT_STEP = 0.005
+DEFAULT_RADIUS = 0.05
+"""The radius (m) of a new over-under cylinder."""
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -60,6 +67,7 @@ class OverUnderConstraint(Constraint):
     """The tool origin stays within ``radius`` of the line through ``center`` along ``axis``."""
 
     template: ClassVar[str] = "over_under"
+    cairo_classes: ClassVar[tuple[str, ...]] = ("OverUnderConstraint",)
     center: tuple[float, float, float]
     radius: float
     axis: Axis = "z"
@@ -166,3 +174,62 @@ class OverUnderConstraint(Constraint):
                 slider("height_max", "max height", bottom, high, HEIGHT_STEP, self.height_max, "m")
             )
         return items
+
+    # ------------------------------------------------------------------ defaults and hologram
+
+    @classmethod
+    def default_at(
+        cls,
+        constraint_id: str,
+        position: NDArray[np.float64],
+        quaternion_wxyz: NDArray[np.float64],
+    ) -> Self:
+        """A vertical cylinder of :data:`DEFAULT_RADIUS` (5 cm) around the tool, unbounded."""
+        return cls(
+            id=constraint_id, center=tuple(float(v) for v in position), radius=DEFAULT_RADIUS
+        )
+
+    def hologram(
+        self, tool_position: NDArray[np.float64] | None, extent: float
+    ) -> list[HologramPart]:
+        """The ``cylinder`` between the height bounds and its ``axis`` line."""
+        center, quat = self.gizmo_pose()
+        normal = axis_vector(self.axis)
+        low, high = self.height_min, self.height_max
+        if low is None and high is None:
+            low, high = -extent / 2.0, extent / 2.0
+        elif low is None:
+            low = high - extent  # type: ignore[operator]
+        elif high is None:
+            high = low + extent
+        assert low is not None and high is not None
+        middle = center + 0.5 * (low + high) * normal
+        return [
+            Cylinder("cylinder", middle, quat, self.radius, high - low),
+            Polyline("axis", np.array([center + low * normal, center + high * normal])),
+        ]
+
+    # ------------------------------------------------------------------ cairo-lfd import
+
+    @classmethod
+    def from_cairo(cls, entry: CairoEntry) -> Self:
+        """cairo-lfd's ``OverUnderConstraint(threshold_distance, reference_pose.position, axis)``.
+
+        → ``center = reference_pose.position``, ``radius = threshold_distance``, the axis, no
+        height bounds, named ``over_receptacle`` (``above_item_id``/``below_item_id`` and the
+        reference orientation are not geometric conditions and are dropped).
+        """
+        radius = entry.get("threshold_distance", "the radius (m)")
+        pose = entry.get("reference_pose", "the reference pose with a position")
+        if not isinstance(pose, Mapping) or "position" not in pose:
+            raise entry.error("reference_pose.position", "[x, y, z] in m")
+        axis = entry.args.get("axis", "z")
+        return entry.wrap(
+            lambda: cls(
+                id=entry.id,
+                name="over_receptacle",
+                center=pose["position"],
+                radius=radius,
+                axis=axis,
+            )
+        )

@@ -278,7 +278,7 @@ class SkillEditor:
         if constraint_id in existing:
             raise LfdError(f"a constraint called {constraint_id!r} already exists")
         position, quaternion = self.waypoint_pose(near)
-        constraint = default_constraint(template, constraint_id, position, quaternion)
+        constraint = TEMPLATES[template].default_at(constraint_id, position, quaternion)
         self._change(
             Draft(self.draft.constraints.with_constraint(constraint), self.draft.assignments)
         )
@@ -538,30 +538,3 @@ def relearn_summary(before: Skill, after: Skill, old: DemoSet, new: DemoSet) -> 
         else f"keyframes {n_before} → {n_after} (the keyframe structure changed)"
     )
     return f"relearnt from {len(now)} demonstrations{listed}: {keyframes}"
-
-
-def default_constraint(
-    template: str,
-    constraint_id: str,
-    position: NDArray[np.float64],
-    quaternion: NDArray[np.float64],
-) -> Constraint:
-    """A new constraint of ``template`` at a tool pose (see :meth:`SkillEditor.add_constraint`)."""
-    from arc_editor.constraints import HeightConstraint, OrientationConstraint, OverUnderConstraint
-
-    if template == "height":
-        return HeightConstraint(
-            id=constraint_id, reference_height=float(position[2]) - 0.05, direction="above"
-        )
-    if template == "orientation":
-        return OrientationConstraint(
-            id=constraint_id,
-            reference_quaternion_wxyz=tuple(float(v) for v in quaternion),
-            max_angle_deg=15.0,
-            axis="x",
-        )
-    if template == "over_under":
-        return OverUnderConstraint(
-            id=constraint_id, center=tuple(float(v) for v in position), radius=0.05
-        )
-    raise LfdError(f"no default for constraint template {template!r}")
