@@ -17,8 +17,6 @@ from arc_editor.errors import ConstraintError
 from arc_editor.geometry import WXYZ_FROM_XYZW
 from arc_editor.validation import describe, is_finite_number
 
-UPRIGHT_POSE_FIELD = "robots[0].init_args.upright_pose.orientation"
-
 T = TypeVar("T")
 
 
@@ -64,18 +62,16 @@ class CairoEntry(NamedTuple):
 
     def quaternion(self, key: str) -> tuple[float, ...]:
         """``init_args[key]``, an (x, y, z, w) quaternion, as raw (w, x, y, z)."""
-        value = self.get(key, "a quaternion [x, y, z, w]")
-        return _xyzw_to_wxyz(value, self.path, self.field(key))
+        return self.wxyz(self.get(key, "a quaternion [x, y, z, w]"), self.field(key))
 
-    def upright_orientation(self) -> tuple[float, ...]:
-        """The config's ``robots[0].init_args.upright_pose.orientation`` as raw (w, x, y, z)."""
-        try:
-            orientation = self.config["robots"][0]["init_args"]["upright_pose"]["orientation"]
-        except (KeyError, IndexError, TypeError) as exc:
+    def wxyz(self, value: Any, field: str) -> tuple[float, ...]:
+        """An (x, y, z, w) quaternion found at ``field`` of the file, as raw (w, x, y, z) (the
+        constraint built from it validates the numbers)."""
+        if not isinstance(value, list | tuple) or len(value) != 4:
             raise ConstraintError(
-                self.path, UPRIGHT_POSE_FIELD, "the upright pose an OrientationConstraint refers to"
-            ) from exc
-        return _xyzw_to_wxyz(orientation, self.path, UPRIGHT_POSE_FIELD)
+                self.path, field, f"a quaternion [x, y, z, w] (got {describe(value)})"
+            )
+        return tuple(value[i] for i in WXYZ_FROM_XYZW)
 
     def wrap(self, build: Callable[[], T]) -> T:
         """``build()``, its :class:`ConstraintError` re-raised about this entry's arguments."""
@@ -83,9 +79,3 @@ class CairoEntry(NamedTuple):
             return build()
         except ConstraintError as exc:
             raise ConstraintError(self.path, self.where, f"{exc.field}: {exc.expected}") from exc
-
-
-def _xyzw_to_wxyz(value: Any, path: Path | None, field: str) -> tuple[float, ...]:
-    if not isinstance(value, list | tuple) or len(value) != 4:
-        raise ConstraintError(path, field, f"a quaternion [x, y, z, w] (got {describe(value)})")
-    return tuple(value[i] for i in WXYZ_FROM_XYZW)  # raw: validated by the constraint

@@ -77,6 +77,7 @@ from arc_editor.constraints.base import Constraint, Terms
 from arc_editor.constraints.cairo_entry import CairoEntry
 from arc_editor.constraints.gizmo import Slider, check_gizmo_pose, keep_quaternion, slider
 from arc_editor.constraints.hologram import Cone, Fan, HologramPart, Polyline, perpendicular_basis
+from arc_editor.errors import ConstraintError
 from arc_editor.geometry import (
     cross,
     positive_w,
@@ -327,7 +328,7 @@ class OrientationConstraint(Constraint):
             reference = entry.quaternion("reference_orientation")
         else:
             axis = entry.get("axis", '"x", "y" or "z"')
-            reference = entry.upright_orientation()
+            reference = _upright_orientation(entry)
         return entry.wrap(
             lambda: cls(
                 id=entry.id,
@@ -337,3 +338,18 @@ class OrientationConstraint(Constraint):
                 max_angle_deg=angle,
             )
         )
+
+
+UPRIGHT_POSE_FIELD = "robots[0].init_args.upright_pose.orientation"
+"""Where a cairo-lfd config keeps the orientation its ``OrientationConstraint`` refers to."""
+
+
+def _upright_orientation(entry: CairoEntry) -> tuple[float, ...]:
+    """The config's upright pose orientation, (x, y, z, w) in the file, as raw (w, x, y, z)."""
+    try:
+        orientation = entry.config["robots"][0]["init_args"]["upright_pose"]["orientation"]
+    except (KeyError, IndexError, TypeError) as exc:
+        raise ConstraintError(
+            entry.path, UPRIGHT_POSE_FIELD, "the upright pose an OrientationConstraint refers to"
+        ) from exc
+    return entry.wxyz(orientation, UPRIGHT_POSE_FIELD)
