@@ -97,6 +97,8 @@ DEFAULT_AXIS = "x"
 CONE_AXIS = "x"
 """The tool axis of cairo-lfd's ``ConeConstraint`` (chosen from the data, see
 :meth:`OrientationConstraint.from_cairo`)."""
+UPRIGHT_POSE_FIELD = "robots[0].init_args.upright_pose.orientation"
+"""Where a cairo-lfd config keeps the orientation its ``OrientationConstraint`` refers to."""
 CONE_LENGTH = 0.15
 """Slant length of the hologram's cone (m)."""
 CONE_SEGMENTS = 48
@@ -312,9 +314,10 @@ class OrientationConstraint(Constraint):
             → the reference orientation ``robots[0].init_args.upright_pose.orientation``
             (x, y, z, w), tool ``axis`` ("x"/"y"/"z"), ``max_angle_deg = threshold_angle``, free
             twist, named ``upright``. On ``cup_pour_repair`` the config says 5° while the
-            recording behaved like ~20° (see :func:`~arc_editor.constraints.cairo.
-            label_consistency`): most labelled frames violate the 5° constraint. The threshold is
-            imported unchanged — fixing it is an edit the user makes and sees.
+            recording behaved like ~20° (see
+            :func:`~arc_editor.constraints.cairo.label_consistency`): most labelled frames
+            violate the 5° constraint. The threshold is imported unchanged — fixing it is an edit
+            the user makes and sees.
         ``ConeConstraint(threshold_angle, reference_orientation)``
             → around ``reference_orientation`` (x, y, z, w) with tool axis :data:`CONE_AXIS` =
             ``"x"``, named ``upright``. The config names no axis; over the nine ``ipd_pouring``
@@ -338,10 +341,6 @@ class OrientationConstraint(Constraint):
                 max_angle_deg=angle,
             )
         )
-
-
-UPRIGHT_POSE_FIELD = "robots[0].init_args.upright_pose.orientation"
-"""Where a cairo-lfd config keeps the orientation its ``OrientationConstraint`` refers to."""
 
 
 def _upright_orientation(entry: CairoEntry) -> tuple[float, ...]:
