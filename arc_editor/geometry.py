@@ -281,3 +281,11 @@ def to_rotation(quaternions_wxyz: ArrayLike) -> Rotation:
 def from_rotation(rotation: Rotation) -> NDArray[np.float64]:
     """The quaternions (…, 4), :math:`w \\ge 0`, of a scipy ``Rotation``."""
     return positive_w(rotation.as_quat(scalar_first=True))
+
+
+def perpendicular_basis(n: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Unit :math:`e_1, e_2` with :math:`(e_1, e_2, n)` right-handed and orthonormal."""
+    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = helper - (helper @ n) * n
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(n, e1)

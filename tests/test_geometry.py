@@ -290,3 +290,15 @@ def test_cross_is_numpys_bit_for_bit(rng: np.random.Generator) -> None:
     np.testing.assert_array_equal(cross(a, b), np.cross(a, b))
     np.testing.assert_array_equal(cross(a, b[0]), np.cross(a, b[0]))
     np.testing.assert_array_equal(cross(a[0], b[0]), np.cross(a[0], b[0]))
+
+
+def test_perpendicular_basis_is_right_handed_and_orthonormal() -> None:
+    from arc_editor.geometry import perpendicular_basis
+
+    rng = np.random.default_rng(3)
+    for n in [np.array([1.0, 0, 0]), np.array([0, 0, 1.0]), *rng.normal(size=(20, 3))]:
+        n = n / np.linalg.norm(n)
+        e1, e2 = perpendicular_basis(n)
+        frame = np.stack([e1, e2, n], axis=1)
+        np.testing.assert_allclose(frame.T @ frame, np.eye(3), atol=1e-12)
+        assert np.linalg.det(frame) == pytest.approx(1.0)

@@ -75,11 +75,3 @@ class Fan(NamedTuple):
 
 HologramPart = Box | Cylinder | Polyline | Arrows | Cone | Fan
 """One named shape of a hologram."""
-
-
-def perpendicular_basis(n: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Unit :math:`e_1, e_2` with :math:`(e_1, e_2, n)` right-handed and orthonormal."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    e1 = helper - (helper @ n) * n
-    e1 /= np.linalg.norm(e1)
-    return e1, np.cross(n, e1)

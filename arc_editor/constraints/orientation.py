@@ -76,10 +76,11 @@ from arc_editor.constraints._checks import (
 from arc_editor.constraints.base import Constraint, Terms
 from arc_editor.constraints.cairo_entry import CairoEntry
 from arc_editor.constraints.gizmo import Slider, check_gizmo_pose, keep_quaternion, slider
-from arc_editor.constraints.hologram import Cone, Fan, HologramPart, Polyline, perpendicular_basis
+from arc_editor.constraints.hologram import Cone, Fan, HologramPart, Polyline
 from arc_editor.errors import ConstraintError
 from arc_editor.geometry import (
     cross,
+    perpendicular_basis,
     positive_w,
     quat_conjugate,
     quat_multiply,

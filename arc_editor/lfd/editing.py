@@ -266,10 +266,7 @@ class SkillEditor:
     ) -> str:
         """Add a constraint of ``template`` placed at keyframe ``near``'s waypoint; returns its id.
 
-        Defaults a person can start from: a height plane 5 cm below the waypoint (above), an
-        orientation cone of 15° around the waypoint's orientation (tool x axis, the cup axis of
-        the built-in tasks), an over-under cylinder of radius 5 cm around the waypoint.
-        """
+        The template chooses its own starting values there (its ``default_at``)."""
         if not isinstance(template, str) or template not in TEMPLATES:
             raise LfdError(f"unknown constraint template {template!r}; known: {sorted(TEMPLATES)}")
         existing = set(self.draft.constraints)
