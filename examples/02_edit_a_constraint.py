@@ -10,7 +10,7 @@ a background worker) → ``finish``, which installs the rebuilt model. Two edits
 
 from __future__ import annotations
 
-from arc_editor.lfd.editing import run_model_job
+from arc_editor.lfd.model_job import run_model_job
 from arc_editor.workspace import open_skill_editor, open_workspace
 
 

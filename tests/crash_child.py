@@ -16,7 +16,8 @@ import signal
 import sys
 from pathlib import Path
 
-from arc_editor.lfd.editing import SkillEditor, run_model_job
+from arc_editor.lfd.editing import SkillEditor
+from arc_editor.lfd.model_job import run_model_job
 from arc_editor.lfd.session import SessionWriter, load_session
 from arc_editor.robot import Sawyer
 from arc_editor.scene import load_scene

@@ -16,7 +16,7 @@ import pytest
 from editor_fixtures import make_controller
 
 from arc_editor.errors import ArcEditorError
-from arc_editor.lfd import editing
+from arc_editor.lfd import model_job
 from arc_editor.lfd.session import read_session
 from arc_editor.ui.controller import EditorController
 
@@ -47,14 +47,14 @@ def gate_rebuilds(ctl: EditorController) -> threading.Event:
 def gate_relearns(monkeypatch: pytest.MonkeyPatch) -> tuple[threading.Event, threading.Event]:
     """Make relearns wait: (started, release)."""
     started, release = threading.Event(), threading.Event()
-    original = editing.build_skill
+    original = model_job.build_skill
 
     def held(*args: Any, **kwargs: Any) -> Any:
         started.set()
         assert release.wait(TIMEOUT_S)
         return original(*args, **kwargs)
 
-    monkeypatch.setattr(editing, "build_skill", held)
+    monkeypatch.setattr(model_job, "build_skill", held)
     return started, release
 
 
@@ -179,7 +179,7 @@ def test_a_job_failing_with_any_exception_ends_its_progress(
     def broken(*args: Any, **kwargs: Any) -> Any:
         raise ZeroDivisionError("a bug in learning")
 
-    monkeypatch.setattr(editing, "build_skill", broken)
+    monkeypatch.setattr(model_job, "build_skill", broken)
     skill = session.skill
     model = skill.editor.model
     assert skill.relearn().result(TIMEOUT_S) is False

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from skill_fixtures import small_skill
 
-from arc_editor.lfd.editing import Draft, DraftError
+from arc_editor.lfd.draft import Draft, DraftError
 from arc_editor.lfd.session import SessionFileError, SessionWriter, load_session, read_session
 from arc_editor.lfd.skill_file import SkillFileError
 from arc_editor.robot import Sawyer

@@ -12,7 +12,7 @@ import pytest
 from editor_fixtures import make_controller
 
 from arc_editor.errors import LfdError
-from arc_editor.lfd.editing import relearn_summary
+from arc_editor.lfd.model_job import relearn_summary
 from arc_editor.lfd.session import read_session
 from arc_editor.ui.controller import EditorController
 

@@ -1,16 +1,16 @@
 """Editing a skill's constraints: drafts, undo/redo, and rebuilds as jobs with generations.
 
-The editor separates the *draft* (the constraint set and per-keyframe constraint assignments the
-user is shaping) from the *model* (the last skill successfully rebuilt from a draft). Edits change
-the draft at once, so holograms and red flags follow the user live; **Send to Robot** rebuilds the
-model from the draft as a job.
+The editor separates the *draft* (:mod:`arc_editor.lfd.draft`: the constraint set and
+per-keyframe constraint assignments the user is shaping) from the *model* (the last skill
+successfully rebuilt from a draft). Edits change the draft at once, so holograms and red flags
+follow the user live; **Send to Robot** rebuilds the model from the draft as a job.
 
 A :class:`SkillEditor` is not thread-safe on purpose: it belongs to one owner (the editor's
 command thread, :mod:`arc_editor.ui.owner`) that alone calls its methods. Jobs never touch it:
 :meth:`SkillEditor.begin_rebuild` / :meth:`SkillEditor.begin_relearn` hand out a
-:class:`ModelJob` (a snapshot: generation, draft, model), :func:`run_model_job` runs it anywhere
-(pure: same inputs, same skill), and :meth:`SkillEditor.finish` installs its outcome only if it is
-still current:
+:class:`~arc_editor.lfd.model_job.ModelJob` (a snapshot: generation, draft, model),
+:func:`~arc_editor.lfd.model_job.run_model_job` runs it anywhere (pure: same inputs, same skill),
+and :meth:`SkillEditor.finish` installs its outcome only if it is still current:
 
 - a newer Send, a relearn or a loaded session supersedes a running job (its generation is stale):
   its result changes nothing;
@@ -33,172 +33,32 @@ Everything here is core logic without viser; :mod:`arc_editor.ui` renders it.
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from arc_editor.constraints import ConstraintSet
 from arc_editor.constraints.base import Constraint
 from arc_editor.constraints.registry import TEMPLATES
 from arc_editor.demos.demo_set import DemoEntry, DemoSet
 from arc_editor.demos.model import Demonstration
-from arc_editor.errors import ArcEditorError, InputFileError, LfdError
+from arc_editor.errors import LfdError
+from arc_editor.lfd.draft import Draft
+from arc_editor.lfd.model_job import (
+    ModelJob,
+    ModelOutcome,
+    RebuildStatus,
+    relearn_summary,
+)
 from arc_editor.lfd.reconstruction import Reconstruction
-from arc_editor.lfd.skill import Skill, build_skill
+from arc_editor.lfd.skill import Skill
 from arc_editor.robot import Sawyer
-from arc_editor.validation import expect_dict, expect_key, expect_str_list
 
 if TYPE_CHECKING:
     from arc_editor.scene import Scene
-
-
-class DraftError(InputFileError):
-    """A saved draft is malformed or does not fit the skill it is saved with."""
-
-
-@dataclass(frozen=True)
-class Draft:
-    """What the user is editing: a constraint set and each keyframe's constraint ids."""
-
-    constraints: ConstraintSet
-    assignments: Mapping[int, frozenset[str]]
-
-    @classmethod
-    def of(cls, skill: Skill) -> Draft:
-        return cls(skill.constraints, {k.index: k.constraint_ids for k in skill.keyframes})
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "constraints": self.constraints.to_json(),
-            "assignments": {str(k): sorted(v) for k, v in sorted(self.assignments.items())},
-        }
-
-    @classmethod
-    def from_json(cls, payload: Any, path: str | Path | None = None) -> Draft:
-        """Parse a saved draft, checking every type (``"6": "upright"`` is not a list of ids)."""
-        payload = expect_dict(
-            payload, path, "draft", DraftError, what="an object with constraints and assignments"
-        )
-        constraints = ConstraintSet.from_json(
-            expect_key(payload, "constraints", path, "draft", DraftError), path
-        )
-        raw = expect_dict(
-            payload.get("assignments"),
-            path,
-            "draft.assignments",
-            DraftError,
-            what="an object: keyframe index → list of constraint ids",
-        )
-        assignments: dict[int, frozenset[str]] = {}
-        for key, value in raw.items():
-            where = f"draft.assignments.{key}"
-            if not (key.isdecimal() and len(key) <= 9):
-                raise DraftError(path, where, "a keyframe index (a whole number ≥ 0)")
-            ids = expect_str_list(value, path, where, DraftError, what="a list of constraint ids")
-            unknown = sorted(set(ids) - set(constraints))
-            if unknown:
-                raise DraftError(
-                    path, where, f"ids of the draft's constraints (unknown: {', '.join(unknown)})"
-                )
-            assignments[int(key)] = frozenset(ids)
-        return cls(constraints, assignments)
-
-    def check_fits(self, skill: Skill, path: str | Path | None = None) -> None:
-        """Raise :class:`DraftError` unless every keyframe the draft names exists in ``skill``."""
-        indices = {k.index for k in skill.keyframes}
-        unknown = sorted(set(self.assignments) - indices)
-        if unknown:
-            raise DraftError(
-                path,
-                f"draft.assignments.{unknown[0]}",
-                f"a keyframe of the skill (it has {min(indices)}–{max(indices)}; "
-                f"the draft names {', '.join(map(str, unknown[:5]))})",
-            )
-
-
-@dataclass
-class RebuildStatus:
-    """What the GUI shows about rebuilding."""
-
-    running: bool = False
-    progress: float = 0.0
-    message: str = ""
-    last_error: str = ""
-    duration_s: float = 0.0
-    """Wall time of the last installed rebuild (kept out of snapshots: it varies run to run)."""
-
-
-class ModelJob(NamedTuple):
-    """A rebuild or relearn to run off the owner thread: everything it reads, frozen."""
-
-    kind: str
-    """``"rebuild"`` or ``"relearn"``."""
-    generation: int
-    draft_revision: int
-    draft: Draft
-    model: Skill
-    robot: Sawyer
-    scene: Scene | None
-    demos: tuple[Any, ...] = ()
-
-
-class ModelOutcome(NamedTuple):
-    """What a finished :class:`ModelJob` produced: a model and its reconstruction, or an error."""
-
-    job: ModelJob
-    model: Skill | None
-    reconstruction: Reconstruction | None
-    error: str = ""
-    duration_s: float = 0.0
-
-
-Progress = Callable[[str, int, int], None]
-
-
-def run_model_job(job: ModelJob, progress: Progress | None = None) -> ModelOutcome:
-    """Run a rebuild or relearn (pure; any thread). Failures of any kind become an outcome."""
-    began = time.perf_counter()
-    try:
-        if job.kind == "relearn":
-            skill = build_skill(
-                list(job.demos),
-                job.draft.constraints,
-                robot=job.robot,
-                params=job.model.params,
-                seed=job.model.seed,
-                scene_name=job.model.scene_name,
-                progress=progress,
-            )
-        else:
-            changed = {
-                index: ids
-                for index, ids in job.draft.assignments.items()
-                if job.model.keyframe(index).constraint_ids != ids
-            }
-            skill = job.model.rebuild(
-                constraints=job.draft.constraints,
-                assignments=changed,
-                robot=job.robot,
-                progress=progress,
-            )
-        reconstruction = skill.reconstruct(job.robot, scene=job.scene)
-        if not reconstruction.success:
-            raise LfdError(
-                f"the {'relearnt' if job.kind == 'relearn' else 'rebuilt'} skill cannot be "
-                f"reconstructed: {reconstruction.reason}"
-            )
-    except ArcEditorError as exc:
-        return ModelOutcome(job, None, None, str(exc), time.perf_counter() - began)
-    except Exception as exc:  # a bug in a job must end the job, not the editor
-        return ModelOutcome(
-            job, None, None, f"{type(exc).__name__}: {exc}", time.perf_counter() - began
-        )
-    return ModelOutcome(job, skill, reconstruction, "", time.perf_counter() - began)
 
 
 @dataclass(frozen=True)
@@ -521,20 +381,3 @@ class SkillEditor:
             self.status.running = False
             self.status.progress = 1.0
             self.status.message = message
-
-
-def relearn_summary(before: Skill, after: Skill, old: DemoSet, new: DemoSet) -> str:
-    """What a relearn changed, in one line: the demonstrations, then the keyframes (a changed
-    keyframe structure said as such, since the draft's assignments start again from it)."""
-    was, now = old.training_keys, new.training_keys
-    added = [new.get(key).name for key in new.keys if key in now - was]
-    dropped = [entry.name for entry in old if entry.key in was - now]
-    changes = [f"+{name}" for name in added] + [f"−{name}" for name in dropped]
-    listed = f" ({', '.join(changes)})" if changes else ""
-    n_before, n_after = len(before.keyframes), len(after.keyframes)
-    keyframes = (
-        f"{n_after} keyframes, as before"
-        if n_before == n_after
-        else f"keyframes {n_before} → {n_after} (the keyframe structure changed)"
-    )
-    return f"relearnt from {len(now)} demonstrations{listed}: {keyframes}"

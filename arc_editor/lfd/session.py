@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 from arc_editor.demos.demo_set import DemoSet, trained_by
 from arc_editor.errors import ArcEditorError, InputFileError
 from arc_editor.fileio import atomic_write_json, check_header, read_json
-from arc_editor.lfd.editing import Draft
+from arc_editor.lfd.draft import Draft
 from arc_editor.lfd.reconstruction import Reconstruction
 from arc_editor.lfd.skill import Skill
 from arc_editor.lfd.skill_file import (

@@ -29,7 +29,8 @@ from numpy.typing import ArrayLike
 
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError, LfdError
-from arc_editor.lfd.editing import ModelJob, ModelOutcome, SkillEditor, run_model_job
+from arc_editor.lfd.editing import SkillEditor
+from arc_editor.lfd.model_job import ModelJob, ModelOutcome, run_model_job
 from arc_editor.lfd.session import SessionWriter, load_session
 from arc_editor.ui.holograms import hologram_nodes
 from arc_editor.ui.owner import Owner, owned

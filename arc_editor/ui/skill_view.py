@@ -9,7 +9,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from arc_editor.lfd.editing import Draft, SkillEditor
+from arc_editor.lfd.draft import Draft
+from arc_editor.lfd.editing import SkillEditor
 from arc_editor.ui.skill_nodes import Ghost
 
 
