@@ -31,14 +31,12 @@ def main() -> None:
     print(f"success: {result.success} {result.reason}".rstrip())
     for segment in result.segments:
         ids = "+".join(sorted(segment.constraint_ids)) or "unconstrained"
-        print(
-            f"  segment {ids:40s} {len(segment.q):4d} states, compliance {segment.compliance:.0%}"
-        )
+        states = segment.path.states
+        print(f"  segment {ids:40s} {states:4d} states, compliance {segment.compliance:.0%}")
     if result.success:
-        metrics = path_metrics(
-            result.q, problem.space.task_points(result.q), result.state_holds, None
-        )
-        print(f"states: {len(result.q)}, planning time {result.planning_time_s:.1f} s")
+        path = result.path
+        metrics = path_metrics(path.q, problem.space.task_points(path.q), path.compliant, None)
+        print(f"states: {path.states}, planning time {result.planning_time_s:.1f} s")
         joints = metrics.path_length_q
         print(f"path length: {metrics.path_length:.3f} m ({joints:.2f} rad in joint space)")
 

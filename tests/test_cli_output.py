@@ -102,19 +102,20 @@ def test_failed_plan_json_is_strict(
     """A failed segment can report an unbounded time and an undefined (NaN) compliance; the
     summary ``plan --json`` prints must still parse. The planner is replaced by one that fails
     at once that way (a real search would only fail on the clock)."""
+    from arc_editor.lfd.joint_path import JointPath
     from arc_editor.planning import ipd
+    from arc_editor.planning.constrained import PlanResult
 
     def failing_plan(problem, settings, *, seed, progress=None) -> ipd.IpdResult:
         dof = problem.space.dof
-        segment = ipd.Segment(
-            frozenset({"upright"}), False, "gave up", np.zeros((0, dof)), math.nan, 0, math.inf
+        empty = JointPath.empty(dof)
+        segment = PlanResult(
+            False, "gave up", empty, math.inf, math.nan, constraint_ids=frozenset({"upright"})
         )
         return ipd.IpdResult(
             False,
             "segment 1/1: gave up",
-            np.zeros((0, dof)),
-            np.zeros(0, dtype=np.int64),
-            np.zeros(0, dtype=bool),
+            empty,
             [],
             [],
             [segment],

@@ -193,7 +193,9 @@ def _renamed_skill(tmp_path: Path) -> tuple[Path, dict[str, str]]:
 @pytest.fixture
 def stand_in_planner(monkeypatch: pytest.MonkeyPatch) -> None:
     """A plan through keyframes 0 → 3 → 12 at once (a real search takes seconds)."""
+    from arc_editor.lfd.joint_path import JointPath
     from arc_editor.planning import ipd
+    from arc_editor.planning.constrained import PlanResult
 
     def plan(problem, settings, *, seed, progress=None) -> ipd.IpdResult:
         dof = problem.space.dof
@@ -205,14 +207,13 @@ def stand_in_planner(monkeypatch: pytest.MonkeyPatch) -> None:
         for s, shared in enumerate((frozenset(), frozenset({"clearance"}))):
             progress("segments", s, 2)
             holds = np.ones(3, dtype=bool)
-            segments.append(ipd.Segment(shared, True, "", q[:3], 1.0, 0, 0.01, 0, holds))
+            path = JointPath.single_segment(q[:3], holds)
+            segments.append(PlanResult(True, "", path, 0.01, 1.0, constraint_ids=shared))
         progress("segments", 2, 2)
         return ipd.IpdResult(
             True,
             "",
-            q,
-            np.array([0, 0, 0, 1, 1]),
-            np.ones(5, dtype=bool),
+            JointPath(q, np.array([0, 0, 0, 1, 1]), np.ones(5, dtype=bool)),
             [q[0], q[2], q[4]],
             ids,
             segments,

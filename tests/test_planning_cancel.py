@@ -312,7 +312,7 @@ def test_shortcutting_is_cancelled(blocked) -> None:
     space, ids, start, goal = blocked
     found = plan_segment(space, ids, start, goal, time_limit=60.0, seed=1, shortcut_attempts=0)
     assert found.success, found.reason
-    waypoints = found.q[:: max(1, len(found.q) // 12)]
+    waypoints = found.path.q[:: max(1, found.path.states // 12)]
     token = CancelToken()
     counting = CountingSpace(space, 3, lambda: token.cancel("edit"))
     rng = np.random.default_rng(0)

@@ -31,11 +31,11 @@ def test_upright_segment_is_planned_and_rechecked(robot: Sawyer) -> None:
     result = plan_segment(space, {"upright"}, start, goal, time_limit=20.0, seed=1)
     assert result.success, result.reason
     assert result.compliance == 1.0
-    np.testing.assert_allclose(result.q[0], start, atol=1e-6)
-    np.testing.assert_allclose(result.q[-1], goal, atol=1e-6)
-    compliance, hits = path_compliance(robot, [upright], result.q, scene)
+    np.testing.assert_allclose(result.path.q[0], start, atol=1e-6)
+    np.testing.assert_allclose(result.path.q[-1], goal, atol=1e-6)
+    compliance, hits = path_compliance(robot, [upright], result.path.q, scene)
     assert compliance == 1.0 and hits == 0
-    assert np.abs(np.diff(result.q, axis=0)).max() < 0.2  # densely interpolated
+    assert np.abs(np.diff(result.path.q, axis=0)).max() < 0.2  # densely interpolated
 
 
 def test_start_violating_the_segment_is_refused(robot: Sawyer) -> None:
@@ -43,7 +43,7 @@ def test_start_violating_the_segment_is_refused(robot: Sawyer) -> None:
     above = HeightConstraint(id="sky", reference_height=1.5)
     result = plan_segment(SawyerSpace(robot, {"sky": above}), {"sky"}, start, goal, time_limit=1.0)
     assert not result.success and "start state violates" in result.reason
-    assert len(result.q) == 0
+    assert result.path.states == 0
 
 
 def test_goal_in_collision_is_refused(robot: Sawyer) -> None:
@@ -83,7 +83,7 @@ def test_off_manifold_end_is_bridged_only_within_the_relaxed_tolerance(robot: Sa
     relaxed = plan_segment(space, {"upright"}, start, tilted, time_limit=20.0, relaxed_distance=1.0)
     assert relaxed.success, relaxed.reason
     assert relaxed.relaxed_states > 0 and relaxed.compliance < 1.0
-    np.testing.assert_allclose(relaxed.q[-1], tilted)
+    np.testing.assert_allclose(relaxed.path.q[-1], tilted)
     too_far = plan_segment(space, {"upright"}, start, tilted, time_limit=2.0, relaxed_distance=1e-3)
     assert not too_far.success and "beyond the relaxed tolerance" in too_far.reason
 
@@ -117,8 +117,8 @@ def test_other_ompl_planners_can_be_chosen(
     assert len(made) == 1  # exactly that planner class was built
     if result.success:
         assert result.compliance == 1.0
-        np.testing.assert_allclose(result.q[0], start, atol=1e-6)
-        np.testing.assert_allclose(result.q[-1], goal, atol=1e-6)
+        np.testing.assert_allclose(result.path.q[0], start, atol=1e-6)
+        np.testing.assert_allclose(result.path.q[-1], goal, atol=1e-6)
     else:
         assert "no path found within" in result.reason, result.reason
 

@@ -11,6 +11,7 @@ from finite_differences import central_difference, central_jacobian
 from arc_editor.cli import main
 from arc_editor.constraints import HeightConstraint
 from arc_editor.errors import PlanningError, TrajectoryFileError
+from arc_editor.lfd.joint_path import JointPath
 from arc_editor.planning.constrained import plan_segment
 from arc_editor.planning.ipd import IpdSettings, plan_ipd, transition_keyframes
 from arc_editor.planning.metrics import adherence_to_style, path_length, resample_by_arc_length
@@ -78,15 +79,16 @@ def test_omega_optimization_plans_the_pouring_skill_and_every_state_is_rechecked
         assert space.holds(keyframe.constraint_ids, q)[0]
         assert not space.collides(q[None])[0]
     # independent re-check of the joined path: no collisions, each segment's constraints hold
-    assert not space.collides(result.q).any()
+    path = result.path
+    assert not space.collides(path.q).any()
     for s, segment in enumerate(result.segments):
-        states = result.q[result.segment_of_state == s]
+        states = path.q[path.segment == s]
         assert space.holds(segment.constraint_ids, states).all()
     assert result.adherence_to_function == 1.0
-    assert np.abs(np.diff(result.q, axis=0)).max() <= space.resolution + 1e-9
+    assert np.abs(np.diff(path.q, axis=0)).max() <= space.resolution + 1e-9
     # the path passes through the intersection points in order
     for q in result.nodes:
-        assert np.min(np.abs(result.q - q).max(axis=1)) < 1e-9
+        assert np.min(np.abs(path.q - q).max(axis=1)) < 1e-9
 
 
 @pytest.mark.slow
@@ -116,7 +118,7 @@ def test_unsatisfiable_constraints_give_a_reason_not_a_path(
     )
     assert not result.success
     assert f"keyframe {k.index}" in result.reason and "no valid intersection point" in result.reason
-    assert len(result.q) == 0
+    assert result.path.states == 0
 
 
 def test_unknown_constraints_and_bad_settings_raise(
@@ -154,7 +156,7 @@ def test_a_timeout_is_a_failure_with_its_reason(robot: Sawyer, problem: Planning
     assert not blocked.collides(np.vstack([start, goal])).any()
     result = plan_segment(blocked, segment_ids, start, goal, time_limit=1e-3)
     assert not result.success
-    assert "no path found within" in result.reason and len(result.q) == 0
+    assert "no path found within" in result.reason and result.path.states == 0
 
 
 def test_metrics_on_known_curves() -> None:
@@ -173,13 +175,13 @@ def test_plan_command_writes_a_trajectory_that_loads(tmp_path, capsys) -> None:
     summary = json.loads(capsys.readouterr().out)
     assert code == 0 and summary["success"], summary["reason"]
     trajectory = load_trajectory(out)
-    assert trajectory.q.shape == (summary["states"], 7)
-    assert trajectory.state_holds.all() and trajectory.info["method"] == "oo"
+    assert trajectory.path.q.shape == (summary["states"], 7)
+    assert trajectory.path.compliant.all() and trajectory.info["method"] == "oo"
     payload = json.loads(out.read_text())
-    payload["state_holds"] = payload["state_holds"][:-1]
+    payload["compliant"] = payload["compliant"][:-1]
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(payload))
-    with pytest.raises(TrajectoryFileError, match="segment_of_state"):
+    with pytest.raises(TrajectoryFileError, match="like q and segment"):
         load_trajectory(bad)
     payload["version"] = 99
     bad.write_text(json.dumps(payload))
@@ -189,20 +191,48 @@ def test_plan_command_writes_a_trajectory_that_loads(tmp_path, capsys) -> None:
 
 def test_trajectory_round_trip(tmp_path, problem: PlanningProblem) -> None:
     class Fake:
-        q = np.zeros((3, 7))
-        segment_of_state = np.array([0, 0, 1])
-        state_holds = np.array([True, False, True])
+        path = JointPath(np.zeros((3, 7)), np.array([0, 0, 1]), np.array([True, False, True]))
         segments = (type("S", (), {"constraint_ids": frozenset({"a"})})(),) * 2
         nodes = (np.zeros(7), np.ones(7))
 
     saved = save_trajectory(trajectory_from_result(Fake(), {"method": "kf"}), tmp_path / "t.json")
     loaded = load_trajectory(saved)
-    np.testing.assert_array_equal(loaded.state_holds, Fake.state_holds)
+    for field in ("q", "segment", "compliant"):
+        np.testing.assert_array_equal(getattr(loaded.path, field), getattr(Fake.path, field))
+    assert loaded.path.position is None and loaded.path.collision is None
     assert loaded.segment_constraints == [["a"], ["a"]]
+
+
+def test_a_version_1_trajectory_still_loads(tmp_path) -> None:
+    payload = {
+        "schema": "arc-editor/trajectory",
+        "version": 1,
+        "q": [[0.0] * 7, [0.1] * 7, [0.2] * 7],
+        "segment_of_state": [0, 0, 1],
+        "state_holds": [True, True, False],
+        "segment_constraints": [["upright"], []],
+        "nodes": [[0.0] * 7, [0.2] * 7],
+        "info": {"method": "kf"},
+    }
+    old = tmp_path / "v1.json"
+    old.write_text(json.dumps(payload))
+    loaded = load_trajectory(old)
+    np.testing.assert_array_equal(loaded.path.segment, [0, 0, 1])
+    np.testing.assert_array_equal(loaded.path.compliant, [True, True, False])
+    assert loaded.path.dof == 7 and loaded.info == {"method": "kf"}
+    # a version 1 file's errors name its own keys
+    old.write_text(json.dumps({**payload, "state_holds": [True, True]}))
+    with pytest.raises(TrajectoryFileError, match=r"state_holds.*like q and segment_of_state"):
+        load_trajectory(old)
+    # and version 2 names (the fields) are not read from a version 1 file
+    del payload["segment_of_state"]
+    old.write_text(json.dumps({**payload, "segment": [0, 0, 1]}))
+    with pytest.raises(TrajectoryFileError, match="segment_of_state"):
+        load_trajectory(old)
 
 
 @pytest.mark.slow
 def test_the_same_seed_gives_the_same_plan(problem: PlanningProblem) -> None:
     first, second = (plan_ipd(problem, IpdSettings(method="kf"), seed=4) for _ in range(2))
     assert first.success == second.success
-    np.testing.assert_array_equal(first.q, second.q)
+    np.testing.assert_array_equal(first.path.q, second.path.q)

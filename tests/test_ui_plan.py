@@ -22,8 +22,10 @@ from editor_fixtures import make_controller
 
 from arc_editor import cli
 from arc_editor.errors import PlanningError
+from arc_editor.lfd.joint_path import JointPath
 from arc_editor.planning import ipd, plan_job
-from arc_editor.planning.ipd import IpdResult, Segment
+from arc_editor.planning.constrained import PlanResult
+from arc_editor.planning.ipd import IpdResult
 from arc_editor.planning.trajectory import save_trajectory, trajectory_from_result
 from arc_editor.ui.controller import EditorController
 from arc_editor.ui.plan_preview import PLAN_NODE
@@ -39,13 +41,18 @@ def fake_result(ctl: EditorController, *, success: bool = True, reason: str = ""
     n = len(q) if success else 0
     holds = np.ones(n, dtype=bool)
     holds[n // 3 : 2 * n // 3] = False
-    segment = Segment(frozenset({"upright"}), success, reason, q, 2 / 3, 0, 0.1)
+    segment = PlanResult(
+        success,
+        reason,
+        JointPath.single_segment(q, np.ones(len(q), dtype=bool)),
+        0.1,
+        2 / 3,
+        constraint_ids=frozenset({"upright"}),
+    )
     return IpdResult(
         success,
         reason,
-        q[:n] if success else np.zeros((0, 7)),
-        np.zeros(n, dtype=np.int64),
-        holds,
+        JointPath.single_segment(q[:n], holds) if success else JointPath.empty(7),
         [q[0], q[-1]],
         [frozenset({"upright"}), frozenset({"upright"})],
         [segment],
@@ -120,20 +127,20 @@ def test_plan_on_the_builtin_skill_becomes_the_preview(
 
     # the preview now plays the planned path, from its first to its last configuration
     q = preview_q(controller)
-    assert q.shape == result.q.shape
+    assert q.shape == result.path.q.shape
     assert q.shape != reconstruction_q.shape or not np.allclose(q, reconstruction_q)
-    np.testing.assert_allclose(q[0], result.q[0])
-    np.testing.assert_allclose(q[-1], result.q[-1])
+    np.testing.assert_allclose(q[0], result.path.q[0])
+    np.testing.assert_allclose(q[-1], result.path.q[-1])
     skill.preview.seek(10**6)
-    np.testing.assert_allclose(controller.state["/robot"].params["q"], result.q[-1])
+    np.testing.assert_allclose(controller.state["/robot"].params["q"], result.path.q[-1])
     skill.preview.seek(0)
     skill.preview.play()
     controller.tick(0.5)
     assert controller.state.gui["skill"]["preview"]["frame"] > 0
 
     # drawn blue/red per state by compliance, the reconstructed path hidden meanwhile
-    plan_colors_match(controller, result.state_holds)
-    positions, _ = skill.editor.robot.fk_pose(result.q)
+    plan_colors_match(controller, result.path.compliant)
+    positions, _ = skill.editor.robot.fk_pose(result.path.q)
     np.testing.assert_allclose(controller.state[PLAN_NODE].params["points"], positions)
     assert not controller.state[PATH_NODE].visible
 
@@ -143,8 +150,8 @@ def test_plan_on_the_builtin_skill_becomes_the_preview(
     assert (summary["method"], summary["sampling"], summary["seed"]) == ("oo", "biased", 0)
     assert summary["a2f"] == pytest.approx(result.adherence_to_function)
     assert summary["time_s"] == pytest.approx(result.planning_time_s)
-    assert summary["states"] == len(result.q) and not summary["running"]
-    assert gui["preview"]["source"] == "plan" and gui["preview"]["frames"] == len(result.q)
+    assert summary["states"] == len(result.path.q) and not summary["running"]
+    assert gui["preview"]["source"] == "plan" and gui["preview"]["frames"] == len(result.path.q)
     assert any(0.0 < p < 1.0 for p in progress), progress  # the progress bar moved
     title, body = controller.notifications[-1]
     assert title == "Planned" and "A2F" in body and " s" in body
@@ -159,8 +166,8 @@ def test_planned_path_colours_follow_state_holds(
     calls = stand_in(monkeypatch, lambda: result)
     assert controller.skill.preview.plan("kf", "uniform").result(timeout=TIMEOUT_S)
     assert calls[0]["settings"].method == "kf" and calls[0]["settings"].sampling == "uniform"
-    assert not result.state_holds.all() and result.state_holds.any()
-    plan_colors_match(controller, result.state_holds)
+    assert not result.path.compliant.all() and result.path.compliant.any()
+    plan_colors_match(controller, result.path.compliant)
     preview = controller.state.gui["skill"]["preview"]
     assert preview["compliance"] == pytest.approx(result.adherence_to_function)
     assert controller.state[PLAN_NODE].params["a2f"] == pytest.approx(result.adherence_to_function)
@@ -289,10 +296,10 @@ def test_a_trajectory_file_round_trips_into_the_preview(
     path = tmp_path / "plan.json"
     result = write_trajectory(controller, path)
     assert controller.skill.preview.load_trajectory_file(path)
-    np.testing.assert_allclose(preview_q(controller), result.q)
-    plan_colors_match(controller, result.state_holds)
+    np.testing.assert_allclose(preview_q(controller), result.path.q)
+    plan_colors_match(controller, result.path.compliant)
     gui = controller.state.gui["skill"]
-    assert gui["preview"]["source"] == "file" and gui["preview"]["frames"] == len(result.q)
+    assert gui["preview"]["source"] == "file" and gui["preview"]["frames"] == len(result.path.q)
     summary = gui["plan"]
     assert (summary["source"], summary["file"], summary["success"]) == ("file", str(path), True)
     assert (summary["method"], summary["sampling"], summary["seed"]) == ("kf", "uniform", 7)
@@ -301,7 +308,7 @@ def test_a_trajectory_file_round_trips_into_the_preview(
     assert "plan.json" in plan_text(summary)
 
 
-STATE_KEYS = ("q", "segment_of_state", "state_holds")
+STATE_KEYS = ("q", "segment", "compliant")
 
 
 def six(rows: list[list[float]]) -> list[list[float]]:
@@ -314,7 +321,7 @@ def six(rows: list[list[float]]) -> list[list[float]]:
         (lambda p: "{ not json", "not valid JSON"),
         (lambda p: json.dumps({**p, "version": 9}), "version"),
         (lambda p: json.dumps({**p, "q": six(p["q"]), "nodes": six(p["nodes"])}), "q"),
-        (lambda p: json.dumps({**p, "state_holds": p["state_holds"][:-1]}), "segment_of_state"),
+        (lambda p: json.dumps({**p, "compliant": p["compliant"][:-1]}), "like q and segment"),
         (lambda p: json.dumps({k: v for k, v in p.items() if k != "nodes"}), "nodes"),
         (lambda p: json.dumps({**p, "q": [[9.0] * 7, *p["q"][1:]]}), "q[0]"),
         (lambda p: json.dumps({**p, **{k: p[k][:1] for k in STATE_KEYS}}), "at least 2"),

@@ -167,8 +167,8 @@ def run_trials(
         measured: tuple[float | None, ...] = (None, None, None, None)
         task = None
         if result.success:
-            task = space.task_points(result.q)
-            measured = tuple(path_metrics(result.q, task, result.state_holds, case.gold))
+            task = space.task_points(result.path.q)
+            measured = tuple(path_metrics(result.path.q, task, result.path.compliant, case.gold))
         records.append(
             Trial(
                 case.participant,

@@ -74,7 +74,7 @@ def segment_rows(result: Any, constraints: Mapping[str, Any]) -> list[dict[str, 
         row.update(
             success=segment.success,
             reason=segment.reason,
-            states=len(segment.q),
+            states=segment.path.states,
             compliance=round(segment.compliance, 4),
             relaxed_states=segment.relaxed_states,
             planning_time_s=round(segment.planning_time_s, 4),
@@ -150,11 +150,10 @@ def run(args: argparse.Namespace) -> int:
         "intersection_points": intersection_rows(result, skill.constraints),
     }
     if result.success:
-        metrics = path_metrics(
-            result.q, problem.space.task_points(result.q), result.state_holds, None
-        )
+        path = result.path
+        metrics = path_metrics(path.q, problem.space.task_points(path.q), path.compliant, None)
         summary.update(
-            states=len(result.q),
+            states=path.states,
             path_length_m=round(metrics.path_length, 4),
             path_length_rad=round(metrics.path_length_q, 4),
             a2f=round(metrics.a2f, 4),
@@ -170,9 +169,10 @@ def run(args: argparse.Namespace) -> int:
         print_json(summary, indent=1)
     elif result.success:
         print(
-            f"planned {label} ({args.method.upper()}, {args.sampling}): {len(result.q)} states in "
-            f"{result.planning_time_s:.2f} s (intersection points {result.intersection_time_s:.2f} "
-            f"s), tool path {summary['path_length_m']:.3f} m, A2F {100 * summary['a2f']:.2f} %"
+            f"planned {label} ({args.method.upper()}, {args.sampling}): {summary['states']} states "
+            f"in {result.planning_time_s:.2f} s (intersection points "
+            f"{result.intersection_time_s:.2f} s), tool path {summary['path_length_m']:.3f} m, "
+            f"A2F {100 * summary['a2f']:.2f} %"
         )
         labels = [constraint_label(row) for row in summary["segments"]]
         width = max(map(len, labels), default=0)

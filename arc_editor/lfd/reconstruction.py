@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arc_editor.constraints import ConstraintSet
+from arc_editor.lfd.joint_path import JointPath
 from arc_editor.lfd.keyframe_model import (
     RECONSTRUCT,
     LearnedKeyframe,
@@ -46,28 +47,6 @@ class Waypoint(NamedTuple):
     total_samples: int
 
 
-class Path(NamedTuple):
-    """A densely interpolated joint path with its tool poses."""
-
-    q: NDArray[np.float64]
-    position: NDArray[np.float64]
-    quaternion_wxyz: NDArray[np.float64]
-    segment: NDArray[np.int64]
-    """Per step, the index of the waypoint the step's segment starts from."""
-    compliant: NDArray[np.bool_]
-    """Per step, whether it satisfies its segment's constraints and is collision-free."""
-    collision: NDArray[np.bool_]
-    """Per step, whether the robot touches the scene there."""
-
-    def to_json(self) -> dict[str, list]:
-        return {
-            "q": self.q.tolist(),
-            "position": self.position.tolist(),
-            "quaternion_wxyz": self.quaternion_wxyz.tolist(),
-            "compliant": self.compliant.tolist(),
-        }
-
-
 class Reconstruction(NamedTuple):
     """Result of one seeded reconstruction."""
 
@@ -77,7 +56,8 @@ class Reconstruction(NamedTuple):
     waypoints: list[Waypoint]
     skipped: list[int]
     """Intermediate keyframes skipped because none of their samples was valid."""
-    path: Path | None
+    path: JointPath | None
+    """The interpolated path with its tool poses and collisions (``None`` on failure)."""
     compliance: float
     """Fraction of the interpolated path that satisfies its segments' constraints (no collision)."""
     collisions: int
@@ -209,7 +189,7 @@ def checked_path(
     constraints: ConstraintSet,
     params: LearningParameters,
     scene: object | None,
-) -> Path:
+) -> JointPath:
     """Interpolate between waypoints and check every step against its segment's constraints."""
     by_index = {k.index: k for k in keyframes}
     qs, segments = interpolate(waypoints, params.interpolation_step)
@@ -224,7 +204,7 @@ def checked_path(
         steps = segments == segment
         for constraint_id in sorted(shared):
             compliant[steps] &= constraints[constraint_id].test(positions[steps], quats[steps])
-    return Path(qs, positions, quats, segments, compliant, collision)
+    return JointPath(qs, segments, compliant, positions, quats, collision)
 
 
 def _failure(

@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.constraints.base import Constraint
 from arc_editor.errors import PlanningError
+from arc_editor.lfd.joint_path import JointPath
 from arc_editor.planning.cancel import CancelToken, token_or_never
 from arc_editor.planning.cbirrt import (
     CHECK_SPACING,
@@ -66,8 +67,9 @@ class PlanResult(NamedTuple):
 
     success: bool
     reason: str
-    q: NDArray[np.float64]
-    """The densely interpolated path (N, dof); empty when no path was found."""
+    path: JointPath
+    """The densely interpolated path, all of segment 0, ``compliant`` where the segment's
+    constraints hold (the re-check's tests); empty when no path was found."""
     planning_time_s: float
     compliance: float
     """Fraction of path states satisfying every constraint of the segment (no tolerance)."""
@@ -75,8 +77,8 @@ class PlanResult(NamedTuple):
     """States on bridges to off-manifold end states (relaxed tolerance)."""
     samples: int = 0
     """Configurations the planner's sampler drew (CBiRRT; 0 when the direct walk sufficed)."""
-    state_holds: NDArray[np.bool_] | None = None
-    """Per state of ``q``, whether the segment's constraints hold there (the re-check's tests)."""
+    constraint_ids: frozenset[str] = frozenset()
+    """The constraints the segment was planned on."""
 
 
 def _ompl(seed: int):  # imported lazily: OMPL prints and is heavy, and only planning needs it
@@ -191,10 +193,10 @@ def ompl_tree(
     return TreePath(True, waypoints, path.getStateCount(), "")
 
 
-def _fail(reason: str, began: float, dof: int, samples: int = 0) -> PlanResult:
+def _fail(reason: str, began: float, dof: int, ids: frozenset[str], samples: int = 0) -> PlanResult:
     """No path: the reason, the time spent, an empty path."""
     return PlanResult(
-        False, reason, np.zeros((0, dof)), time.perf_counter() - began, 0.0, 0, samples
+        False, reason, JointPath.empty(dof), time.perf_counter() - began, 0.0, 0, samples, ids
     )
 
 
@@ -275,12 +277,13 @@ def plan_segment(
     anchors = []
     for label, q in (("start", start), ("goal", goal)):
         if bool(space.collides(q[None])[0]):
-            return _fail(f"the {label} state is in collision", began, space.dof)
+            return _fail(f"the {label} state is in collision", began, space.dof, ids)
         if bool(space.holds(ids, q)[0]):
             anchors.append(q)
             continue
         if relaxed_distance <= 0.0:
-            return _fail(f"the {label} state violates the segment's constraints", began, space.dof)
+            reason = f"the {label} state violates the segment's constraints"
+            return _fail(reason, began, space.dof, ids)
         near = project_nearby(
             space,
             ids,
@@ -292,7 +295,7 @@ def plan_segment(
         )
         if not near.ok:
             reason = f"the {label} state violates the segment's constraints and {near.reason}"
-            return _fail(reason, began, space.dof)
+            return _fail(reason, began, space.dof, ids)
         anchors.append(near.q)
     rng = np.random.default_rng(seed)
     step = 2.0 * space.resolution if step is None else float(step)
@@ -323,7 +326,7 @@ def plan_segment(
             cancel=token,
         )
     if not tree.found:
-        return _fail(tree.reason, began, space.dof, tree.samples)
+        return _fail(tree.reason, began, space.dof, ids, tree.samples)
     waypoints = tree.waypoints
     if shortcut_attempts > 0 and planner == "cbirrt":
         waypoints = shortcut(
@@ -363,12 +366,12 @@ def plan_segment(
     result = PlanResult(
         True,
         "",
-        qs,
+        JointPath.single_segment(qs, holds),
         time.perf_counter() - began,
         float(np.mean(holds)),
         relaxed,
         tree.samples,
-        holds,
+        ids,
     )
     if hits:
         return result._replace(success=False, reason=f"the re-check found {hits} colliding states")

@@ -27,9 +27,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arc_editor.errors import PlanningError
+from arc_editor.lfd.joint_path import JointPath, concatenate
 from arc_editor.planning.cancel import CancelToken, token_or_never
 from arc_editor.planning.cbirrt import Sampler
-from arc_editor.planning.constrained import PLANNERS, plan_segment
+from arc_editor.planning.constrained import PLANNERS, PlanResult, plan_segment
 from arc_editor.planning.omega import METHODS, intersection_point
 from arc_editor.planning.space import PlanningKeyframe, PlanningProblem, PlanningSpace
 
@@ -53,36 +54,18 @@ class IpdSettings(NamedTuple):
     shortcut_attempts: int = 40
 
 
-class Segment(NamedTuple):
-    """One planned piece between two intersection points."""
-
-    constraint_ids: frozenset[str]
-    success: bool
-    reason: str
-    q: NDArray[np.float64]
-    compliance: float
-    relaxed_states: int
-    planning_time_s: float
-    samples: int = 0
-    """Configurations the segment planner's sampler drew (0: a direct projected walk)."""
-    state_holds: NDArray[np.bool_] | None = None
-    """Per state of ``q``, whether the segment's constraints hold (from the segment re-check)."""
-
-
 class IpdResult(NamedTuple):
     """A whole plan, or the first reason it failed (never a partial path labelled success)."""
 
     success: bool
     reason: str
-    q: NDArray[np.float64]
-    """The joined dense path (N, dof); empty unless every segment succeeded."""
-    segment_of_state: NDArray[np.int64]
-    """For each state of ``q``, the index of its segment (for colouring by compliance)."""
-    state_holds: NDArray[np.bool_]
-    """For each state, whether its segment's constraints hold there (no tolerance)."""
+    path: JointPath
+    """The joined dense path, per state its segment and whether that segment's constraints hold
+    (for colouring by compliance); empty unless every segment succeeded."""
     nodes: list[NDArray[np.float64]]
     node_ids: list[frozenset[str]]
-    segments: list[Segment]
+    segments: list[PlanResult]
+    """The segment plans, up to the first that failed."""
     planning_time_s: float
     intersection_time_s: float
     node_keyframes: tuple[int, ...] = ()
@@ -99,7 +82,7 @@ class IpdResult(NamedTuple):
     @property
     def adherence_to_function(self) -> float:
         """A2F: fraction of the dense path satisfying its segment's constraints."""
-        return float(np.mean(self.state_holds)) if len(self.state_holds) else 0.0
+        return self.path.compliance
 
 
 def _check(settings: IpdSettings) -> None:
@@ -197,9 +180,7 @@ def plan_ipd(
         return IpdResult(
             False,
             reason,
-            np.zeros((0, space.dof)),
-            np.zeros(0, dtype=np.int64),
-            np.zeros(0, dtype=bool),
+            JointPath.empty(space.dof),
             nodes or [],
             ids or [],
             segments or [],
@@ -257,7 +238,7 @@ def plan_ipd(
     if len(nodes) < 2:
         return empty("the skill has a single keyframe: nothing to plan", t_points=intersection_time)
 
-    segments: list[Segment] = []
+    segments: list[PlanResult] = []
     node_q = [q for _, q in nodes]
     node_ids = [k.constraint_ids for k, _ in nodes]
     for s, ((k_a, q_a), (k_b, q_b)) in enumerate(itertools.pairwise(nodes)):
@@ -286,19 +267,7 @@ def plan_ipd(
             shortcut_attempts=settings.shortcut_attempts,
             cancel=token,
         )
-        segments.append(
-            Segment(
-                ids,
-                result.success,
-                result.reason,
-                result.q,
-                result.compliance,
-                result.relaxed_states,
-                result.planning_time_s,
-                result.samples,
-                result.state_holds,
-            )
-        )
+        segments.append(result)
         if not result.success:
             return empty(
                 f"segment {s + 1}/{len(nodes) - 1} "
@@ -314,18 +283,11 @@ def plan_ipd(
     if progress:
         progress("segments", len(nodes) - 1, len(nodes) - 1)
     token.check()
-    pieces, owners, holds = [], [], []
-    for s, segment in enumerate(segments):
-        first_state = 0 if s == 0 else 1  # a segment starts where the previous one ended
-        pieces.append(segment.q[first_state:])
-        owners.append(np.full(len(segment.q) - first_state, s, dtype=np.int64))
-        holds.append(segment.state_holds[first_state:])
     return IpdResult(
         True,
         "",
-        np.vstack(pieces),
-        np.concatenate(owners),
-        np.concatenate(holds),
+        # a segment starts where the previous one ended
+        concatenate([segment.path for segment in segments], joined=True),
         node_q,
         node_ids,
         segments,

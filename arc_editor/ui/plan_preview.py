@@ -1,4 +1,4 @@
-"""What a planned path looks like in the editor: its preview timing, its drawn tool path and the
+"""What a joint path looks like in the editor: its preview timing, its drawn tool path and the
 Plan widgets' summary (planning itself runs in :mod:`arc_editor.ui.skill_controller`).
 """
 
@@ -9,28 +9,43 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from arc_editor.demos.model import Demonstration
+from arc_editor.lfd.joint_path import JointPath
 from arc_editor.robot import Sawyer
 from arc_editor.ui.skill_nodes import COMPLIANT, RED
 from arc_editor.ui.state import Node
 
 PLAN_NODE = "/skill/plan"
+PREVIEW_RATE_HZ = 60.0
+"""States per second when a reconstruction is previewed: its states are evenly spaced already."""
 PLAN_JOINT_SPEED = 0.6
 """rad/s of the fastest joint when a planned path is previewed: the reconstruction preview's
 pace (0.01 rad interpolation steps at 60 Hz), so both play alike although the planner's states
 are up to 5× further apart."""
 
 
-def planned_demonstration(robot: Sawyer, q: ArrayLike, name: str = "plan") -> Demonstration:
-    """A planned joint path as a demonstration for :class:`Playback`, timed by joint distance
-    (see :data:`PLAN_JOINT_SPEED`) rather than one state per tick."""
-    q = np.asarray(q, dtype=float)
-    positions, quaternions = robot.fk_pose(q)
-    steps = np.abs(np.diff(q, axis=0)).max(axis=1) if len(q) > 1 else np.zeros(0)
-    times = np.concatenate([[0.0], np.cumsum(np.maximum(steps / PLAN_JOINT_SPEED, 1e-3))])
+def path_demonstration(
+    path: JointPath, robot: Sawyer, *, name: str, rate_hz: float | None = None
+) -> Demonstration:
+    """A joint path as a demonstration, so that :class:`Playback` can animate it on the robot.
+
+    ``rate_hz``: one state per tick at that rate (a reconstruction, evenly spaced); ``None``:
+    timed by joint distance (see :data:`PLAN_JOINT_SPEED`), for a plan's uneven states. Tool
+    poses come from the path when it has them, else from the robot's forward kinematics.
+    """
+    q = np.asarray(path.q, dtype=float)
     n = len(q)
+    if path.position is not None and path.quaternion_wxyz is not None:
+        positions, quaternions = path.position, path.quaternion_wxyz
+    else:
+        positions, quaternions = robot.fk_pose(q)
+    if rate_hz is not None:
+        times = np.arange(n) / rate_hz
+    else:
+        steps = np.abs(np.diff(q, axis=0)).max(axis=1) if n > 1 else np.zeros(0)
+        times = np.concatenate([[0.0], np.cumsum(np.maximum(steps / PLAN_JOINT_SPEED, 1e-3))])
     return Demonstration(
         times=times,
         q=q,
@@ -42,10 +57,10 @@ def planned_demonstration(robot: Sawyer, q: ArrayLike, name: str = "plan") -> De
     )
 
 
-def plan_path_node(positions: ArrayLike, state_holds: ArrayLike) -> Node:
+def plan_path_node(positions: ArrayLike, compliant: ArrayLike) -> Node:
     """The planned tool path in the preview path's colours: blue where the state's segment
     constraints hold, red where not."""
-    holds = np.asarray(state_holds, dtype=bool)
+    holds = np.asarray(compliant, dtype=bool)
     colors = np.where(holds[:, None], np.array(COMPLIANT), np.array(RED))
     return Node(
         PLAN_NODE,
@@ -87,7 +102,7 @@ class Shown(NamedTuple):
     """A planned path that is currently the preview."""
 
     demo: Demonstration
-    state_holds: NDArray[np.bool_]
+    path: JointPath
     source: str
     """``"plan"`` or ``"file"``."""
 

@@ -18,45 +18,36 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError, TrajectoryFileError
 from arc_editor.lfd.editing import SkillEditor
+from arc_editor.lfd.joint_path import JointPath
 from arc_editor.planning.plan_job import PlanOutcome, PlanRunner, check_settings, run_plan
 from arc_editor.planning.trajectory import Trajectory, load_trajectory
 from arc_editor.ui.owner import Owner, owned
 from arc_editor.ui.plan_preview import (
     PLAN_NODE,
+    PREVIEW_RATE_HZ,
     PlanSummary,
     Shown,
     info_number,
+    path_demonstration,
     plan_path_node,
-    planned_demonstration,
 )
 from arc_editor.ui.playback import Playback
 from arc_editor.ui.scene_nodes import ROBOT_NODE
 from arc_editor.ui.skill_nodes import PATH_NODE
 from arc_editor.ui.state import SceneState
 
-PREVIEW_RATE_HZ = 60.0
 
-
-def path_demonstration(editor: SkillEditor) -> Demonstration | None:
+def reconstruction_demonstration(editor: SkillEditor) -> Demonstration | None:
     """The reconstructed path as a demonstration, so the playback machinery can animate it."""
     reconstruction = editor.reconstruction
     if reconstruction is None or reconstruction.path is None:
         return None
-    path = reconstruction.path
-    n = len(path.q)
-    return Demonstration(
-        times=np.arange(n) / PREVIEW_RATE_HZ,
-        q=path.q,
-        positions=path.position,
-        quaternions_wxyz=path.quaternion_wxyz,
-        gripper=np.full(n, 0.03),
-        applied=[frozenset()] * n,
-        metadata={"name": "preview"},
+    return path_demonstration(
+        reconstruction.path, editor.robot, name="preview", rate_hz=PREVIEW_RATE_HZ
     )
 
 
@@ -106,7 +97,7 @@ class PreviewController:
 
     def reload(self) -> None:
         """Preview the model's reconstruction; a planned path shown until now becomes stale."""
-        demo = path_demonstration(self.editor())
+        demo = reconstruction_demonstration(self.editor())
         self.playback = Playback([demo] if demo is not None else [])
         if self._shown is not None:
             self._shown = None
@@ -222,30 +213,29 @@ class PreviewController:
             self.notify("Planning failed", f"{request.label}: {outcome.error}")
             return False
         a2f = float(result.adherence_to_function)
-        self._show_planned(result.q, result.state_holds, "plan", "plan")
+        self._show_planned(result.path, "plan", "plan")
         self.summary = PlanSummary(
             progress=1.0,
             source="plan",
             success=True,
             time_s=took,
             a2f=a2f,
-            states=len(result.q),
+            states=result.path.states,
             **settings,
         )
         self._show()  # the robot at the plan's first state, with the step slider
         self.notify(
             "Planned",
-            f"{request.label}: {len(result.q)} states in {took:.2f} s, A2F {100 * a2f:.1f} %",
+            f"{request.label}: {result.path.states} states in {took:.2f} s, A2F {100 * a2f:.1f} %",
         )
         return True
 
-    def _show_planned(self, q: ArrayLike, state_holds: ArrayLike, source: str, name: str) -> None:
+    def _show_planned(self, path: JointPath, source: str, name: str) -> None:
         """Make a planned path the preview and draw it."""
-        demo = planned_demonstration(self.editor().robot, q, name=name)
-        holds = np.asarray(state_holds, dtype=bool)
+        demo = path_demonstration(path, self.editor().robot, name=name)
         self.playback = Playback([demo])
-        self._shown = Shown(demo, holds, source)
-        self.state.put(plan_path_node(demo.positions, holds))
+        self._shown = Shown(demo, path, source)
+        self.state.put(plan_path_node(demo.positions, path.compliant))
         if PATH_NODE in self.state:
             self.state.update(PATH_NODE, visible=False)
 
@@ -254,31 +244,32 @@ class PreviewController:
         """Preview a trajectory file (``arc-editor plan -o``); a bad file raises
         :class:`TrajectoryFileError` naming the file and field, and changes nothing."""
         trajectory: Trajectory = load_trajectory(path)
+        planned = trajectory.path
         robot = self.editor().robot
-        dof = trajectory.q.shape[1]
-        if dof != robot.dof:
-            raise TrajectoryFileError(path, "q", f"{robot.dof} joint angles per state, not {dof}")
-        if len(trajectory.q) < 2:
+        if planned.dof != robot.dof:
+            raise TrajectoryFileError(
+                path, "q", f"{robot.dof} joint angles per state, not {planned.dof}"
+            )
+        if planned.states < 2:
             raise TrajectoryFileError(path, "q", "at least 2 states (a path to preview)")
-        outside = np.flatnonzero(~robot.joint_limits.contains(trajectory.q, tolerance=1e-6))
+        outside = np.flatnonzero(~robot.joint_limits.contains(planned.q, tolerance=1e-6))
         if len(outside):
             raise TrajectoryFileError(
                 path, f"q[{outside[0]}]", "joint angles within the Sawyer's limits"
             )
         info = trajectory.info
-        holds = trajectory.state_holds
         seed = info_number(info, "seed", math.nan)
-        self._show_planned(trajectory.q, holds, "file", Path(path).name)
+        self._show_planned(planned, "file", Path(path).name)
         self.summary = PlanSummary(
             progress=1.0,
             source="file",
             success=True,
             time_s=info_number(info, "planning_time_s", 0.0),
-            a2f=info_number(info, "a2f", float(np.mean(holds))),
+            a2f=info_number(info, "a2f", planned.compliance),
             method=str(info.get("method", "")),
             sampling=str(info.get("sampling", "")),
             seed=int(seed) if math.isfinite(seed) else None,
-            states=len(trajectory.q),
+            states=planned.states,
             file=str(path),
         )
         self._show()
@@ -319,7 +310,7 @@ class PreviewController:
                 "playing": self.playback.playing,
                 "source": self._shown.source if self._shown is not None else "reconstruction",
                 "compliance": (
-                    float(np.mean(self._shown.state_holds))
+                    self._shown.path.compliance
                     if self._shown is not None
                     else reconstruction.compliance
                     if reconstruction
