@@ -374,12 +374,12 @@ def test_set_scene_follows_an_obstacle_toggle_without_a_jump(
     sweep(solver, GAP_FAR_SIDE, GAP_SIDE, quat)  # and back, the way a user would
     solve_until(solver, GAP_SIDE, quat)
 
-    q_before, posture = solver.q, solver.posture_task.target_q.copy()
+    q_before, posture = solver.q, solver.ik.posture_task.target_q.copy()
     assert solver.set_scene(gap) == []  # nothing of the arm is inside the new box
     # The rebuild time (< 50 ms here) is measured by benchmarks/teleop_ik.py, not asserted.
     assert solver.scene is gap and solver.rebuild_time_s > 0.0
     np.testing.assert_array_equal(solver.q, q_before)  # the configuration carried over exactly
-    np.testing.assert_array_equal(solver.posture_task.target_q, posture)
+    np.testing.assert_array_equal(solver.ik.posture_task.target_q, posture)
     assert solver.assist and solver.constraints == [loose]
     assert len(solver.world.scene_geom_ids) == len(gap.collision_shapes())
 

@@ -1,12 +1,25 @@
-"""Pose inverse kinematics for the tool frame with mink (differential IK iterated to convergence).
+r"""Inverse kinematics of the Sawyer tool frame with mink: the project's one mink wrapper.
 
-Used by the scripted demonstrator and as the base of the teleoperation loop: a ``FrameTask`` on
-the ``right_hand`` site, a light posture task that keeps the redundancy near the start
-configuration, and mink's ``ConfigurationLimit`` so joint limits are never crossed.
+:class:`ToolIK` is the plumbing every IK here shares: a ``mink.Configuration`` of one MuJoCo
+model, a ``FrameTask`` on the ``right_hand`` site, a ``PostureTask`` that keeps the redundancy
+near a reference configuration, the limits, and one quadratic program per call,
+
+.. math::
+
+    \min_{v}\; \lVert J_F v\,\Delta t + e_F \rVert^2_{W_F}
+        + c_P^2 \lVert v\,\Delta t + (q - q_P) \rVert^2 + \lambda \lVert v\,\Delta t \rVert^2
+    \quad \text{s.t. the limits},
+
+solved by ``mink.solve_ik`` (:math:`W_F`: position cost 1, orientation cost 0.5). Two users:
+
+* :class:`PoseIK` iterates that step to convergence (the scripted demonstrator, IK seeds);
+* :class:`arc_editor.teleop.solver.TeleopSolver` takes **one** step per loop tick and adds
+  velocity and collision limits, constraint assist and its degradation policy.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import mink
@@ -14,6 +27,18 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.robot.sawyer import TOOL_FRAME, Sawyer
+
+TOOL_POSITION_COST = 1.0
+"""Frame task cost per metre of tool position error."""
+TOOL_ORIENTATION_COST = 0.5
+"""Frame task cost per radian of tool orientation error (a radian weighs like 0.5 m)."""
+
+
+def tool_target(position: ArrayLike, quaternion_wxyz: ArrayLike) -> mink.SE3:
+    """The tool pose as mink's ``SE3`` (position (3,), quaternion (4,) w, x, y, z)."""
+    return mink.SE3.from_rotation_and_translation(
+        mink.SO3(np.asarray(quaternion_wxyz, dtype=float)), np.asarray(position, dtype=float)
+    )
 
 
 class IKResult(NamedTuple):
@@ -28,8 +53,98 @@ class IKResult(NamedTuple):
     iterations: int
 
 
-class PoseIK:
-    """Iterated differential IK of the Sawyer tool frame."""
+class ToolIK:
+    """Tool frame task, posture task and limits at a configuration of one model; one QP per
+    :meth:`velocity` (see the module docstring). The tasks are built on the configuration's
+    model, the limits default to its ``ConfigurationLimit``.
+
+    Attributes:
+        configuration: the mink configuration the tasks and limits are evaluated at.
+        frame_task: ``FrameTask`` of site :data:`~arc_editor.robot.sawyer.TOOL_FRAME`.
+        posture_task: ``PostureTask`` toward the reference configuration :math:`q_P`.
+        limits: the hard limits of every step (``ConfigurationLimit`` unless given).
+        dt: :math:`\\Delta t`, the step the velocity is integrated over (s).
+        damping: :math:`\\lambda`, Levenberg–Marquardt damping of the whole QP.
+        solver: the qpsolvers backend.
+    """
+
+    def __init__(
+        self,
+        configuration: mink.Configuration,
+        *,
+        limits: Sequence[mink.Limit] | None = None,
+        posture_cost: float = 1e-3,
+        frame_lm_damping: float = 1e-3,
+        dt: float = 0.05,
+        damping: float = 1e-4,
+        solver: str = "daqp",
+    ) -> None:
+        model = configuration.model
+        self.configuration = configuration
+        self.frame_task = mink.FrameTask(
+            TOOL_FRAME,
+            "site",
+            position_cost=TOOL_POSITION_COST,
+            orientation_cost=TOOL_ORIENTATION_COST,
+            lm_damping=frame_lm_damping,
+        )
+        self.posture_task = mink.PostureTask(model, cost=posture_cost)
+        self.limits: list[mink.Limit] = (
+            [mink.ConfigurationLimit(model)] if limits is None else list(limits)
+        )
+        self.dt = dt
+        self.damping = damping
+        self.solver = solver
+
+    def rebind(self, configuration: mink.Configuration, limits: Sequence[mink.Limit]) -> None:
+        """Evaluate from now on at ``configuration`` with ``limits`` (a rebuilt model of the
+        same robot); the tasks and their targets are kept."""
+        self.configuration = configuration
+        self.limits = list(limits)
+
+    @property
+    def tasks(self) -> list[mink.Task]:
+        """The frame and posture tasks, the objective of every step."""
+        return [self.frame_task, self.posture_task]
+
+    def set_target(self, position: ArrayLike, quaternion_wxyz: ArrayLike) -> mink.SE3:
+        """Aim the frame task at the tool pose; returns it as an ``SE3``."""
+        target = tool_target(position, quaternion_wxyz)
+        self.frame_task.set_target(target)
+        return target
+
+    def velocity(
+        self,
+        tasks: Sequence[mink.Task] | None = None,
+        limits: Sequence[mink.Limit] | None = None,
+    ) -> NDArray[np.float64]:
+        """One QP at the current configuration: the joint velocity (nv,) over :attr:`dt`.
+
+        ``tasks`` and ``limits`` default to :attr:`tasks` and :attr:`limits`; mink's errors
+        (an infeasible QP) propagate.
+        """
+        return mink.solve_ik(
+            self.configuration,
+            self.tasks if tasks is None else list(tasks),
+            self.dt,
+            self.solver,
+            self.damping,
+            limits=self.limits if limits is None else list(limits),
+        )
+
+    def tool_errors(self, target: mink.SE3) -> tuple[float, float]:
+        """Position (m) and geodesic orientation (rad) error of the tool from ``target``:
+        :math:`\\lVert \\log(T^{-1} T_{tool}) \\rVert` split into translation and rotation."""
+        reached = self.configuration.get_transform_frame_to_world(TOOL_FRAME, "site")
+        error = target.inverse() @ reached
+        return float(np.linalg.norm(error.translation())), float(
+            np.linalg.norm(error.rotation().log())
+        )
+
+
+class PoseIK(ToolIK):
+    """Iterated differential IK of the Sawyer tool frame: :meth:`ToolIK.velocity` integrated
+    until the pose is within tolerance (joint limits from ``ConfigurationLimit``)."""
 
     def __init__(
         self,
@@ -40,16 +155,14 @@ class PoseIK:
         damping: float = 1e-4,
         solver: str = "daqp",
     ) -> None:
-        self.robot = robot
-        self.configuration = mink.Configuration(robot.model)
-        self.frame_task = mink.FrameTask(
-            TOOL_FRAME, "site", position_cost=1.0, orientation_cost=0.5, lm_damping=1e-3
+        super().__init__(
+            mink.Configuration(robot.model),
+            posture_cost=posture_cost,
+            dt=dt,
+            damping=damping,
+            solver=solver,
         )
-        self.posture_task = mink.PostureTask(robot.model, cost=posture_cost)
-        self.limits: list[mink.Limit] = [mink.ConfigurationLimit(robot.model)]
-        self.dt = dt
-        self.damping = damping
-        self.solver = solver
+        self.robot = robot
 
     def solve(
         self,
@@ -62,31 +175,18 @@ class PoseIK:
         orientation_tolerance: float = 2e-3,
         posture: ArrayLike | None = None,
     ) -> IKResult:
-        """Move from ``q_start`` toward the tool pose; stops at tolerance or ``max_iterations``."""
-        target = mink.SE3.from_rotation_and_translation(
-            mink.SO3(np.asarray(quaternion_wxyz, dtype=float)), np.asarray(position, dtype=float)
-        )
-        self.frame_task.set_target(target)
+        """Move from ``q_start`` toward the tool pose; stops at tolerance or ``max_iterations``.
+        The posture target is ``posture`` (default ``q_start``)."""
+        target = self.set_target(position, quaternion_wxyz)
         q0 = self.robot.joint_limits.clip(q_start)
         self.configuration.update(q0)
         self.posture_task.set_target(np.asarray(posture if posture is not None else q0))
-        tasks = [self.frame_task, self.posture_task]
         iterations = 0
         for iterations in range(1, max_iterations + 1):  # noqa: B007 - reported below
-            velocity = mink.solve_ik(
-                self.configuration, tasks, self.dt, self.solver, self.damping, limits=self.limits
-            )
-            self.configuration.integrate_inplace(velocity, self.dt)
-            pos_err, rot_err = self._errors(target)
+            self.configuration.integrate_inplace(self.velocity(), self.dt)
+            pos_err, rot_err = self.tool_errors(target)
             if pos_err < position_tolerance and rot_err < orientation_tolerance:
                 break
-        pos_err, rot_err = self._errors(target)
+        pos_err, rot_err = self.tool_errors(target)
         converged = pos_err < position_tolerance and rot_err < orientation_tolerance
         return IKResult(self.configuration.q.copy(), pos_err, rot_err, converged, iterations)
-
-    def _errors(self, target: mink.SE3) -> tuple[float, float]:
-        reached = self.configuration.get_transform_frame_to_world(TOOL_FRAME, "site")
-        error = target.inverse() @ reached
-        return float(np.linalg.norm(error.translation())), float(
-            np.linalg.norm(error.rotation().log())
-        )

@@ -19,10 +19,14 @@ Two IK forms come from the same object:
   only a fraction (the gain) of the remaining slack may be used per step, like mink's own limits.
 * :class:`ConstraintTask` (soft, a ``mink.Task``): the violation :math:`\\max(r - m, 0)` is
   driven to zero with a cost.
+
+:class:`ConstraintAssist` holds both forms of a set of constraints for the teleoperation IK,
+and the Gauss–Newton correction back onto them after a step.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import mink
@@ -31,7 +35,24 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arc_editor.constraints.base import Constraint
-from arc_editor.robot.sawyer import TOOL_FRAME
+from arc_editor.robot.sawyer import TOOL_FRAME, JointLimits
+
+ASSIST_RECOVERY_RATE = 2.0
+"""Fastest return into a violated constraint (m/s or rad/s). The assist is a linearisation:
+when the tong drags the arm fast, second-order drift can exceed a slow recovery bound and the
+violation creeps up while every QP is feasible (seen at ~1 mrad per step on the glue path with
+0.2/s); 2/s out-recovers that drift and still stays far below the joint speed limits."""
+
+CORRECTION_ITERATIONS = 2
+"""Gauss–Newton corrections onto the assisted constraints after each step (see
+:meth:`ConstraintAssist.correct`)."""
+
+ASSIST_MARGIN = 1e-3
+"""How far inside its bound the assist holds a constraint (1 mm or 0.057°), so that a held
+constraint passes its own Boolean test rather than sitting on the boundary within solver noise."""
+
+ASSIST_SOFT_COST = 10.0
+"""Cost of a constraint's soft form, used when the hard assist is infeasible."""
 
 
 class TermJacobians(NamedTuple):
@@ -194,3 +215,73 @@ class ConstraintTask(mink.Task):
         if residual - self.margin <= 0.0:
             return np.zeros((1, configuration.model.nv))
         return gradient[None]
+
+
+class ConstraintAssist:
+    """The assist of a set of constraints: each as a hard :class:`ConstraintLimit` held
+    :data:`ASSIST_MARGIN` inside its bound, its soft :class:`ConstraintTask` fallback, and
+    :meth:`correct` after a step.
+
+    Attributes:
+        constraints: the constraints held (any template).
+        limits: one ``ConstraintLimit`` per constraint (recovery :data:`ASSIST_RECOVERY_RATE`).
+        tasks: one ``ConstraintTask`` per constraint (cost :data:`ASSIST_SOFT_COST`).
+    """
+
+    def __init__(self, constraints: Sequence[Constraint] = ()) -> None:
+        items = list(constraints)
+        for item in items:
+            if not isinstance(item, Constraint):
+                raise TypeError(f"constraints must be Constraint objects, got {item!r}")
+        self.constraints = items
+        self.limits = [
+            ConstraintLimit(c, margin=-ASSIST_MARGIN, recovery_rate=ASSIST_RECOVERY_RATE)
+            for c in items
+        ]
+        self.tasks = [
+            ConstraintTask(c, cost=ASSIST_SOFT_COST, margin=-ASSIST_MARGIN) for c in items
+        ]
+
+    def __bool__(self) -> bool:
+        return bool(self.constraints)
+
+    def held(self, configuration: mink.Configuration) -> list[NDArray[np.bool_]]:
+        """Per constraint, which of its terms hold (:math:`r_j \\le 0`) at the configuration."""
+        return [term_jacobians(configuration, c).value <= 0.0 for c in self.constraints]
+
+    def correct(
+        self,
+        configuration: mink.Configuration,
+        held_before: list[NDArray[np.bool_]],
+        joint_limits: JointLimits,
+        dt: float,
+    ) -> None:
+        """Pull the arm back onto the constraints after the linearised step (in place).
+
+        The QP bounds each term to first order only; with a tight cone (5°) and a fast tong,
+        the second-order change of a step can exceed the bound and a violation creeps up
+        while every QP is feasible. :data:`CORRECTION_ITERATIONS` Gauss–Newton steps on the
+        violated terms, :math:`\\Delta q = -J^+ (r + \\text{margin})` (minimum norm, per-step
+        joint change capped by the velocity limits over ``dt``), remove it; the joint limits
+        are kept by clipping. Only terms that held before the step (``held_before``, from
+        :meth:`held`) are corrected: a constraint switched on while violated still returns at
+        the bounded recovery rate, without a jump.
+        """
+        dof = len(joint_limits.lower)
+        cap = joint_limits.velocity * dt
+        for _ in range(CORRECTION_ITERATIONS):
+            rows, values = [], []
+            for constraint, held in zip(self.constraints, held_before, strict=True):
+                terms = term_jacobians(configuration, constraint)
+                violated = (terms.value > -ASSIST_MARGIN / 2) & held
+                rows.append(terms.jacobian[violated, :dof])
+                values.append(terms.value[violated] + ASSIST_MARGIN)
+            jacobian = np.vstack(rows) if rows else np.zeros((0, dof))
+            if jacobian.shape[0] == 0:
+                return
+            residual = np.concatenate(values)
+            step = -np.linalg.lstsq(jacobian, residual, rcond=None)[0]
+            step = np.clip(step, -cap, cap)
+            q = configuration.q.copy()
+            q[:dof] = joint_limits.clip(q[:dof] + step)
+            configuration.update(q)

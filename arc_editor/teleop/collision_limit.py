@@ -1,18 +1,48 @@
-"""mink's collision limit against the scene, where an obstacle switched on around the arm can be
-*released* until the arm is out of it (see :mod:`arc_editor.teleop.solver` for why)."""
+r"""The teleoperation IK's collision model: mink's collision limit against the scene, built
+per scene, where an obstacle switched on around the arm is *released* until the arm is out of it.
+
+:func:`build_collision_model` compiles the robot among the scene's collision shapes
+(:class:`~arc_editor.robot.collision.CollisionWorld`, the same model the collision checks use)
+and binds to it everything of the IK that depends on the model: the ``mink.Configuration``, the
+joint, velocity and collision limits. Collision pairs are every moving robot geom against every
+scene geom (table, task items, enabled obstacles). mink 1.3's collision bound is
+:math:`\text{gain}\,(d - d_{min}) / \Delta t` although the QP variable is a displacement, so
+its ``gain`` is passed as :math:`\beta\,\Delta t`: then a pair may close at most a fraction
+:math:`\beta` of its remaining clearance per step (a velocity damper), whatever the rate.
+
+An obstacle switched on while the arm already penetrates it is **released**: reported
+(returned and logged), and not avoided by the IK until no robot geom penetrates it any more;
+from then on it is avoided as usual, from wherever the arm left it. The two other choices fail
+here. *Holding* (mink's bound for a pair at or below ``collision_distance`` is
+:math:`-n^\top J \Delta q \le 0`: not closer) pins the arm for good when the obstacle has
+parts of the hand on both sides — measured: a 5 cm ball switched on around the gripper, the
+finger 1.2 mm outside it on the far side, the tong pulled out for 1500 steps and the arm did not
+move. *Pushing out* has no direction when the obstacle surrounds a link (the penetration normal
+of a geom whose centre is inside is arbitrary) and would move the robot without the operator.
+Released, the tong leads the arm out (or through) and the QP stays feasible. Obstacles that were
+already there keep mink's hold.
+"""
 
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import mink
 import mujoco
 import numpy as np
 
-from arc_editor.robot.collision import Contact
+from arc_editor.robot.collision import CollisionShape, CollisionWorld, Contact
+from arc_editor.robot.sawyer import JOINT_NAMES, Sawyer
 
 logger = logging.getLogger(__name__)
+
+COLLISION_DETECTION_BAND = 0.05
+"""m beyond ``collision_distance`` at which a robot–scene pair starts to be constrained."""
+COLLISION_STEP_GAIN = 0.5
+""":math:`\\beta`: fraction of the remaining clearance a pair may close per step."""
 
 
 class SceneCollisionLimit(mink.CollisionAvoidanceLimit):
@@ -66,6 +96,63 @@ class SceneCollisionLimit(mink.CollisionAvoidanceLimit):
             constraint.G[rows] = 0.0
             constraint.h[rows] = np.inf
         return constraint
+
+    def release_penetrated(self, data: mujoco.MjData, avoided: set[str]) -> None:
+        """Release every scene geom some robot geom penetrates, except those of the obstacles
+        named in ``avoided`` (already there and avoided: they keep mink's hold)."""
+        candidates = {
+            g for g in self.pair_obstacle.tolist() if obstacle_name(self.model, g) not in avoided
+        }
+        self.released = self.penetrated(data, candidates)
+
+    def released_names(self) -> set[str]:
+        """The names of the released obstacles."""
+        return {obstacle_name(self.model, g) for g in self.released}
+
+
+class CollisionModel(NamedTuple):
+    """Everything of the IK that is bound to one MuJoCo model (rebuilt on a scene edit)."""
+
+    world: CollisionWorld
+    configuration: mink.Configuration
+    limits: list[mink.Limit]
+    """``ConfigurationLimit``, ``VelocityLimit`` (URDF speeds) and, with scene geoms, the
+    collision limit."""
+    collision_limit: SceneCollisionLimit | None
+    build_time_s: float
+    """Wall-clock time of the build."""
+
+
+def build_collision_model(
+    robot: Sawyer, shapes: list[CollisionShape], *, dt: float, collision_distance: float
+) -> CollisionModel:
+    """The robot among ``shapes`` and the configuration and limits bound to its model
+    (module docstring); a pair is constrained from ``collision_distance`` +
+    :data:`COLLISION_DETECTION_BAND` and kept ``collision_distance`` apart."""
+    start = time.perf_counter()
+    world = CollisionWorld(robot, shapes)
+    model = world.model
+    velocities = dict(zip(JOINT_NAMES, robot.joint_limits.velocity.tolist(), strict=True))
+    limits: list[mink.Limit] = [
+        mink.ConfigurationLimit(model),
+        mink.VelocityLimit(model, velocities),
+    ]
+    scene_geoms = world.scene_geom_ids.tolist()
+    collision_limit = None
+    if scene_geoms:
+        collision_limit = SceneCollisionLimit(
+            model,
+            world.robot_geom_ids.tolist(),
+            scene_geoms,
+            gain=COLLISION_STEP_GAIN * dt,
+            minimum_distance_from_collisions=collision_distance,
+            collision_detection_distance=collision_distance + COLLISION_DETECTION_BAND,
+        )
+        limits.append(collision_limit)
+    configuration = mink.Configuration(model)
+    return CollisionModel(
+        world, configuration, limits, collision_limit, time.perf_counter() - start
+    )
 
 
 def obstacle_name(model: mujoco.MjModel, geom: int) -> str:
