@@ -5,10 +5,10 @@ without the real data. Each demo follows the pouring task of thesis Domain III a
 lab (``data/cairo_lfd/ipd_pouring``): start low on the left, lift the cup upright above a clearance
 height, carry it over the receptacle, then pour by rolling the wrist while descending. Waypoints
 are jittered per demonstration (seeded), joined by a smooth C¹ spline in position and spherical
-interpolation in orientation, and tracked frame by frame with mink IK
-(:class:`arc_editor.robot.ik.PoseIK`). Constraint annotations are applied as a demonstrator would
-toggle them: ``upright`` until the pour, ``clearance`` while carrying, ``over_receptacle`` from
-arrival over the receptacle to the end.
+interpolation in orientation (:class:`arc_editor.scripted_motion.KeyPoses`), and tracked frame by
+frame with mink IK (:class:`arc_editor.robot.ik.PoseIK`). Constraint annotations are applied as a
+demonstrator would toggle them: ``upright`` until the pour, ``clearance`` while carrying,
+``over_receptacle`` from arrival over the receptacle to the end.
 """
 
 from __future__ import annotations
@@ -19,13 +19,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import PchipInterpolator
-from scipy.spatial.transform import Rotation, Slerp
+from scipy.spatial.transform import Rotation
 
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError
 from arc_editor.robot import CollisionWorld, Sawyer
 from arc_editor.robot.ik import PoseIK
+from arc_editor.scripted_motion import KeyPoses
 
 if TYPE_CHECKING:
     from arc_editor.scene import Scene
@@ -125,17 +125,17 @@ def track_script(
     start = robot.fk(np.asarray(q_start, dtype=float))
     key_positions = np.array([w.position for w in waypoints])
     key_positions[0] = start[:3, 3]
-    positions = PchipInterpolator(times, key_positions)(frame_times)
     upright = Rotation.from_quat(UPRIGHT_XYZW)
     rotations = Rotation.from_rotvec([[w.pour_roll, 0.0, 0.0] for w in waypoints]) * upright
     rotations = Rotation.concatenate([Rotation.from_matrix(start[:3, :3]), rotations[1:]])
-    orientations = Slerp(times, rotations)(frame_times)
+    motion = KeyPoses(times, key_positions, rotations)
+    positions, orientations = motion.sample(frame_times)
+    quaternions = orientations.as_quat(scalar_first=True)  # either hemisphere: IK targets
     ik = PoseIK(robot)
     q = np.asarray(q_start, dtype=float).copy()
-    qs, applied = [], []
-    for time, position, rotation in zip(frame_times, positions, orientations, strict=True):
-        x, y, z, w = rotation.as_quat()
-        result = ik.solve(position, (w, x, y, z), q, posture=q_start)
+    qs = []
+    for time, position, quaternion in zip(frame_times, positions, quaternions, strict=True):
+        result = ik.solve(position, quaternion, q, posture=q_start)
         if result.position_error > position_tolerance:
             raise ArcEditorError(
                 f"scripted demonstrator: IK missed the path by {result.position_error * 1e3:.1f} "
@@ -143,8 +143,7 @@ def track_script(
             )
         q = result.q
         qs.append(q)
-        segment = int(np.searchsorted(times, time, side="right") - 1)
-        applied.append(waypoints[min(segment, len(waypoints) - 1)].applied)
+    applied = [waypoints[i].applied for i in motion.key_index(frame_times)]
     q_array = np.array(qs)
     fk_positions, fk_quats = robot.fk_pose(q_array)
     return Demonstration(

@@ -17,7 +17,8 @@ from arc_editor.robot import Sawyer
 from arc_editor.scene import load_scene
 from arc_editor.teleop.headless import run_tong_path
 from arc_editor.teleop.solver import TeleopSolver
-from arc_editor.teleop.tong_path import TASKS, load_tong_path, tong_path_file
+from arc_editor.teleop.tong_path import load_tong_path, tong_path_file
+from arc_editor.teleop.tong_script import TASKS
 
 
 def main() -> None:

@@ -11,7 +11,7 @@ from arc_editor.paths import CONSTRAINTS_DIR
 from arc_editor.robot import CollisionWorld, Sawyer
 from arc_editor.robot.ik import PoseIK
 from arc_editor.scene import load_scene
-from arc_editor.teleop.tong_path import TASKS, scripted_tong_path
+from arc_editor.teleop.tong_script import TASKS, scripted_tong_path
 
 TEMPLATES = {"horizontal": "orientation", "vertical": "orientation", "centred": "over_under"}
 # Where the real pouring demos reach (base frame), with a margin: the thesis tasks live there too.

@@ -17,17 +17,16 @@ from arc_editor.paths import CONSTRAINTS_DIR
 from arc_editor.scene import load_scene
 from arc_editor.teleop.rates import MAX_RATE_HZ
 from arc_editor.teleop.tong_path import (
-    TASKS,
     TongPath,
     TongPathError,
     interpolate,
     load_tong_path,
     loop_steps,
     save_tong_path,
-    scripted_tong_path,
     tong_path_file,
     tong_path_from_json,
 )
+from arc_editor.teleop.tong_script import TASKS, scripted_tong_path
 
 
 def _compliance(path: TongPath, task: str) -> tuple[float, float]:
