@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from arc_editor.constraints.annotation import toggle_applied
 from arc_editor.demos import load_demonstration, save_demonstration
 from arc_editor.errors import ArcEditorError
 from arc_editor.teleop.recorder import Recorder
@@ -58,3 +59,22 @@ def test_a_lagging_caller_does_not_produce_a_burst_and_empty_recordings_fail() -
     empty.start(0.0)
     with pytest.raises(ArcEditorError, match="fewer than two frames"):
         empty.stop()
+
+
+def test_the_recorded_triggers_replay_to_the_recorded_annotations() -> None:
+    """One toggling rule (constraints/annotation.py): ``toggle_applied`` of the triggers, from
+    the ids on at the start, is what was recorded; a double press within a frame is no trigger."""
+    recorder = Recorder(rate_hz=10.0)
+    recorder.start(0.0, applied={"upright"})
+    feed(recorder, 0.0, 0.3)
+    recorder.toggle("clearance")
+    recorder.toggle("upright")
+    feed(recorder, 0.3, 0.3)
+    assert recorder.toggle("clearance") is False
+    assert recorder.toggle("clearance") is True  # pressed twice before the next frame
+    assert recorder.active == {"clearance"}
+    feed(recorder, 0.6, 0.3)
+    demo = recorder.stop()
+    assert demo.applied[0] == {"upright"} and demo.applied[-1] == {"clearance"}
+    assert [ids for ids in demo.triggered if ids] == [{"clearance", "upright"}]
+    assert toggle_applied(demo.triggered, initial={"upright"}) == demo.applied

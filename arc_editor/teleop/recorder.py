@@ -4,16 +4,20 @@ The IK loop runs at 200 Hz; a demonstration is sampled at ``rate_hz`` (20 Hz lik
 recordings) from the loop's results. While recording, the user toggles constraint ids on and off
 (thesis §3.3: annotations toggled during the demonstration); each frame stores the ids applied
 at that moment and the ids toggled at it (``triggered``), so CC-LfD can learn from the kept demo.
+The toggling rule is :class:`arc_editor.constraints.annotation.Toggles`': replaying the recorded
+triggers with :func:`~arc_editor.constraints.annotation.toggle_applied` gives the applied sets.
 """
 
 from __future__ import annotations
 
 import threading
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from arc_editor.constraints.annotation import Toggles
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError
 from arc_editor.robot.assets import GRIPPER_MAX_OPENING
@@ -26,11 +30,10 @@ class Recorder:
 
     rate_hz: float = 20.0
     recording: bool = False
-    active: set[str] = field(default_factory=set)
     _frames: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, float, frozenset, frozenset]] = (
         field(default_factory=list, repr=False)
     )
-    _pending_toggles: set[str] = field(default_factory=set, repr=False)
+    _toggles: Toggles = field(default_factory=Toggles, repr=False)
     _next_time: float = field(default=0.0, repr=False)
     _start_time: float = field(default=0.0, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
@@ -38,24 +41,24 @@ class Recorder:
     def __post_init__(self) -> None:
         self.rate_hz = check_rate(self.rate_hz)  # 0 would divide by zero at the first frame
 
-    def start(self, time: float, *, applied: set[str] | None = None) -> None:
-        """Begin a new recording at ``time`` (seconds on the caller's clock)."""
+    @property
+    def active(self) -> frozenset[str]:
+        """The constraint ids applied now."""
+        with self._lock:
+            return self._toggles.applied
+
+    def start(self, time: float, *, applied: Iterable[str] = ()) -> None:
+        """Begin a new recording at ``time`` (seconds on the caller's clock) with ``applied`` on."""
         with self._lock:
             self._frames = []
-            self._pending_toggles = set()
-            self.active = set(applied or ())
+            self._toggles = Toggles(applied)
             self._start_time = self._next_time = float(time)
             self.recording = True
 
     def toggle(self, constraint_id: str) -> bool:
         """Turn ``constraint_id`` on or off for the frames to come; returns whether it is on."""
         with self._lock:
-            if constraint_id in self.active:
-                self.active.discard(constraint_id)
-            else:
-                self.active.add(constraint_id)
-            self._pending_toggles.add(constraint_id)
-            return constraint_id in self.active
+            return constraint_id in self._toggles.press((constraint_id,))
 
     def capture(
         self,
@@ -70,6 +73,7 @@ class Recorder:
         with self._lock:
             if not self.recording or time + 1e-9 < self._next_time:
                 return False
+            applied, triggered = self._toggles.frame()
             self._frames.append(
                 (
                     float(time - self._start_time),
@@ -77,11 +81,10 @@ class Recorder:
                     np.array(position, dtype=float),
                     np.array(quaternion_wxyz, dtype=float),
                     GRIPPER_MAX_OPENING if gripper_open else 0.0,
-                    frozenset(self.active),
-                    frozenset(self._pending_toggles),
+                    applied,
+                    triggered,
                 )
             )
-            self._pending_toggles = set()
             self._next_time += 1.0 / self.rate_hz
             if self._next_time <= time:  # the caller fell behind: resynchronise, no burst
                 self._next_time = time + 1.0 / self.rate_hz

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from arc_editor.constraints.annotation import toggle_applied
 from arc_editor.errors import InputFileError
 from arc_editor.fileio import atomic_write_json, read_json
 from arc_editor.geometry import is_unit_norm
@@ -75,12 +76,7 @@ class TongPath:
 
     def applied(self) -> list[frozenset[str]]:
         """The constraint ids whose assist is on at each frame (toggles applied in order)."""
-        state: set[str] = set()
-        out: list[frozenset[str]] = []
-        for pressed in self.toggles:
-            state ^= set(pressed)
-            out.append(frozenset(state))
-        return out
+        return toggle_applied([frozenset(pressed) for pressed in self.toggles])
 
     def active(self, constraint_id: str) -> NDArray[np.bool_]:
         """Per frame: whether the assist of ``constraint_id`` is on."""
