@@ -1,8 +1,11 @@
 """ARPOC-LfD teleoperation: a live mink IK loop that makes the Sawyer follow a virtual tong.
 
-:mod:`~arc_editor.teleop.solver` (one IK step with limits, collisions and constraint assist),
-:mod:`~arc_editor.teleop.assist` (constraints as mink limits and tasks),
-:mod:`~arc_editor.teleop.loop` (the fixed-rate thread). No viser here.
+:mod:`~arc_editor.teleop.solver` (one IK step with limits, collisions and constraint assist, on
+:class:`arc_editor.robot.ik.ToolIK`), :mod:`~arc_editor.teleop.assist` (constraints as mink
+limits and tasks), :mod:`~arc_editor.teleop.collision_limit` (the scene's collision model),
+:mod:`~arc_editor.teleop.loop` (the fixed-rate thread), :mod:`~arc_editor.teleop.recorder`,
+:mod:`~arc_editor.teleop.tong_path` (tong path files) and :mod:`~arc_editor.teleop.tong_script`
+(the scripted ones). No viser here.
 """
 
 from arc_editor.teleop.assist import (
