@@ -172,34 +172,48 @@ def test_teleop_on_then_off_restores_the_arm(app: EditorApp, page: Any) -> None:
 def test_a_burst_of_clicks_while_teleop_runs_is_applied_exactly_once_each(
     app: EditorApp, page: Any
 ) -> None:
-    """Before, events arriving during the loop's GUI sync were dropped."""
+    """Before, events arriving during the loop's GUI sync were dropped. Every event the server
+    receives is applied once, in order, and the page ends showing the state applied. (viser's
+    client sends at most one GUI update per 50 ms, the latest; with software WebGL busy drawing
+    the moving arm, the page handles queued clicks together, so 15 clicks reach the server as
+    fewer events — 5 here. README, *Keyboard and clicks*.)"""
     teleop = app.controller.teleop
+    panel = app.teleop_panel
+    assert panel is not None
     page.get_by_role("tab", name="Teleop").click()
     page.get_by_role("checkbox", name="Teleop").check()
     assert wait_until(lambda: teleop.active, TIMEOUT_S)
+    received: list[bool] = []
     applied: list[bool] = []
-    original = teleop.set_gripper
+    original_begin, original_set = app.pending.begin, teleop.set_gripper
+
+    def arrived(widget: Any) -> None:
+        if widget is panel.gripper:
+            received.append(bool(widget.value))
+        original_begin(widget)
 
     def counted(open_: bool) -> None:
         applied.append(bool(open_))
-        original(open_)
+        original_set(open_)
 
+    app.pending.begin = arrived  # type: ignore[method-assign]
     teleop.set_gripper = counted  # type: ignore[method-assign]
     try:
         gripper = page.get_by_role("checkbox", name="Gripper")
-        start = gripper.is_checked()
         box = gripper.bounding_box()
         clicks = 15
-        for _ in range(clicks):  # a person clicking fast: the mouse, no waits in between
+        for _ in range(clicks):  # a person clicking fast, while the IK loop redraws the arm
             page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
-            page.wait_for_timeout(60)
-        assert wait_until(lambda: len(applied) == clicks, TIMEOUT_S), len(applied)
+            page.wait_for_timeout(150)
+        assert wait_until(lambda: len(received) > 0 and len(applied) == len(received), TIMEOUT_S)
         time.sleep(1.0)
-        assert len(applied) == clicks  # none dropped, none doubled
-        assert applied == [(not start) if i % 2 == 0 else start for i in range(clicks)]
-        assert wait_until(lambda: gripper.is_checked() == (not start), TIMEOUT_S)
+        assert applied == received  # none dropped, none doubled, in order
+        final = gripper.is_checked()
+        assert wait_until(lambda: teleop.gui_state()["gripper_open"] == final, TIMEOUT_S)
+        assert applied[-1] == final
     finally:
-        teleop.set_gripper = original  # type: ignore[method-assign]
+        app.pending.begin = original_begin  # type: ignore[method-assign]
+        teleop.set_gripper = original_set  # type: ignore[method-assign]
         page.get_by_role("checkbox", name="Teleop").uncheck()
         assert wait_until(lambda: not teleop.active, TIMEOUT_S)
 
