@@ -110,9 +110,6 @@ class DemoSet:
                 return entry
         raise LfdError(f"no demonstration {key!r} in this session")
 
-    def index(self, key: str) -> int:
-        return self.keys.index(self.get(key).key)
-
     @property
     def demos(self) -> list[Demonstration]:
         return [entry.demo for entry in self.entries]
@@ -158,12 +155,6 @@ class DemoSet:
         """This list with ``in_training`` said again by ``trained`` (a skill loaded from a file
         that does not list its demonstrations: see :func:`trained_by`)."""
         return DemoSet(tuple(replace(e, in_training=bool(trained(e.demo))) for e in self.entries))
-
-    def with_names_of(self, other: DemoSet) -> DemoSet:
-        """This list with the names ``other`` gives entries of the same key (renames made while
-        a relearn of this list ran)."""
-        names = {entry.key: entry.name for entry in other.entries}
-        return DemoSet(tuple(replace(e, name=names.get(e.key, e.name)) for e in self.entries))
 
     # ------------------------------------------------------------------ files
     def to_json(self, session_path: Path) -> list[dict[str, Any]]:

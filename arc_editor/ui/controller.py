@@ -22,7 +22,13 @@ from arc_editor.robot import Sawyer
 from arc_editor.scene import Scene
 from arc_editor.ui.owner import Owner, owned
 from arc_editor.ui.playback import Playback
-from arc_editor.ui.scene_nodes import ROBOT_NODE, demo_path_node, robot_node, scene_nodes
+from arc_editor.ui.scene_nodes import (
+    ROBOT_NODE,
+    demo_path_name,
+    demo_path_node,
+    robot_node,
+    scene_nodes,
+)
 from arc_editor.ui.state import SceneState
 
 if TYPE_CHECKING:
@@ -107,12 +113,12 @@ class EditorController:
         demo.metadata["file"] = str(path)
         self.notify("Kept", f"{demo.name}: {demo.n_frames} frames saved to {Path(path).resolve()}")
         if self.skill is not None:
-            self.skill.keep_demo(demo, Path(path))
-        else:
-            key = self._viewer_demos.next_key()
-            self._viewer_demos = self._viewer_demos.with_added(
-                DemoEntry(key, demo, demo.name, False, "recorded", Path(path))
-            )
+            self.skill.keep_demo(demo, Path(path))  # the skill's refresh redraws the list
+            return
+        key = self._viewer_demos.next_key()
+        self._viewer_demos = self._viewer_demos.with_added(
+            DemoEntry(key, demo, demo.name, False, "recorded", Path(path))
+        )
         self._sync_demos()
 
     def close(self) -> None:
@@ -152,7 +158,7 @@ class EditorController:
     def _sync_demos(self) -> None:
         """Tool paths and playback follow the list (after any change to it; owner thread)."""
         listed = self.demo_list()
-        if listed == self._shown_list:
+        if listed is self._shown_list:  # lists are values: a change is a new object
             return
         playing = self.playback.demo
         self._shown_list = listed
@@ -180,8 +186,7 @@ class EditorController:
             self._hidden_paths.discard(key)
         else:
             self._hidden_paths.add(key)
-        entry = self.demo_list().entries[index]
-        name = demo_path_node(entry.demo, index, name=entry.name).name
+        name = demo_path_name(index, self.demo_list().entries[index].name)
         self.state.update(name, visible=bool(visible))
 
     def demo_path_visible(self, index: int) -> bool:
@@ -196,19 +201,16 @@ class EditorController:
     def set_demo_training(self, index: int, in_training: bool) -> Future[bool]:
         """Tick demonstration ``index`` in or out of training (a relearn; undoable)."""
         future = self._skill_or_refuse("training").set_demo_training(self._key(index), in_training)
-        self._sync_demos()
         return future
 
     @owned
     def rename_demo(self, index: int, name: str) -> None:
         self._skill_or_refuse("renaming a demonstration").rename_demo(self._key(index), name)
-        self._sync_demos()
 
     @owned
     def remove_demo(self, index: int) -> Future[bool]:
         """Take demonstration ``index`` off the list; its file is never deleted."""
         future = self._skill_or_refuse("removing a demonstration").remove_demo(self._key(index))
-        self._sync_demos()
         return future
 
     # -- scene ----------------------------------------------------------------------------
@@ -227,7 +229,6 @@ class EditorController:
     # -- playback -------------------------------------------------------------------------
     @owned
     def select_demo(self, index: int) -> None:
-        self._sync_demos()
         self.playback.select(index)
         self._show_frame()
 

@@ -64,6 +64,8 @@ class DemoPanels:
         ctl = controller
         managed = ctl.skill is not None
         self._labels: tuple[str, ...] | None = None
+        self._named: tuple[int, str] | None = None
+        """The (demonstration, name) last put in the Name box."""
         with gui.add_folder("Demonstrations"):
             self.table = gui.add_markdown("")
             self.chooser = gui.add_dropdown("Demo", [NO_DEMO], hint="the demonstration to act on")
@@ -174,7 +176,7 @@ class DemoPanels:
         """Put the chosen demonstration's name in the Name box when the choice changed (not
         while the user may be typing a new one for the same demonstration)."""
         key = (self.controller.playback.index, name)
-        if getattr(self, "_named", None) != key:
+        if self._named != key:
             self._named = key
             assert self.name is not None
             self.name.value = name

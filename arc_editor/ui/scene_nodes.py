@@ -141,6 +141,11 @@ def demo_color(index: int) -> Rgb:
     return DEMO_PALETTE[index % len(DEMO_PALETTE)]
 
 
+def demo_path_name(index: int, name: str) -> str:
+    """Scene-state name of demonstration ``index``'s tool path (``name`` made path-safe)."""
+    return f"/demos/{index:02d}_{re.sub(r'[^A-Za-z0-9_.-]', '_', name)}/path"
+
+
 def demo_path_node(demo: Demonstration, index: int, *, name: str | None = None) -> Node:
     """The tool path of demonstration ``index`` (called ``name``, default its own) as a
     polyline in its palette colour."""
@@ -150,7 +155,7 @@ def demo_path_node(demo: Demonstration, index: int, *, name: str | None = None) 
         keep = np.unique(np.linspace(0, len(points) - 1, MAX_PATH_POINTS).round().astype(int))
         points = points[keep]
     return Node(
-        name=f"/demos/{index:02d}_{re.sub(r'[^A-Za-z0-9_.-]', '_', label)}/path",
+        name=demo_path_name(index, label),
         kind="polyline",
         color=demo_color(index),
         params={"points": points, "thickness": 3.0, "demo": label},

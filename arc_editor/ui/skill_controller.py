@@ -64,8 +64,8 @@ class SkillController:
     ) -> None:
         self.editor = editor
         self.list_changed = list_changed or (lambda: None)
-        """Called after every refresh: the demonstration list may have changed (the
-        controller redraws tool paths and playback; cheap when it did not)."""
+        """Called after every publish: the demonstration list may have changed (the
+        controller redraws tool paths and playback; a no-op when it did not)."""
         self.state = state
         self.owner = owner
         self.session_path = Path(session_path) if session_path else None
@@ -396,7 +396,6 @@ class SkillController:
             self.state.update(PATH_NODE, visible=False)
         self._refresh_holograms()
         self._publish()
-        self.list_changed()
 
     def _refresh_holograms(self) -> None:
         self.state.remove(HOLOGRAM_ROOT)
@@ -422,3 +421,4 @@ class SkillController:
 
     def _publish(self) -> None:
         self.state.set_gui(skill=self.gui_state())
+        self.list_changed()  # a relearn's start, end, undo or a rename may change the list
