@@ -205,8 +205,13 @@ def test_a_burst_of_clicks_while_teleop_runs_is_applied_exactly_once_each(
         for _ in range(clicks):  # a person clicking fast, while the IK loop redraws the arm
             page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
             page.wait_for_timeout(150)
+        settled, seen, deadline = time.monotonic(), -1, time.monotonic() + TIMEOUT_S
+        # wait until the client's last (throttled) send has come: 1 s without a new event
+        while time.monotonic() - settled < 1.0 and time.monotonic() < deadline:
+            if len(received) != seen:
+                settled, seen = time.monotonic(), len(received)
+            time.sleep(0.05)
         assert wait_until(lambda: len(received) > 0 and len(applied) == len(received), TIMEOUT_S)
-        time.sleep(1.0)
         assert applied == received  # none dropped, none doubled, in order
         final = gripper.is_checked()
         assert wait_until(lambda: teleop.gui_state()["gripper_open"] == final, TIMEOUT_S)
