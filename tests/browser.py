@@ -109,6 +109,19 @@ def browser_page(width: int = 1280, height: int = 800) -> Iterator[object]:
             browser.close()
 
 
+def wait_for_view(page: Any, timeout_ms: float = 60_000) -> None:
+    """Wait until the page draws its 3D view: a canvas with a size.
+
+    viser's page holds two canvases, the first of which stays 0 x 0, so waiting for the
+    selector ``canvas`` to be visible races on which one a locator picks.
+    """
+    page.wait_for_function(
+        "() => [...document.querySelectorAll('canvas')].some(c => c.width > 0 && c.height > 0"
+        " && c.getBoundingClientRect().height > 0)",
+        timeout=timeout_ms,
+    )
+
+
 def wait_until(predicate: object, timeout: float = 30.0, period: float = 0.25) -> bool:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:

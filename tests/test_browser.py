@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from browser import browser_page, require_chromium, serve, wait_until
+from browser import browser_page, require_chromium, serve, wait_for_view, wait_until
 from PIL import Image
 
 pytestmark = [pytest.mark.slow, pytest.mark.browser]
@@ -25,7 +25,7 @@ def test_page_shows_robot_and_play_button_reaches_the_server(tmp_path: Path) -> 
     require_chromium()
     with serve() as (url, _process), browser_page() as page:
         page.goto(url)
-        page.wait_for_selector("canvas", timeout=30_000)
+        wait_for_view(page)
         # The robot meshes stream in after the canvas: wait until the arm is drawn.
         shots: list[bytes] = []
 

@@ -8,7 +8,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from browser import browser_page, canvas_pixels, free_port, project, require_chromium, wait_until
+from browser import (
+    browser_page,
+    canvas_pixels,
+    free_port,
+    project,
+    require_chromium,
+    wait_for_view,
+    wait_until,
+)
 
 from arc_editor.ui.app import EditorApp
 from arc_editor.ui.controller import EditorController
@@ -34,14 +42,14 @@ def test_height_constraint_through_the_gui_lifts_the_ghosts(app: EditorApp, tmp_
     skill = app.controller.skill
     with browser_page(1400, 1000) as page:
         page.goto(app.url)
-        page.wait_for_selector("canvas", timeout=30_000)
+        wait_for_view(page)
         page.get_by_role("combobox", name="Keyframe").click()
         page.get_by_role("option", name="6 intermediate").click()
         assert wait_until(lambda: skill.selected == 6, 15)
 
         other_tab = page.context.browser.new_page()
         other_tab.goto(app.url)
-        other_tab.wait_for_selector("canvas", timeout=30_000)
+        wait_for_view(other_tab)
         page.get_by_role("button", name="Add constraint").click()
         assert wait_until(lambda: skill.editing == "height_1", 15)
         # the other tab sees the same session: its constraint chooser shows the new constraint
@@ -120,7 +128,7 @@ def test_clicking_a_ghost_in_the_3d_view_selects_it(app: EditorApp) -> None:
     skill = app.controller.skill
     with browser_page(1280, 800) as page:
         page.goto(app.url)
-        page.wait_for_selector("canvas", timeout=30_000)
+        wait_for_view(page)
         assert wait_until(lambda: len(app.server.get_clients()) == 1, 30)
         page.wait_for_timeout(6000)  # meshes streamed and drawn
         camera = next(iter(app.server.get_clients().values())).camera

@@ -21,6 +21,7 @@ from browser import (
     free_port,
     project,
     require_chromium,
+    wait_for_view,
     wait_until,
 )
 from editor_fixtures import make_controller
@@ -54,7 +55,7 @@ def page(app: EditorApp) -> Iterator[Any]:
             tab = browser.new_page(viewport={"width": 1280, "height": 800})
             tab.set_default_timeout(60_000)
             tab.goto(app.url)
-            tab.wait_for_selector("canvas", timeout=30_000)
+            wait_for_view(tab)
             assert wait_until(lambda: len(app.server.get_clients()) == 1, TIMEOUT_S)
             tab.wait_for_timeout(5000)  # meshes streamed and drawn
             yield tab

@@ -7,7 +7,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-from browser import browser_page, free_port, require_chromium, wait_until
+from browser import browser_page, free_port, require_chromium, wait_for_view, wait_until
 from PIL import Image
 
 from arc_editor.constraints import ConstraintSet
@@ -45,7 +45,7 @@ def test_teleop_checkbox_and_tong_move_the_robot(app: EditorApp) -> None:
     teleop = app.controller.teleop
     with browser_page(1280, 900) as page:
         page.goto(app.url)
-        page.wait_for_selector("canvas", timeout=30_000)
+        wait_for_view(page)
         page.get_by_role("tab", name="Teleop").click()  # the Teleop mode
         page.get_by_role("checkbox", name="Teleop").check()
         assert wait_until(lambda: teleop.active, 15)

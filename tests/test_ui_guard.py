@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 import viser
 import websockets.asyncio.server
-from browser import browser_page, require_chromium, wait_until
+from browser import browser_page, require_chromium, wait_for_view, wait_until
 from websockets.datastructures import Headers
 from websockets.exceptions import InvalidStatus
 from websockets.http11 import Request, Response
@@ -421,7 +421,7 @@ def test_the_real_page_loads_and_connects_through_the_guard(token: str | None) -
                 response = page.goto(f"http://127.0.0.1:{served.policy.port}/")
                 assert response is not None and response.status == 403
             page.goto(served.url)  # the printed URL, with ?token= when one is required
-            page.wait_for_selector("canvas", timeout=30_000)
+            wait_for_view(page)
             button = page.get_by_role("button", name="Guarded hello")
             button.wait_for(timeout=30_000)  # only a connected websocket brings the GUI
             assert wait_until(lambda: len(served.server.get_clients()) == 1, 30)

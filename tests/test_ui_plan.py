@@ -377,7 +377,7 @@ def test_serve_opens_a_trajectory_file(controller: EditorController, tmp_path: P
 @pytest.mark.slow
 @pytest.mark.browser
 def test_plan_button_in_the_browser_previews_the_planned_path() -> None:
-    from browser import browser_page, require_chromium, wait_until
+    from browser import browser_page, require_chromium, wait_for_view, wait_until
 
     from arc_editor.ui.app import EditorApp
 
@@ -389,7 +389,7 @@ def test_plan_button_in_the_browser_previews_the_planned_path() -> None:
         reconstruction_q = preview_q(controller)
         with browser_page(1400, 1000) as page:
             page.goto(app.url)
-            page.wait_for_selector("canvas", timeout=30_000)
+            wait_for_view(page)
             page.get_by_role("tab", name="Plan").click()  # the Plan mode
             page.get_by_role("combobox", name="Method").click()
             page.get_by_role("option", name="KF", exact=True).click()
