@@ -33,7 +33,8 @@ from arc_editor.planning.omega import intersection_point, omega_optimize
 from arc_editor.planning.projection import project_onto
 from arc_editor.planning.skill_problem import skill_problem
 from arc_editor.planning.space import PlanningProblem, SawyerSpace
-from arc_editor.robot import CollisionShape, Sawyer
+from arc_editor.robot import Sawyer
+from arc_editor.scene import CollisionShape
 from arc_editor.workspace import open_skill_editor, open_workspace
 
 AFTER_CANCEL = 2

@@ -47,7 +47,7 @@ def test_start_violating_the_segment_is_refused(robot: Sawyer) -> None:
 
 
 def test_goal_in_collision_is_refused(robot: Sawyer) -> None:
-    from arc_editor.robot import CollisionShape
+    from arc_editor.scene import CollisionShape
 
     start, goal = upright_segment()
     upright = ConstraintSet.load(CONSTRAINTS_DIR / "pouring_builtin.json")["upright"]

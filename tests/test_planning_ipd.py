@@ -134,7 +134,7 @@ def test_unknown_constraints_and_bad_settings_raise(
 
 
 def test_a_timeout_is_a_failure_with_its_reason(robot: Sawyer, problem: PlanningProblem) -> None:
-    from arc_editor.robot import CollisionShape
+    from arc_editor.scene import CollisionShape
 
     space = problem.space
     segment_ids = frozenset({"upright"})

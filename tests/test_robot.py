@@ -11,9 +11,9 @@ import pytest
 from finite_differences import central_jacobian
 
 from arc_editor.errors import RobotAssetsMissingError
-from arc_editor.robot import JOINT_NAMES, CollisionShape, CollisionWorld, Sawyer, assets
+from arc_editor.robot import JOINT_NAMES, CollisionWorld, Sawyer, assets
 from arc_editor.robot.collision import MAX_CACHED_WORLDS
-from arc_editor.scene import Obstacle, Pose, Scene
+from arc_editor.scene import CollisionShape, Obstacle, Pose, Scene
 
 
 def random_configs(robot: Sawyer, n: int, seed: int = 0) -> np.ndarray:

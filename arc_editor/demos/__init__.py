@@ -2,7 +2,6 @@
 
 from arc_editor.demos.cairo import (
     Demo2D,
-    demo2d_from_frames,
     demonstration_from_cairo,
     load_2d_demonstration,
     load_cairo_demonstration,
@@ -24,19 +23,16 @@ from arc_editor.demos.io import (
     fk_pose,
     load_demonstration,
     load_demonstrations,
-    natural_key,
     natural_sort,
     save_demonstration,
 )
-from arc_editor.demos.model import ConstraintIds, Demonstration
+from arc_editor.demos.model import Demonstration
 
 __all__ = [
-    "ConstraintIds",
     "Demo2D",
     "Demonstration",
     "constraint_sets",
     "default_robot",
-    "demo2d_from_frames",
     "demonstration_from_cairo",
     "demonstration_from_json",
     "demonstration_to_json",
@@ -50,7 +46,6 @@ __all__ = [
     "load_cairo_demonstration",
     "load_demonstration",
     "load_demonstrations",
-    "natural_key",
     "natural_sort",
     "pose_errors",
     "quaternion_angle",

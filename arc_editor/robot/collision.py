@@ -36,39 +36,20 @@ import os
 import threading
 from collections import OrderedDict
 from collections.abc import Hashable
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Literal, NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from arc_editor.scene.model import Scene
+from arc_editor.scene.shapes import CollisionShape
+
 if TYPE_CHECKING:
     from arc_editor.robot.sawyer import Sawyer
-    from arc_editor.scene import Scene
-
-ShapeKind = Literal["box", "cylinder", "sphere", "mesh"]
 
 ROBOT_BIT = 1
 SCENE_BIT = 2
-
-
-@dataclass(frozen=True)
-class CollisionShape:
-    """A static obstacle in the robot base frame.
-
-    ``size``: box → full extents (x, y, z); cylinder → (radius, length) along its local z;
-    sphere → (radius,); mesh → unused (``vertices``/``faces`` give the shape; MuJoCo collides
-    with its convex hull).
-    """
-
-    name: str
-    kind: ShapeKind
-    position: tuple[float, float, float]
-    quaternion_wxyz: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
-    size: tuple[float, ...] = ()
-    vertices: NDArray[np.float64] | None = field(default=None, compare=False)
-    faces: NDArray[np.int32] | None = field(default=None, compare=False)
 
 
 class Contact(NamedTuple):
@@ -219,7 +200,6 @@ class CollisionWorld:
 def _cache_key(robot: Sawyer, scene: Scene | None) -> Hashable | None:
     """The cache key of ``scene``'s world, or ``None`` for "do not cache" (an object that is not
     a hashable :class:`~arc_editor.scene.Scene`, e.g. a test double)."""
-    from arc_editor.scene.model import Scene  # the scene package imports this module
 
     if scene is None:
         return (type(robot), None)

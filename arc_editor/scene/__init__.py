@@ -24,23 +24,22 @@ from arc_editor.scene.model import (
 )
 from arc_editor.scene.schema import (
     OBJECT_GEOMETRY,
-    OBSTACLE_SHAPES,
-    QUATERNION_TOLERANCE,
     SCHEMA_ID,
     SCHEMA_VERSION,
 )
+from arc_editor.scene.shapes import CollisionShape, ShapeKind
 
 __all__ = [
     "OBJECT_GEOMETRY",
-    "OBSTACLE_SHAPES",
-    "QUATERNION_TOLERANCE",
     "SCHEMA_ID",
     "SCHEMA_VERSION",
+    "CollisionShape",
     "Obstacle",
     "PointOfInterest",
     "Pose",
     "Scene",
     "SceneObject",
+    "ShapeKind",
     "Table",
     "builtin_scenes",
     "colour_rgba",

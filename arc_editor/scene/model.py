@@ -18,8 +18,8 @@ from types import MappingProxyType
 import numpy as np
 import trimesh
 
-from arc_editor.robot.collision import CollisionShape
 from arc_editor.scene.schema import IDENTITY_QUATERNION, OBJECT_GEOMETRY
+from arc_editor.scene.shapes import CollisionShape
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]

@@ -34,8 +34,9 @@ import mink
 import mujoco
 import numpy as np
 
-from arc_editor.robot.collision import CollisionShape, CollisionWorld, Contact
+from arc_editor.robot.collision import CollisionWorld, Contact
 from arc_editor.robot.sawyer import JOINT_NAMES, Sawyer
+from arc_editor.scene.shapes import CollisionShape
 
 logger = logging.getLogger(__name__)
 

@@ -75,8 +75,8 @@ from arc_editor.teleop.collision_limit import (
 from arc_editor.teleop.rates import check_time_step
 
 if TYPE_CHECKING:
-    from arc_editor.robot.collision import CollisionShape
     from arc_editor.scene import Scene
+    from arc_editor.scene.shapes import CollisionShape
 
 __all__ = ["ASSIST_RECOVERY_RATE", "StepResult", "TeleopSolver", "check_target", "solve_until"]
 

@@ -19,12 +19,9 @@ and :mod:`.data` (demonstrations → keyframe model, gold demonstration).
 
 from arc_editor.domains.agent2d.constraints import (
     EPSILON_PX,
-    HEADING_CHART_DEG,
     HEADING_TARGET_PX,
     HEADING_TOLERANCE_DEG,
     LineConstraint2D,
-    SegmentDistance,
-    TargetHeading,
     domain2_constraints,
     heading_difference,
     load_constraints_2d,
@@ -44,24 +41,19 @@ from arc_editor.domains.agent2d.data import (
     load_gold,
     prepare_domain2,
 )
-from arc_editor.domains.agent2d.space import RESOLUTION_PX, WORLD_SIZE_PX, AgentSpace
+from arc_editor.domains.agent2d.space import AgentSpace
 
 __all__ = [
     "BANDWIDTH_PX",
     "EPSILON_PX",
     "GOAL",
-    "HEADING_CHART_DEG",
     "HEADING_TARGET_PX",
     "HEADING_TOLERANCE_DEG",
-    "RESOLUTION_PX",
     "START",
-    "WORLD_SIZE_PX",
     "AgentDemo",
     "AgentSpace",
     "Domain2Data",
     "LineConstraint2D",
-    "SegmentDistance",
-    "TargetHeading",
     "domain2_constraints",
     "downsample_indices",
     "heading_difference",
