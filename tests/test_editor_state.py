@@ -102,15 +102,15 @@ def test_an_edit_during_a_relearn_is_kept(
     before = skill.editor.model
     running = session.set_demo_training(0, False)
     assert started.wait(TIMEOUT_S)
-    assert session.state.gui["skill"]["demos_pending"]  # the list shows what was asked
-    assert not session.state.gui["skill"]["demos"][0]["in_training"]
+    assert session.state.gui["demos"]["pending"]  # the list shows what was asked
+    assert not session.state.gui["demos"]["rows"][0]["in_training"]
     cid = skill.add_constraint("height")  # the edit, made while relearning
     release.set()
     assert running.result(TIMEOUT_S) is False
     assert cid in skill.editor.draft.constraints and skill.editor.model is before
     assert session.notifications[-1][0] == "Relearn dropped"
     assert not skill.editor.status.running
-    assert session.state.gui["skill"]["demos"][0]["in_training"]  # not applied, and shown so
+    assert session.state.gui["demos"]["rows"][0]["in_training"]  # not applied, and shown so
     assert cid in saved_constraints(tmp_path / "a.json")
     assert skill.undo() and cid not in skill.editor.draft.constraints  # history intact
 

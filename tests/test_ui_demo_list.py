@@ -27,7 +27,7 @@ def ctl(tmp_path: Path) -> Iterator[EditorController]:
 
 
 def rows(ctl: EditorController) -> list[dict]:
-    return ctl.state.gui["skill"]["demos"]
+    return ctl.state.gui["demos"]["rows"]
 
 
 def saved(path: Path) -> list[dict]:

@@ -152,13 +152,13 @@ def test_a_kept_demo_is_learnt_from(tmp_path: Path) -> None:
         assert len(editor.model.demos) == len(workspace.demos) + 1 == len(ctl.demos)
         assert editor.model.demos[-1].name.startswith("teleop_")
         assert "relearnt from" in editor.status.message and "keyframes" in editor.status.message
-        rows = ctl.state.gui["skill"]["demos"]
+        rows = ctl.state.gui["demos"]["rows"]
         assert rows[-1]["name"].startswith("teleop_") and rows[-1]["in_training"]
         assert rows[-1]["origin"] == "recorded"
         assert editor.demos.entries[-1].file.parent == tmp_path  # where its file is
         assert ctl.skill.undo()  # the relearn is one undoable step: the model goes back
         assert editor.model is before
-        rows = ctl.state.gui["skill"]["demos"]
+        rows = ctl.state.gui["demos"]["rows"]
         assert rows[-1]["name"].startswith("teleop_") and not rows[-1]["in_training"]
         assert ctl.skill.undo()  # ... and keeping it is another: off the list
         assert len(ctl.demos) == len(workspace.demos)

@@ -28,13 +28,13 @@ from arc_editor.errors import ArcEditorError, InputFileError
 from arc_editor.fileio import atomic_write_json, check_header, read_json
 from arc_editor.lfd.draft import Draft
 from arc_editor.lfd.reconstruction import Reconstruction
+from arc_editor.lfd.sidecar import remove_unreferenced_arrays
 from arc_editor.lfd.skill import Skill
 from arc_editor.lfd.skill_file import (
     SkillFileError,
     decode_skill,
     encode_skill,
     load_skill,
-    remove_unreferenced_arrays,
     write_arrays,
 )
 from arc_editor.robot import Sawyer

@@ -14,10 +14,7 @@ disk still names, so a crash between the two renames cannot break the saved pair
 
 from __future__ import annotations
 
-import glob
-import hashlib
 import io
-import re
 from pathlib import Path
 from typing import Any
 
@@ -33,15 +30,14 @@ from arc_editor.errors import (
     LfdError,
 )
 from arc_editor.fileio import (
-    atomic_write_bytes,
     atomic_write_json,
-    read_bytes,
     read_versioned_json,
 )
 from arc_editor.lfd.alignment import Alignment
 from arc_editor.lfd.keyframe_model import LearnedKeyframe
 from arc_editor.lfd.keyframes import KeyframeSpec
 from arc_editor.lfd.parameters import LearningParameters
+from arc_editor.lfd.sidecar import read_sidecar, remove_unreferenced_arrays, write_sidecar
 from arc_editor.lfd.skill import DemoReference, Skill
 from arc_editor.npz_file import npz_arrays
 from arc_editor.validation import (
@@ -66,19 +62,6 @@ VERSION = 1
 
 class SkillFileError(InputFileError):
     """A skill file (or its arrays) is malformed or from another schema version."""
-
-
-ARRAYS_NAME = re.compile(r"\.[0-9a-f]{16}\.npz$")
-"""How a content-addressed arrays file name ends: ``.<first 16 hex digits of SHA-256>.npz``."""
-
-
-def arrays_name(path: str | Path, sha256: str) -> str:
-    """The arrays file of the JSON file ``path`` holding arrays with this SHA-256.
-
-    Content-addressed, so writing new arrays never touches the ones the JSON on disk still
-    names: a crash between the two renames leaves the old pair intact and loadable.
-    """
-    return Path(path).name.removesuffix(".json") + f".{sha256[:16]}.npz"
 
 
 def encode_arrays(skill: Skill) -> bytes:
@@ -133,28 +116,7 @@ def encode_skill(skill: Skill, arrays_file: str, sha256: str) -> dict[str, Any]:
 def write_arrays(skill: Skill, path: str | Path) -> tuple[str, str]:
     """Write the arrays of the JSON file ``path`` (content-addressed, atomically) before the
     JSON itself; returns ``(file name, sha256)`` for the payload."""
-    data = encode_arrays(skill)
-    sha = hashlib.sha256(data).hexdigest()
-    target = Path(path).with_name(arrays_name(path, sha))
-    if not (target.is_file() and hashlib.sha256(target.read_bytes()).hexdigest() == sha):
-        atomic_write_bytes(target, data)
-    return target.name, sha
-
-
-def remove_unreferenced_arrays(path: str | Path, keep: set[str]) -> list[Path]:
-    """After the JSON ``path`` was renamed into place: delete its older arrays files (and a
-    legacy ``<name>.npz``) whose names are not in ``keep``."""
-    target = Path(path)
-    stem = target.name.removesuffix(".json")
-    removed = []
-    for candidate in target.parent.glob(f"{glob.escape(stem)}.*npz"):
-        name = candidate.name
-        legacy = name == f"{stem}.npz"
-        addressed = name.startswith(f"{stem}.") and bool(ARRAYS_NAME.fullmatch(name[len(stem) :]))
-        if (legacy or addressed) and name not in keep:
-            candidate.unlink(missing_ok=True)
-            removed.append(candidate)
-    return removed
+    return write_sidecar(path, encode_arrays(skill))
 
 
 def save_skill(skill: Skill, path: str | Path) -> Path:
@@ -298,16 +260,10 @@ def _constraints(raw: dict[str, Any], target: Path) -> ConstraintSet:
 
 
 def _read_arrays(values: dict[str, Any], target: Path) -> tuple[Path, dict[str, np.ndarray]]:
-    """The arrays file beside ``target``: read (bounded), its SHA-256 checked, then unpacked."""
-    npz_path = target.with_name(values["arrays"]["file"])
-    try:
-        data = read_bytes(npz_path, error=SkillFileError)
-    except SkillFileError as exc:
-        raise SkillFileError(
-            npz_path, "", f"arrays file missing or unreadable: {exc.expected}"
-        ) from exc
-    if hashlib.sha256(data).hexdigest() != values["arrays"]["sha256"]:
-        raise SkillFileError(npz_path, "", "does not match its skill file (SHA-256 differs)")
+    """The arrays file beside ``target``, its SHA-256 checked, unpacked."""
+    npz_path, data = read_sidecar(
+        target, values["arrays"]["file"], values["arrays"]["sha256"], error=SkillFileError
+    )
     names = [f"alignment_{i}" for i in range(len(values["demos"]))]
     for entry in values["keyframes"]:
         prefix = f"keyframe_{entry['index']}"

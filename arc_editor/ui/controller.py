@@ -156,8 +156,10 @@ class EditorController:
         return listed.entries[index].key
 
     def _sync_demos(self) -> None:
-        """Tool paths and playback follow the list (after any change to it; owner thread)."""
+        """Tool paths, playback and the list's GUI state follow the list (after any change to it
+        or to a relearn in flight; owner thread)."""
         listed = self.demo_list()
+        self._publish_demos(listed)
         if listed is self._shown_list:  # lists are values: a change is a new object
             return
         playing = self.playback.demo
@@ -177,6 +179,26 @@ class EditorController:
         else:
             self.playback.index, self.playback.frame, self.playback.playing = 0, 0, False
         self._publish_playback()
+
+    def _publish_demos(self, listed: DemoSet) -> None:
+        """The list as the Scene tab shows it, one source for the skill editor and the viewer."""
+        editor = self._skill_editor
+        self.state.set_gui(
+            demos={
+                "rows": [
+                    {
+                        "key": entry.key,
+                        "name": entry.name,
+                        "frames": entry.frames,
+                        "in_training": entry.in_training and editor is not None,
+                        "origin": entry.origin,
+                    }
+                    for entry in listed
+                ],
+                "trains": editor is not None,
+                "pending": editor is not None and editor.pending_demos is not None,
+            }
+        )
 
     @owned
     def set_demo_visible(self, index: int, visible: bool) -> None:

@@ -134,13 +134,9 @@ class DemoPanels:
     def sync(self) -> None:
         """Mirror the list, the chosen demonstration and playback into the widgets."""
         ctl = self.controller
-        rows = ctl.state.gui.get("skill", {}).get("demos")
-        if rows is None:  # no skill: the viewer's list, nothing trains
-            rows = [
-                {"name": e.name, "frames": e.frames, "in_training": False} for e in ctl.demo_list()
-            ]
-        pending = bool(ctl.state.gui.get("skill", {}).get("demos_pending"))
-        self.table.content = demo_table(rows, trains=ctl.skill is not None, pending=pending)
+        listed = ctl.state.gui.get("demos", {"rows": [], "trains": False, "pending": False})
+        rows = listed["rows"]
+        self.table.content = demo_table(rows, trains=listed["trains"], pending=listed["pending"])
         labels = tuple(short_label(i, row["name"]) for i, row in enumerate(rows)) or (NO_DEMO,)
         if labels != self._labels:
             self._labels = labels

@@ -43,7 +43,7 @@ from arc_editor.ui.skill_nodes import (
     ghosts,
     path_node,
 )
-from arc_editor.ui.skill_view import hologram_ids, skill_gui_state
+from arc_editor.ui.skill_view import hologram_ids, skill_gui_state, verdict_notice
 from arc_editor.ui.state import SceneState
 
 HOLOGRAM_ROOT = "/holograms"
@@ -304,25 +304,14 @@ class SkillController:
 
     def _show_verdict(self, outcome: ModelOutcome, verdict: str) -> None:
         job = outcome.job
-        what = "Relearn" if job.kind == "relearn" else "Rebuild"
-        if verdict == "failed":
-            unchanged = (
-                " (the demonstrations in training are unchanged)" if job.kind == "relearn" else ""
-            )
-            self.notify(f"{what} failed", outcome.error + unchanged)
-            self.refresh()
-        elif verdict == "edited":
-            self.notify(
-                "Relearn dropped",
-                "the skill was edited while it relearnt, and your edit is kept; the change "
-                "to the demonstrations in training was not applied — tick it again to relearn",
-            )
-            self.refresh()
-        elif verdict == "installed":
-            if job.kind == "relearn":
-                self.notify("Relearnt", self.editor.status.message)
+        notice = verdict_notice(outcome, verdict, self.editor.status.message)
+        if notice is not None:
+            self.notify(*notice)
+        if verdict == "installed":
             self.selected = None if job.kind == "relearn" else self.selected
             self._model_changed()
+        elif verdict in ("failed", "edited"):
+            self.refresh()
 
     def wait_idle(self, timeout: float = 120.0) -> None:
         """Block until no rebuild, relearn or plan is running (scripts and tests)."""

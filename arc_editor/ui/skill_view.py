@@ -11,6 +11,7 @@ from typing import Any
 
 from arc_editor.lfd.draft import Draft
 from arc_editor.lfd.editing import SkillEditor
+from arc_editor.lfd.model_job import ModelOutcome
 from arc_editor.ui.skill_nodes import Ghost
 
 
@@ -53,15 +54,25 @@ def skill_gui_state(
             "message": status.message,
             "error": status.last_error,
         },
-        "demos": [
-            {
-                "key": entry.key,
-                "name": entry.name,
-                "frames": entry.frames,
-                "in_training": entry.in_training,
-                "origin": entry.origin,
-            }
-            for entry in editor.listed_demos
-        ],
-        "demos_pending": editor.pending_demos is not None,
     }
+
+
+def verdict_notice(outcome: ModelOutcome, verdict: str, message: str) -> tuple[str, str] | None:
+    """The notification (title, body) a finished model job earns, if any: failures and dropped
+    relearns always, an installed relearn its summary (``message``), a rebuild nothing (the
+    status line says it)."""
+    job = outcome.job
+    what = "Relearn" if job.kind == "relearn" else "Rebuild"
+    if verdict == "failed":
+        relearn = job.kind == "relearn"
+        unchanged = " (the demonstrations in training are unchanged)" if relearn else ""
+        return f"{what} failed", outcome.error + unchanged
+    if verdict == "edited":
+        return (
+            "Relearn dropped",
+            "the skill was edited while it relearnt, and your edit is kept; the change "
+            "to the demonstrations in training was not applied — tick it again to relearn",
+        )
+    if verdict == "installed" and job.kind == "relearn":
+        return "Relearnt", message
+    return None
