@@ -20,6 +20,7 @@ COMMANDS: tuple[str, ...] = (
     "bench",
     "teleop",
     "plan",
+    "export",
 )
 """Modules of :mod:`arc_editor.commands`, each with ``add_parser(subparsers)`` and ``run(args)``."""
 
