@@ -255,3 +255,25 @@ def test_without_pyarrow_the_error_names_the_extra(monkeypatch: pytest.MonkeyPat
     monkeypatch.setitem(sys.modules, "pyarrow", None)
     with pytest.raises(ExportError, match=r"pip install 'arc-editor\[export\]'"):
         require_pyarrow()
+
+
+def test_data_files_close_at_their_size_limit(tmp_path: Path) -> None:
+    from arc_editor.export.episodes import collect
+    from arc_editor.export.lerobot import write_lerobot
+
+    episodes = collect(builtin_files()[:4]).episodes
+    out = tmp_path / "small_files"
+    result = write_lerobot(episodes, out, data_files_size_in_mb=0.05)  # ≈ 1.5 episodes a file
+    assert len(result.data_files) >= 3
+    data = check_dataset(out, [e.demo for e in episodes], 20)
+    files = [(r["data/chunk_index"], r["data/file_index"]) for r in data["episodes"]]
+    assert files == sorted(files) and len(set(files)) == len(result.data_files)
+    assert data["info"]["data_files_size_in_mb"] == 0.05
+
+
+@pytest.mark.parametrize("fps", ["0", "-1", "nan", "inf", "20000"])
+def test_a_bad_rate_stops_at_parsing(fps: str, tmp_path: Path, capsys: Any) -> None:
+    with pytest.raises(SystemExit) as stop:
+        export(str(builtin_files()[0]), "-o", str(tmp_path / "x"), "--fps", fps)
+    assert stop.value.code == 2 and "--fps" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()

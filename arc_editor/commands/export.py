@@ -64,7 +64,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     return parser
 
 
-def _constraint_sets(args: argparse.Namespace) -> Any:
+def _named_constraints(args: argparse.Namespace) -> Any:
     """The constraint set named on the command line, else a cairo config beside the demos."""
     from arc_editor.commands._lfd_inputs import find_cairo_config, load_constraints
     from arc_editor.constraints import load_cairo_config
@@ -108,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
                 trajectory_episode(args.from_trajectory, robot, joint_speed=args.joint_speed)
             )
         check_robot(collected.episodes)
-        names = collected.names(_constraint_sets(args))
+        names = collected.names(_named_constraints(args))
         if args.format == "lerobot":
             from arc_editor.export.lerobot import write_lerobot
 
