@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -15,6 +16,7 @@ from skill_fixtures import small_skill
 from arc_editor.cli import main
 from arc_editor.demos import find_demo_files, load_demonstration
 from arc_editor.demos.demo_set import DemoEntry, DemoSet
+from arc_editor.demos.io import save_demonstration
 from arc_editor.demos.model import Demonstration
 from arc_editor.export.episodes import ExportError, path_times
 from arc_editor.export.lerobot import read_frames, require_pyarrow
@@ -45,13 +47,16 @@ def expected_columns(demo: Demonstration, fps: float, ids: list[str]) -> dict[st
     w, x, y, z = frames.quaternions_wxyz.T
     pose = np.column_stack([frames.positions, x, y, z, w]).astype(np.float32)
     hot = np.array([[cid in applied for cid in ids] for applied in frames.applied], np.float32)
-    return {
+    columns = {
         "observation.state": state,
         "action": np.concatenate([state[1:], state[-1:]]),
         "observation.ee_pose": pose,
         "observation.constraints": hot.reshape(frames.n_frames, len(ids)),
         "timestamp": (np.arange(frames.n_frames) / fps).astype(np.float32),
     }
+    if not ids:
+        del columns["observation.constraints"]
+    return columns
 
 
 def read_dataset(root: Path) -> dict[str, Any]:
@@ -69,8 +74,9 @@ def check_dataset(root: Path, demos: list[Demonstration], fps: float) -> dict[st
     """Everything the format promises, checked against the demonstrations themselves."""
     data = read_dataset(root)
     info, frames, episodes = data["info"], data["frames"], data["episodes"]
-    ids = info["features"]["observation.constraints"]["info"]["constraint_ids"]
-    assert ids == sorted({cid for demo in demos for cid in demo.constraint_ids})
+    feature = info["features"].get("observation.constraints")
+    ids = feature["info"]["constraint_ids"] if feature else []
+    assert {cid for demo in demos for cid in demo.constraint_ids} <= set(ids)
     assert info["codebase_version"] == "v3.0" and info["robot_type"] == "sawyer"
     assert info["fps"] == fps and info["video_path"] is None
     assert info["data_path"] == "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
@@ -277,3 +283,28 @@ def test_a_bad_rate_stops_at_parsing(fps: str, tmp_path: Path, capsys: Any) -> N
         export(str(builtin_files()[0]), "-o", str(tmp_path / "x"), "--fps", fps)
     assert stop.value.code == 2 and "--fps" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_unlabelled_recordings_keep_the_config_columns_or_leave_the_feature_out(
+    tmp_path: Path,
+) -> None:
+    poor = require_data("cairo_lfd", "cup_pour_repair", "poor")
+    out = tmp_path / "poor"
+    assert export(str(poor), "-o", str(out)) == 0
+    demos = [load_demonstration(p) for p in find_demo_files(poor)]
+    assert not any(demo.constraint_ids for demo in demos)
+    data = check_dataset(out, demos, 20)  # the config beside them still defines 1 and 2
+    assert data["info"]["features"]["observation.constraints"]["names"] == [
+        "1: above_table",
+        "2: upright",
+    ]
+    assert not data["frames"]["observation.constraints"].any()
+
+    demo = load_demonstration(builtin_files()[0])
+    bare = save_demonstration(
+        replace(demo, applied=[frozenset()] * demo.n_frames), tmp_path / "bare.json"
+    )
+    out = tmp_path / "bare"
+    assert export(str(bare), "-o", str(out)) == 0
+    data = check_dataset(out, [load_demonstration(bare)], 20)
+    assert "observation.constraints" not in data["info"]["features"]

@@ -40,7 +40,8 @@ def check_file(path: Path, demos: list[Demonstration]) -> h5py.File:
     assert sorted(data.keys(), key=lambda k: int(k.split("_")[1])) == names
     assert [n.decode() for n in handle["mask/train"][()]] == names
     assert handle["mask/train"].dtype.kind == "S"
-    ids = sorted({cid for demo in demos for cid in demo.constraint_ids})
+    ids = list(data["demo_0/obs/constraints"].attrs["constraint_ids"])
+    assert {cid for demo in demos for cid in demo.constraint_ids} <= set(ids)
     for name, demo in zip(names, demos, strict=True):
         group = data[name]
         n = demo.n_frames

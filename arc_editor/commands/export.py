@@ -145,7 +145,7 @@ def run(args: argparse.Namespace) -> int:
                 "episodes": written.demos,
                 "frames": written.samples,
             }
-    applied = constraint_ids(collected.episodes)
+    applied = constraint_ids(collected.episodes, names)
     summary["constraints"] = {cid: names.get(cid, "") for cid in applied}
     summary["sources"] = [
         {"name": e.name, "origin": e.origin, "source": e.source, "frames": e.demo.n_frames}

@@ -27,7 +27,7 @@ Any bad input raises :class:`ExportError` (or the loader's own
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arc_editor.constraints import ConstraintSet
-from arc_editor.demos.io import find_demo_files, load_demonstration
+from arc_editor.demos.io import find_demo_files, load_demonstration, natural_key
 from arc_editor.demos.model import ConstraintIds, Demonstration
 from arc_editor.errors import ArcEditorError, DemonstrationError, InputFileError
 from arc_editor.fileio import read_json
@@ -107,9 +107,12 @@ class Collected:
         return names
 
 
-def constraint_ids(episodes: Sequence[Episode]) -> list[str]:
-    """Every constraint id applied anywhere in ``episodes``, sorted (the multi-hot columns)."""
-    return sorted({cid for episode in episodes for cid in episode.demo.constraint_ids})
+def constraint_ids(episodes: Sequence[Episode], defined: Iterable[str] = ()) -> list[str]:
+    """The multi-hot columns: every constraint id applied anywhere in ``episodes`` and every id
+    ``defined`` by the constraint sets that name them (so exports made with one set share their
+    columns), naturally sorted (``2`` before ``10``)."""
+    used = {cid for episode in episodes for cid in episode.demo.constraint_ids}
+    return sorted(used | set(defined), key=natural_key)
 
 
 def is_session_file(path: Path) -> bool:

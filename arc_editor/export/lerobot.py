@@ -28,7 +28,8 @@ Frames (one parquet row each; vectors as fixed-size lists):
   order is w, x, y, z);
 - ``observation.constraints`` float32 (K,): multi-hot of the applied constraints, one column per
   constraint id (sorted); its ``names`` are ``"<id>: <name>"`` (just the id when unnamed), and
-  its ``info`` has the ids and names as two lists;
+  its ``info`` has the ids and names as two lists. The columns are the ids applied anywhere and
+  those the constraint set naming them defines; with none at all the feature is left out;
 - ``timestamp`` float32 = ``frame_index / fps``, ``frame_index``, ``episode_index``, ``index``
   (global), ``task_index`` int64.
 
@@ -73,7 +74,7 @@ INSTALL_HINT = "pip install 'arc-editor[export]'"
 
 STATE_NAMES = [*JOINT_NAMES, "gripper"]
 EE_POSE_NAMES = ["x", "y", "z", "qx", "qy", "qz", "qw"]
-VECTOR_FEATURES = ("observation.state", "action", "observation.ee_pose", "observation.constraints")
+CONSTRAINTS = "observation.constraints"
 SCALAR_FEATURES = {
     "timestamp": "float32",
     "frame_index": "int64",
@@ -112,11 +113,12 @@ def episode_columns(
     action = np.vstack([state[1:], state[-1:]])
     ee_pose = np.hstack([frames.positions, wxyz_to_xyzw(frames.quaternions_wxyz)])
     count = frames.n_frames
+    constraints = {CONSTRAINTS: multi_hot(frames.applied, ids).astype(np.float32)} if ids else {}
     return {
         "observation.state": state,
         "action": action,
         "observation.ee_pose": ee_pose.astype(np.float32),
-        "observation.constraints": multi_hot(frames.applied, ids).astype(np.float32),
+        **constraints,
         "timestamp": frames.timestamps.astype(np.float32),
         "frame_index": np.arange(count, dtype=np.int64),
         "episode_index": np.full(count, episode_index, dtype=np.int64),
@@ -144,7 +146,7 @@ def features(ids: list[str], names: dict[str, str]) -> dict[str, dict[str, Any]]
         "observation.state": {"dtype": "float32", "shape": [8], "names": STATE_NAMES},
         "action": {"dtype": "float32", "shape": [8], "names": STATE_NAMES},
         "observation.ee_pose": {"dtype": "float32", "shape": [7], "names": EE_POSE_NAMES},
-        "observation.constraints": {
+        CONSTRAINTS: {
             "dtype": "float32",
             "shape": [len(ids)],
             "names": labels,
@@ -155,6 +157,8 @@ def features(ids: list[str], names: dict[str, str]) -> dict[str, dict[str, Any]]
             },
         },
     }
+    if not ids:  # no constraint anywhere: a zero-width list column is not valid Arrow
+        del table[CONSTRAINTS]
     for name, dtype in SCALAR_FEATURES.items():
         table[name] = {"dtype": dtype, "shape": [1], "names": None}
     return table
@@ -238,7 +242,7 @@ def write_lerobot(
     if not episodes:
         raise ExportError("no episodes to export")
     check_target(root, overwrite)
-    ids = constraint_ids(episodes)
+    ids = constraint_ids(episodes, names or {})
     names = {cid: (names or {}).get(cid, "") for cid in ids}
     task_texts = [task or default_task(episode) for episode in episodes]
     tasks = list(dict.fromkeys(task_texts))

@@ -124,7 +124,7 @@ def write_robomimic(
         raise ExportError(f"{path}: is a directory (give the .hdf5 file to write)")
     if path.exists() and not overwrite:
         raise ExportError(f"{path}: exists; choose another -o or --overwrite")
-    ids = constraint_ids(episodes)
+    ids = constraint_ids(episodes, names or {})
     names = {cid: (names or {}).get(cid, "") for cid in ids}
     labels = [f"{cid}: {names[cid]}" if names[cid] else cid for cid in ids]
     path.parent.mkdir(parents=True, exist_ok=True)
