@@ -26,6 +26,7 @@ from arc_editor.lfd.draft import Draft
 from arc_editor.lfd.session import SessionWriter
 from arc_editor.paths import CONSTRAINTS_DIR
 from arc_editor.planning.trajectory import Trajectory, save_trajectory
+from arc_editor.scene import load_scene
 from arc_editor.workspace import builtin_demo_dir
 
 pa, pq = require_pyarrow()
@@ -186,7 +187,7 @@ def test_a_session_exports_every_listed_demo_with_its_origin(robot: Any, tmp_pat
 def test_from_skill_and_from_trajectory_are_one_episode_each(robot: Any, tmp_path: Path) -> None:
     skill = small_skill(robot)
     skill_path = save_skill(skill, tmp_path / "skill.json")
-    reconstruction = skill.reconstruct(robot, seed=3)
+    reconstruction = skill.reconstruct(robot, seed=3, scene=load_scene("pouring"))  # its scene
     assert reconstruction.success
     out = tmp_path / "skill_ds"
     assert export("--from-skill", str(skill_path), "--seed", "3", "-o", str(out),

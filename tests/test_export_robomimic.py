@@ -61,6 +61,9 @@ def check_file(path: Path, demos: list[Demonstration]) -> h5py.File:
         rewards, dones = group["rewards"][()], group["dones"][()]
         assert rewards.shape == dones.shape == (n,)
         assert rewards[-1] == 1 and dones[-1] == 1 and rewards[:-1].sum() == dones[:-1].sum() == 0
+        for key in group["obs"]:
+            obs = group[f"obs/{key}"][()]
+            assert np.array_equal(group[f"next_obs/{key}"][()], np.concatenate([obs[1:], obs[-1:]]))
         for key in ("obs/joint_pos", "obs/eef_pos", "obs/eef_quat", "obs/time", "actions"):
             assert group[key].dtype == np.float64
         assert group.attrs["arc_editor_name"] == demo.name

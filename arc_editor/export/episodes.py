@@ -260,10 +260,17 @@ def skill_episode(
     joint_speed: float = DEFAULT_JOINT_SPEED,
     scene: Any = None,
 ) -> tuple[Episode, ConstraintSet]:
-    """One seeded reconstruction of a saved skill as an episode (and the skill's constraints)."""
+    """One seeded reconstruction of a saved skill as an episode (and the skill's constraints).
+
+    Collisions are checked against ``scene``, by default the skill's own (as ``arc-editor
+    reconstruct`` does), so the episode is the path that command would write for that seed.
+    """
     from arc_editor.lfd.skill_file import load_skill
+    from arc_editor.scene import load_scene
 
     skill = load_skill(skill_path)
+    if scene is None and skill.scene_name:
+        scene = load_scene(skill.scene_name)
     reconstruction = skill.reconstruct(robot, seed=seed, scene=scene)
     if not reconstruction.success or reconstruction.path is None:
         raise ExportError(

@@ -15,13 +15,16 @@ robomimic.github.io/docs/datasets/overview.html, v0.2–v0.5, looked up with ``s
         obs/constraints       (N, K) uint8 multi-hot; attrs names ("<id>: <name>"),
                               constraint_ids, constraint_names
         obs/time              (N,) float64 s, the recording's own time stamps
+        next_obs/…            the same keys one frame later (the last frame repeats itself)
     mask/train                the demo names (bytes), robomimic's filter key for training
 
 robomimic stores the frames as recorded, so nothing is resampled: ``obs/time`` keeps the native
 (irregular) clock. ``env_args`` names no simulator environment (this is real or editor data):
-``env_name`` is ``arc-editor/<scene>``, ``env_type`` (and the older key ``type``) robomimic's
-robosuite type 1 because the robot model is robosuite's Sawyer, and ``env_kwargs`` says what the
-actions are. ``next_obs`` is not written (observation-only consumers such as BC do not read it).
+``env_name`` is ``arc-editor/<scene>``, ``env_type`` robomimic's robosuite type 1 because the
+robot model is robosuite's Sawyer (the docs name the key ``env_type``; robomimic's
+``env_utils.get_env_type`` reads ``type``, so both are written), and ``env_kwargs`` says what
+the actions are. ``next_obs`` is written because robomimic's datasets load it by default
+(``hdf5_load_next_obs``).
 Every demo group also carries our provenance attrs (``arc_editor_*``). The file is written to a
 temporary file beside the target and renamed into place.
 """
@@ -76,16 +79,20 @@ def demo_arrays(episode: Episode, ids: list[str]) -> dict[str, NDArray[Any]]:
     n = demo.n_frames
     last = np.zeros(n)
     last[-1] = 1.0
+    obs = {
+        "joint_pos": joints,
+        "eef_pos": np.asarray(demo.positions, dtype=np.float64),
+        "eef_quat": wxyz_to_xyzw(demo.quaternions_wxyz),
+        "gripper": gripper,
+        "constraints": multi_hot(demo.applied, ids),
+        "time": np.asarray(demo.times, dtype=np.float64),
+    }
     return {
         "actions": np.vstack([state[1:], state[-1:]]),
         "rewards": last,
         "dones": last.astype(np.int64),
-        "obs/joint_pos": joints,
-        "obs/eef_pos": np.asarray(demo.positions, dtype=np.float64),
-        "obs/eef_quat": wxyz_to_xyzw(demo.quaternions_wxyz),
-        "obs/gripper": gripper,
-        "obs/constraints": multi_hot(demo.applied, ids),
-        "obs/time": np.asarray(demo.times, dtype=np.float64),
+        **{f"obs/{key}": values for key, values in obs.items()},
+        **{f"next_obs/{key}": np.concatenate([v[1:], v[-1:]]) for key, v in obs.items()},
     }
 
 
@@ -146,10 +153,11 @@ def write_robomimic(
                 arrays = demo_arrays(episode, ids)
                 for key, values in arrays.items():
                     group.create_dataset(key, data=values)
-                constraints = group["obs/constraints"]
-                constraints.attrs["names"] = labels
-                constraints.attrs["constraint_ids"] = ids
-                constraints.attrs["constraint_names"] = [names[cid] for cid in ids]
+                for where in ("obs", "next_obs"):
+                    constraints = group[f"{where}/constraints"]
+                    constraints.attrs["names"] = labels
+                    constraints.attrs["constraint_ids"] = ids
+                    constraints.attrs["constraint_names"] = [names[cid] for cid in ids]
                 group.attrs["num_samples"] = episode.demo.n_frames
                 for key, value in episode.metadata().items():
                     if value is not None:  # HDF5 attributes have no null
