@@ -5,7 +5,8 @@ from. The exporters (:mod:`.lerobot`, :mod:`.robomimic`) see nothing else, so ev
 ends in the same columns:
 
 - a demonstration file (ours or cairo-lfd's) → one episode, ``origin`` ``"file"``;
-- a directory → its demonstration files (recursively, natural order) and sessions in it;
+- a directory → its demonstration files (recursively, natural order) and sessions in it (a
+  session saved beside its own demonstrations lists them again: give the session alone);
 - a session file (``arc-editor/session`` v3) → every demonstration *listed* in it, in list
   order, whether it trains or not: the list is what the user kept (recorded with **Keep** or
   imported) and did not remove; ``origin`` is the entry's (``built-in``, ``imported``,

@@ -16,7 +16,7 @@ chunk holds ``chunks_size`` files. There are no videos (``video_path`` null). Ep
 ``data/file_index``, ``dataset_from_index``, ``dataset_to_index`` (global frame ``index`` range,
 end exclusive), ``meta/episodes/chunk_index``, ``meta/episodes/file_index``, per feature
 ``stats/<feature>/<min|max|mean|std|count>``, and ours under ``arc_editor/…`` (name, origin,
-source, in_training, native frames and duration).
+source, in_training, native frames and duration; values that are not text JSON-encoded).
 
 Frames (one parquet row each; vectors as fixed-size lists):
 
