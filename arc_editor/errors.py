@@ -17,6 +17,13 @@ class RobotAssetsMissingError(ArcEditorError):
     """The Sawyer URDF or gripper meshes (shipped by robosuite) cannot be found."""
 
 
+class DataDirectoryError(ArcEditorError):
+    """The real data is needed but no directory is given or configured.
+
+    The message names the two fixes: the command's ``--data DIR`` and ``$ARC_EDITOR_DATA``.
+    """
+
+
 class InputFileError(ArcEditorError):
     """A user file (scene, demonstration, constraint set, skill) is malformed.
 

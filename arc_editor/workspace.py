@@ -3,6 +3,14 @@
 ``serve`` and ``snapshot`` share this so they show exactly the same thing. With no ``--demos``,
 the scene's built-in demonstrations (``scenes/<scene>_demos/``) are opened, and a skill built
 from them is learnt with :func:`builtin_learning_parameters`.
+
+**Which scene is built-in** is decided by the scene file's ``"name"`` field, not by how it was
+given: ``--scene pouring``, ``--scene /full/path/scenes/pouring.json`` and an edited copy of it
+(still named ``pouring``) all get the shipped demonstrations, constraint sets and tong path of
+``pouring``. The name is what the scene says it is the task of, and a path says nothing (an
+installed package keeps its scenes deep in site-packages; users copy a scene to change it). A
+scene of one's own gets none of them unless it takes a shipped scene's name; pass ``--demos``
+and ``--constraints`` to override. The shipped files are found through :mod:`arc_editor.paths`.
 """
 
 from __future__ import annotations
@@ -10,11 +18,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 from arc_editor.demos import find_demo_files, load_demonstrations
 from arc_editor.demos.model import Demonstration
-from arc_editor.errors import DemonstrationError
+from arc_editor.errors import ArcEditorError, DemonstrationError
 from arc_editor.paths import CONSTRAINTS_DIR, SCENES_DIR
 from arc_editor.robot import Sawyer
 from arc_editor.scene import Scene, load_scene
@@ -34,6 +42,26 @@ def builtin_demo_dir(scene_name: str) -> Path:
 def builtin_constraints(scene_name: str) -> Path:
     """The constraint set that goes with a built-in scene's own demonstrations."""
     return CONSTRAINTS_DIR / f"{scene_name}_builtin.json"
+
+
+def task_constraints(scene_name: str) -> Path:
+    """A task scene's constraint set, ``constraints/<scene>.json`` (teleop annotates with it)."""
+    return CONSTRAINTS_DIR / f"{scene_name}.json"
+
+
+def shipped_task_file(kind: Literal["constraints", "tong"], scene_name: str, option: str) -> Path:
+    """A shipped file of a task scene: its constraint set or its scripted tong path
+    (``scenes/tong/<scene>.json``). A scene without one stops here, naming the ``option`` that
+    gives the file instead."""
+    from arc_editor.teleop.tong_path import tong_path_file
+
+    if kind == "constraints":
+        path, what = task_constraints(scene_name), "constraint set"
+    else:
+        path, what = tong_path_file(scene_name), "tong path"
+    if not path.is_file():
+        raise ArcEditorError(f"scene {scene_name!r} has no shipped {what}: give {option}")
+    return path
 
 
 def builtin_learning_parameters() -> LearningParameters:

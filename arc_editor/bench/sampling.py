@@ -45,7 +45,7 @@ from arc_editor.constraints import ConstraintSet, load_cairo_config
 from arc_editor.constraints.base import Constraint
 from arc_editor.constraints.height import HeightConstraint
 from arc_editor.demos import find_demo_files, load_demonstration, natural_sort
-from arc_editor.errors import ArcEditorError
+from arc_editor.errors import ArcEditorError, DataDirectoryError
 from arc_editor.lfd.keyframe_model import fit_kde, held_out_log_likelihood
 from arc_editor.paths import CONSTRAINTS_DIR, data_dir
 from arc_editor.planning.sampling import sample_satisfying
@@ -130,15 +130,24 @@ def _frames_with(demo: Any, constraint_id: str) -> NDArray[np.float64]:
     return np.asarray(demo.q[rows], dtype=float)
 
 
+def _configured_data_dir() -> Path | None:
+    """The real data directory, or ``None`` when none is configured (an installed package)."""
+    try:
+        return data_dir()
+    except DataDirectoryError:
+        return None
+
+
 def upright_condition(data: str | Path | None = None) -> SamplingCondition:
     """The orientation cone with the real ipd_pouring demonstrations, else the built-in ones."""
-    root = Path(data) if data is not None else data_dir()
-    pouring = root / IPD_POURING
-    participants = natural_sort(pouring.glob("participant_*")) if pouring.is_dir() else []
-    files = [f for p in participants for f in find_demo_files(p)]
-    config = next(
-        (pouring / n for n in ("config.json.gz", "config.json") if (pouring / n).is_file()), None
+    root = Path(data) if data is not None else _configured_data_dir()
+    pouring = root / IPD_POURING if root is not None else None
+    participants = (
+        natural_sort(pouring.glob("participant_*")) if pouring and pouring.is_dir() else []
     )
+    files = [f for p in participants for f in find_demo_files(p)]
+    configs = [pouring / n for n in ("config.json.gz", "config.json")] if pouring else []
+    config = next((c for c in configs if c.is_file()), None)
     if files and config is not None:
         cone = load_cairo_config(config)[UPRIGHT_ID]
         groups = tuple(_frames_with(load_demonstration(f), UPRIGHT_ID) for f in files)
@@ -154,9 +163,9 @@ def upright_condition(data: str | Path | None = None) -> SamplingCondition:
         files = find_demo_files(directory)
         groups = tuple(_frames_with(load_demonstration(f), "upright") for f in files)
         source = (
-            f"FALLBACK (real data not found at {pouring}): {len(files)} built-in scripted "
-            f"demonstrations in {directory.name}/, constraint 'upright' of "
-            f"{builtin_constraints('pouring').name}"
+            f"FALLBACK (real data not found at {pouring or 'no data directory configured'}): "
+            f"{len(files)} built-in scripted demonstrations in {directory.name}/, constraint "
+            f"'upright' of {builtin_constraints('pouring').name}"
         )
         real = False
     groups = tuple(g for g in groups if len(g))

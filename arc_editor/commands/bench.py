@@ -95,14 +95,21 @@ def add_ipd_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser
 def data_directory(given: str | None, option: str, *parts: str) -> Path:
     """``given`` (the value of ``option``), else ``$ARC_EDITOR_DATA/<parts>``; stops, naming
     both ways of pointing at the data, when that is not a directory."""
-    from arc_editor.errors import ArcEditorError
+    from arc_editor.errors import ArcEditorError, DataDirectoryError
     from arc_editor.paths import DATA_ENV, data_dir
 
     if given:
         if not Path(given).is_dir():
             raise ArcEditorError(f"{option} {given}: not a directory")
         return Path(given)
-    path = data_dir().joinpath(*parts)
+    try:
+        path = data_dir().joinpath(*parts)
+    except DataDirectoryError:
+        raise DataDirectoryError(
+            f"no data directory configured (ARC Editor is installed, so there is no default "
+            f"beside a checkout): set ${DATA_ENV} to the shared data directory, the one holding "
+            f"{'/'.join(parts) or 'cairo_lfd'}/, or give {option} DIR"
+        ) from None
     if not path.is_dir():
         configured = os.environ.get(DATA_ENV)
         where = f"${DATA_ENV} is {configured}" if configured else f"${DATA_ENV} is not set"

@@ -8,7 +8,12 @@ import time
 from pathlib import Path
 
 from arc_editor.commands._argtypes import port, random_seed
-from arc_editor.workspace import DEFAULT_SCENE, open_skill_editor, open_workspace
+from arc_editor.workspace import (
+    DEFAULT_SCENE,
+    open_skill_editor,
+    open_workspace,
+    task_constraints,
+)
 
 STALE_TEMP_AGE_S = 10.0
 """Temp files younger than this may belong to a write in progress (another editor); older ones
@@ -101,7 +106,6 @@ def run(args: argparse.Namespace) -> int:
     from arc_editor.constraints import ConstraintSet
     from arc_editor.errors import ArcEditorError
     from arc_editor.fileio import remove_stale_temp_files
-    from arc_editor.paths import CONSTRAINTS_DIR
     from arc_editor.ui.app import EditorApp
     from arc_editor.ui.bind import find_bindable_port
     from arc_editor.ui.controller import EditorController
@@ -137,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
     )
     if editor is None:
         print(no_skill_note(args, bool(workspace.demos)), file=sys.stderr)
-    task_constraints = CONSTRAINTS_DIR / f"{workspace.scene.name}.json"
+    scene_constraints = task_constraints(workspace.scene.name)
     demo_dir = (
         Path(args.session).parent / "demos" if args.session else Path.cwd() / "arc-editor-demos"
     )
@@ -152,8 +156,8 @@ def run(args: argparse.Namespace) -> int:
         teleop_constraints=(
             editor.draft.constraints
             if editor is not None
-            else ConstraintSet.load(task_constraints)
-            if task_constraints.exists()
+            else ConstraintSet.load(scene_constraints)
+            if scene_constraints.exists()
             else ConstraintSet()
         ),
         demo_dir=demo_dir,

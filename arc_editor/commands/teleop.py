@@ -20,9 +20,16 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "compliance.",
     )
     parser.add_argument("--scene", required=True, help="built-in scene name or path")
-    parser.add_argument("--tong", required=True, metavar="PATH", help="tong path file (JSON)")
     parser.add_argument(
-        "--constraints", metavar="FILE", help="task constraints (default: constraints/<scene>.json)"
+        "--tong",
+        metavar="PATH|TASK",
+        help="tong path file (JSON) or a shipped task's name (default: the scene's shipped path, "
+        "scenes/tong/<scene>.json)",
+    )
+    parser.add_argument(
+        "--constraints",
+        metavar="FILE",
+        help="task constraints (default: the shipped constraints/<scene>.json)",
     )
     parser.add_argument("--assist", action="store_true", help="turn constraint assist on")
     parser.add_argument(
@@ -39,17 +46,24 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 def run(args: argparse.Namespace) -> int:
     from arc_editor.constraints import ConstraintSet
     from arc_editor.demos import save_demonstration
-    from arc_editor.paths import CONSTRAINTS_DIR
     from arc_editor.robot import Sawyer
     from arc_editor.scene import load_scene
     from arc_editor.teleop.headless import run_tong_path
     from arc_editor.teleop.solver import TeleopSolver
-    from arc_editor.teleop.tong_path import load_tong_path, loop_steps
+    from arc_editor.teleop.tong_path import load_tong_path, loop_steps, resolve_tong_path
+    from arc_editor.workspace import shipped_task_file
 
     scene = load_scene(args.scene)
-    constraints = ConstraintSet.load(args.constraints or CONSTRAINTS_DIR / f"{scene.name}.json")
-    path = load_tong_path(args.tong)
-    loop_steps(path, args.rate, args.tong)  # a path too long for the rate stops here, named
+    constraints = ConstraintSet.load(
+        args.constraints or shipped_task_file("constraints", scene.name, "--constraints FILE")
+    )
+    tong_file = (
+        resolve_tong_path(args.tong)
+        if args.tong
+        else shipped_task_file("tong", scene.name, "--tong FILE")
+    )
+    path = load_tong_path(tong_file)
+    loop_steps(path, args.rate, tong_file)  # a path too long for the rate stops here, named
     robot = Sawyer()
     solver = TeleopSolver(
         robot,
@@ -70,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
         progress("teleop", 100, 100)
     summary = {
         "scene": scene.name,
-        "tong": args.tong,
+        "tong": args.tong or str(tong_file),
         "assist": args.assist,
         **run_result.summary(),
     }

@@ -285,3 +285,28 @@ def interpolate(path: TongPath, t: float) -> tuple[NDArray[np.float64], NDArray[
 def tong_path_file(task: str) -> Path:
     """The shipped tong path of ``task``: ``scenes/tong/<task>.json``."""
     return SCENES_DIR / "tong" / f"{task}.json"
+
+
+def builtin_tong_paths() -> list[str]:
+    """Tasks with a shipped tong path (what :func:`resolve_tong_path` accepts as a name)."""
+    return sorted(path.stem for path in (SCENES_DIR / "tong").glob("*.json"))
+
+
+def resolve_tong_path(name_or_path: str | Path) -> Path:
+    """An existing file, else a shipped task's tong path by name (``"mailbox"``).
+
+    Names work from any directory, also when the package is installed and ``scenes/tong/`` is
+    not beside the working directory; anything else is returned as given, for
+    :func:`load_tong_path` to report the missing file.
+    """
+    candidate = Path(name_or_path)
+    text = str(name_or_path)
+    if not candidate.exists() and candidate.suffix == "" and "/" not in text and "\\" not in text:
+        shipped = tong_path_file(text)
+        if shipped.is_file():
+            return shipped
+        known = ", ".join(builtin_tong_paths()) or "none"
+        raise TongPathError(
+            candidate, "", f"is neither a file nor a shipped task's tong path (tasks: {known})"
+        )
+    return candidate
