@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
+from arc_editor import paths
 from arc_editor.demos import find_demo_files, load_demonstrations
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError, DemonstrationError
@@ -37,6 +38,15 @@ DEFAULT_SCENE = "pouring"
 def builtin_demo_dir(scene_name: str) -> Path:
     """Where the project keeps the scripted demonstrations of a built-in scene."""
     return SCENES_DIR / f"{scene_name}_demos"
+
+
+def generated_demo_dir(scene_name: str) -> Path:
+    """Where ``generate-demos`` writes by default: in a checkout, the scene's built-in directory
+    (that is how ``scenes/pouring_demos/`` was made); installed, ``<scene>_demos/`` in the working
+    directory, never into the installed package."""
+    if paths.SOURCE_CHECKOUT is not None:
+        return builtin_demo_dir(scene_name)
+    return Path.cwd() / f"{scene_name}_demos"
 
 
 def builtin_constraints(scene_name: str) -> Path:

@@ -15,7 +15,12 @@ from arc_editor.bench.sampling import upright_condition
 from arc_editor.cli import main
 from arc_editor.errors import ArcEditorError, DataDirectoryError
 from arc_editor.teleop.tong_path import TongPathError, builtin_tong_paths, resolve_tong_path
-from arc_editor.workspace import builtin_demo_dir, open_workspace, shipped_task_file
+from arc_editor.workspace import (
+    builtin_demo_dir,
+    generated_demo_dir,
+    open_workspace,
+    shipped_task_file,
+)
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -81,6 +86,15 @@ def test_a_scene_given_by_path_is_builtin_by_its_name(tmp_path: Path) -> None:
     renamed.write_text(json.dumps(payload))
     own = open_workspace(renamed, robot=by_path.robot)
     assert own.scene.name == "my_bench" and own.demos == []
+
+
+def test_generated_demos_never_go_into_an_installed_package(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    assert generated_demo_dir("pouring") == REPO / "scenes" / "pouring_demos"
+    monkeypatch.setattr(paths, "SOURCE_CHECKOUT", None)
+    monkeypatch.chdir(tmp_path)
+    assert generated_demo_dir("pouring") == tmp_path / "pouring_demos"
 
 
 def test_tong_paths_resolve_by_task_name_from_any_directory(

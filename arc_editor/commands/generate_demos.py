@@ -7,7 +7,7 @@ from pathlib import Path
 
 from arc_editor.commands._argtypes import positive_int, random_seed
 from arc_editor.commands._progress import Progress
-from arc_editor.workspace import builtin_demo_dir
+from arc_editor.workspace import generated_demo_dir
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -22,7 +22,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--count", type=positive_int, default=8, help="number of demonstrations")
     parser.add_argument("--seed", type=random_seed, default=0)
     parser.add_argument(
-        "--out", help="output directory (default: the scene's built-in scenes/<scene>_demos/)"
+        "--out",
+        help="output directory (default: the scene's built-in scenes/<scene>_demos/ in a "
+        "checkout, ./<scene>_demos/ when installed)",
     )
     return parser
 
@@ -41,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
             "demonstrator pours; use --scene pouring or a scene with a 'receptacle' point"
         )
     receptacle = scene.points["receptacle"].position
-    out = Path(args.out) if args.out else builtin_demo_dir(scene.name)
+    out = Path(args.out) if args.out else generated_demo_dir(scene.name)
     robot = Sawyer()
     with Progress("demos") as progress:
         demos = generate_pouring_demos(
