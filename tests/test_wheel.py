@@ -95,7 +95,11 @@ def test_the_wheel_ships_every_module_scene_constraint_set_and_demonstration(
     assert SOURCE_CHECKOUT is not None
     names = set(zipfile.ZipFile(installed.wheel).namelist())
     for tree in SHIPPED:
-        files = [p for p in (SOURCE_CHECKOUT / tree).rglob("*") if p.is_file()]
+        files = [
+            p
+            for p in (SOURCE_CHECKOUT / tree).rglob("*")
+            if p.is_file() and not p.name.startswith(".")  # "**/*" leaves out .gitkeep & co
+        ]
         expected = {
             f"arc_editor/resources/{p.relative_to(SOURCE_CHECKOUT).as_posix()}" for p in files
         }
