@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -206,3 +207,88 @@ def test_upright_and_planar_negative() -> None:
     assert cs["5"] == HeightConstraint(
         id="5", name="clearance", reference_height=0.25, direction="below", axis="y"
     )
+
+
+# --------------------------------------------------------------------------- the older dialect
+
+OLD_UPRIGHT = {
+    "id": 1,
+    "item": 1,
+    "button": "right_button_circle",
+    "threshold_angle": 20,
+    "axis": "x",
+}
+NEW_UPRIGHT = {"constraint_id": 1, "item_id": 1, "threshold_angle": 20, "axis": "x"}
+OLD_HEIGHT = {
+    "id": 2,
+    "item": 1,
+    "button": "right_button_square",
+    "reference_height": 0.05,
+    "threshold_distance": 0.1,
+}
+
+
+@pytest.mark.parametrize("order", list(itertools.permutations(range(5))))
+def test_old_dialect_is_read_by_key_in_any_order(order: tuple[int, ...]) -> None:
+    """cc_lfd/transfer_learning's dialect (id, item, button) gives what the current one does."""
+
+    def shuffled(args: dict) -> dict:
+        keys = list(args)
+        return {keys[i]: args[keys[i]] for i in order}
+
+    old = constraints_from_cairo_config(
+        config(
+            {"class": "UprightConstraint", "init_args": shuffled(OLD_UPRIGHT)},
+            {"class": "HeightConstraint", "init_args": shuffled(OLD_HEIGHT)},
+        )
+    )
+    new_height = {"constraint_id": 2, "item_id": 1, "reference_height": 0.05}
+    new = constraints_from_cairo_config(
+        config(
+            {"class": "UprightConstraint", "init_args": NEW_UPRIGHT},
+            {"class": "HeightConstraint", "init_args": new_height | {"threshold_distance": 0.1}},
+        )
+    )
+    assert list(old) == ["1", "2"]
+    assert old["1"] == new["1"] and old["2"] == new["2"]
+    assert isinstance(old["1"], OrientationConstraint)
+    assert old["1"].max_angle_deg == 20.0 and old["1"].axis == "x"
+
+
+def test_old_dialect_fixture_config() -> None:
+    path = PROJECT_ROOT / "tests/data/cairo_clone/cairo-lfd/lfd_experiments/experiment_data"
+    cs = load_cairo_config(path / "cc_lfd/transfer_learning/flat_config.json")
+    assert list(cs) == ["1", "2"]
+    assert cs["1"].max_angle_deg == 20.0 and cs["1"].axis == "x"
+    assert isinstance(cs["2"], HeightConstraint)
+
+
+@pytest.mark.parametrize(
+    ("args", "field", "expected"),
+    [
+        (
+            {"item": 1, "threshold_angle": 20, "axis": "x"},
+            "constraints[0].init_args.constraint_id",
+            "the numeric constraint id, as constraint_id (or id, older dialect) (missing)",
+        ),
+        (OLD_UPRIGHT | {"id": True}, "constraints[0].init_args.id", "an integer id (got True)"),
+        (
+            OLD_UPRIGHT | {"constraint_id": 2},
+            "constraints[0].init_args.id",
+            "the same id as constraint_id (got id 1, constraint_id 2)",
+        ),
+    ],
+)
+def test_neither_dialect_names_the_field(args: dict, field: str, expected: str) -> None:
+    with pytest.raises(ConstraintError) as info:
+        constraints_from_cairo_config(
+            config({"class": "UprightConstraint", "init_args": args}), "config.json"
+        )
+    assert (info.value.field, info.value.expected) == (field, expected)
+
+
+def test_both_ids_agreeing_is_fine() -> None:
+    cs = constraints_from_cairo_config(
+        config({"class": "UprightConstraint", "init_args": NEW_UPRIGHT | {"id": "1"}})
+    )
+    assert list(cs) == ["1"]

@@ -23,6 +23,7 @@ from arc_editor.bench.thesis import TABLE_4_2_DOMAIN2, TABLE_4_3_DOMAIN3, TABLES
 from arc_editor.constraints import ConstraintSet, load_cairo_config
 from arc_editor.demos import find_demo_files, load_demonstration
 from arc_editor.demos.cairo import load_2d_demonstration
+from arc_editor.demos.datasets import Task
 from arc_editor.domains.agent2d import EPSILON_PX, load_domain2_problem, load_gold
 from arc_editor.errors import PlanningError
 from arc_editor.planning.ipd import IpdSettings, plan_ipd
@@ -363,37 +364,61 @@ def _cairo_config(directory: Path) -> ConstraintSet | None:
 
 
 def domain3_cases(
-    root: str | Path, *, robot: Sawyer, gold: str | Path | None = None, seed: int = 0
+    root: str | Path | Task, *, robot: Sawyer, gold: str | Path | None = None, seed: int = 0
 ) -> list[Case]:
     """Each participant's pouring model, with and without the narrow-gap box.
 
+    ``root`` is the ``ipd_pouring`` :class:`~arc_editor.demos.datasets.Task` (our layout or a
+    cairo-lfd clone's ``ipdrelax/pouring``), or a participant directory or a folder of them.
     A2S is measured against ``gold`` (a demonstration file) or, as the data has no gold
     pouring demonstration, against each participant's first demonstration (natural order).
-    The constraints come from a cairo-lfd ``config.json[.gz]`` in the participant directory or
-    its parent (the shared data's), else from ``constraints/pouring.json`` (the same three).
+    The constraints come from the task's config, else a cairo-lfd ``config.json[.gz]`` in the
+    participant directory or its parent, else from ``constraints/pouring.json`` (the same three).
     """
     cases = []
     gold_points = load_demonstration(gold).positions if gold else None
-    for directory in participant_dirs(root, marker=_has_demos):
+    if isinstance(root, Task):
+        config = load_cairo_config(root.config) if root.config else None
+        participants = [(name, root.files(participant=name), config) for name in root.participants]
+        if not participants:
+            raise PlanningError(f"{root.directory}: no participant_* demonstrations found")
+    else:
+        participants = [
+            (d.name, find_demo_files(d), _cairo_config(d))
+            for d in participant_dirs(root, marker=_has_demos)
+        ]
+    for name, files, constraints in participants:
         reference = gold_points
         if reference is None:
-            reference = load_demonstration(find_demo_files(directory)[0]).positions
+            reference = load_demonstration(files[0]).positions
         for gap in (True, False):
             problem = load_pouring_problem(
-                directory,
+                files[0].parent,
                 robot=robot,
                 narrow_gap=gap,
-                constraints=_cairo_config(directory),
+                constraints=constraints,
                 seed=seed,
+                files=files,
+                name=name,
             )
-            cases.append(Case(directory.name, problem, np.asarray(reference), gap))
+            cases.append(Case(name, problem, np.asarray(reference), gap))
     return cases
 
 
-def domain2_cases(root: str | Path, *, gold: str | Path | None = None) -> list[Case]:
-    """Each participant's 2D model; A2S against ``gold`` or the participant's ``gold/`` demo."""
+def domain2_cases(root: str | Path | Task, *, gold: str | Path | None = None) -> list[Case]:
+    """Each participant's 2D model; A2S against ``gold`` or the participant's ``gold/`` demo.
+
+    ``root`` is the ``cairo_2d_sim`` :class:`~arc_editor.demos.datasets.Task` (our layout or a
+    clone's ``data/experiments``), or a participant directory or a folder of them.
+    """
+    if isinstance(root, Task):
+        directories = list(root.participant_dirs())
+        if not directories:
+            raise PlanningError(f"{root.directory}: no participant_*/input/ demonstrations found")
+    else:
+        directories = participant_dirs(root, marker=lambda p: (p / "input").is_dir())
     cases = []
-    for directory in participant_dirs(root, marker=lambda p: (p / "input").is_dir()):
+    for directory in directories:
         reference = load_2d_demonstration(gold).xy if gold else load_gold(directory)
         problem = load_domain2_problem(directory)
         cases.append(Case(directory.name, problem, np.asarray(reference), None))

@@ -1,13 +1,13 @@
 """The skill-repair benchmark of thesis Table 2.2, on any data set of the cairo-lfd layout.
 
-A data directory holds ``poor/`` (low-quality demonstrations), ``constrained/`` (the annotated
-repair demonstration(s)), ``good/`` (unannotated high-quality demonstrations) and
-``config.json[.gz]`` (the constraints). Conditions: *Baseline* (the poor demos), *+k good* for
-k = 7, 14, 21, 28 (as many as the data has, in natural file order), and *Constrained* (poor +
-constrained). Each condition is learnt once (seed 0) and reconstructed ``trials`` times with seeds
-0…trials−1. A trial succeeds when the reconstruction succeeds *and* the task oracle, derived from
-the good demonstrations alone, accepts its interpolated path
-(:func:`arc_editor.bench.oracle.oracle_from_good_demos`).
+A repair task (found by :mod:`arc_editor.demos.datasets` in our layout or a cairo-lfd clone)
+has poor (low-quality) demonstrations, constrained (the annotated repair demonstration(s)), good
+(unannotated high-quality demonstrations) and a ``config.json[.gz]`` (the constraints).
+Conditions: *Baseline* (the poor demos), *+k good* for k = 7, 14, 21, 28 (as many as the data
+has, in natural file order), and *Constrained* (poor + constrained). Each condition is learnt
+once (seed 0) and reconstructed ``trials`` times with seeds 0…trials−1. A trial succeeds when the
+reconstruction succeeds *and* the task oracle, derived from the good demonstrations alone,
+accepts its interpolated path (:func:`arc_editor.bench.oracle.oracle_from_good_demos`).
 """
 
 from __future__ import annotations
@@ -21,7 +21,8 @@ from typing import Any
 from arc_editor.bench.oracle import RepairOracle, oracle_from_good_demos
 from arc_editor.bench.thesis import TABLE_2_2_REPAIR_SUCCESS
 from arc_editor.constraints import ConstraintSet, load_cairo_config
-from arc_editor.demos import find_demo_files, load_demonstrations
+from arc_editor.demos import load_demonstrations
+from arc_editor.demos.datasets import Task, find_task
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import LfdError
 from arc_editor.lfd.parameters import LearningParameters
@@ -43,37 +44,48 @@ class RepairData:
     directory: Path
 
 
+REPAIR_TASK = "cup_pour_repair"
+"""The task ``bench repair`` reads by default (``place_atop_repair`` has the same shape)."""
 LAYOUT = (
     "a repair data directory holds poor/, constrained/ and good/ folders of demonstrations and "
-    "the cairo-lfd config.json[.gz]"
+    "the cairo-lfd config.json[.gz] (or, in a cairo-lfd clone, repairs/*/raw/ with poor_*, "
+    "constrained_* and other recordings)"
 )
 """What :func:`load_repair_data` expects, quoted by its errors."""
 
 
-def load_repair_data(directory: str | Path) -> RepairData:
-    """Load ``poor/``, ``constrained/``, ``good/`` and the config; any bad file is an error."""
-    root = Path(directory)
-    if not root.is_dir():
-        raise LfdError(f"{root}: not a directory ({LAYOUT})")
-    config = next((p for p in (root / "config.json", root / "config.json.gz") if p.exists()), None)
-    if config is None:
+def load_repair_data(source: str | Path | Task, task: str = REPAIR_TASK) -> RepairData:
+    """Load the poor, constrained and good demonstrations and the config of a repair task.
+
+    ``source`` is a :class:`~arc_editor.demos.datasets.Task`, a data directory (our layout or a
+    cairo-lfd clone, where ``task`` is looked up) or the task's own folder. Any bad file among
+    the demonstrations is an error.
+    """
+    if not isinstance(source, Task):
+        if not Path(source).is_dir():
+            raise LfdError(f"{source}: not a directory ({LAYOUT})")
+        source = find_task(source, task)
+    root = source.directory
+    if source.config is None:
         raise LfdError(f"{root}: no config.json or config.json.gz, the constraints ({LAYOUT})")
     groups = {}
     for name in ("poor", "constrained", "good"):
-        folder = root / name
-        if not folder.is_dir():
-            raise LfdError(f"{root}: missing the {name}/ directory ({LAYOUT})")
-        demos, errors = load_demonstrations(find_demo_files(folder))
+        files = source.files(name)
+        if not files:
+            raise LfdError(f"{root}: no {name} demonstrations (the {name}/ directory) ({LAYOUT})")
+        demos, errors = load_demonstrations(files)
         if errors:
             raise LfdError(
-                f"{folder}: {len(errors)} file(s) failed to load (fix or remove them); "
+                f"{root}: {len(errors)} {name} file(s) failed to load (fix or remove them); "
                 f"first: {errors[0]}"
             )
-        if not demos:
-            raise LfdError(f"{folder}: no demonstration files (*.json or *.json.gz) ({LAYOUT})")
         groups[name] = demos
     return RepairData(
-        groups["poor"], groups["constrained"], groups["good"], load_cairo_config(config), root
+        groups["poor"],
+        groups["constrained"],
+        groups["good"],
+        load_cairo_config(source.config),
+        root,
     )
 
 

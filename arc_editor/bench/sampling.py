@@ -44,8 +44,9 @@ from arc_editor.bench.thesis import FIG_4_12_COUNT, FIG_4_12_TRENDS
 from arc_editor.constraints import ConstraintSet, load_cairo_config
 from arc_editor.constraints.base import Constraint
 from arc_editor.constraints.height import HeightConstraint
-from arc_editor.demos import find_demo_files, load_demonstration, natural_sort
-from arc_editor.errors import ArcEditorError
+from arc_editor.demos import find_demo_files, load_demonstration
+from arc_editor.demos.datasets import find_task
+from arc_editor.errors import ArcEditorError, DemonstrationError
 from arc_editor.lfd.keyframe_model import fit_kde, held_out_log_likelihood
 from arc_editor.paths import CONSTRAINTS_DIR, data_dir
 from arc_editor.planning.sampling import sample_satisfying
@@ -64,7 +65,8 @@ BANDWIDTHS = (0.02, 0.05, 0.1, 0.15, 0.3)
 """Bandwidths (rad) of :func:`bandwidth_fairness` and :func:`bandwidth_sensitivity`."""
 GLUE_HEIGHT_TOLERANCE = 0.005
 """Half-width (m) of the glue condition's height band around the trace height."""
-IPD_POURING = Path("cairo_lfd") / "ipd_pouring"
+IPD_POURING = "ipd_pouring"
+"""The task (:mod:`arc_editor.demos.datasets`) whose demonstrations give the upright KDE."""
 UPRIGHT_ID = "1"
 """The cone's id in the ipd_pouring data (config.json and the frames' applied sets)."""
 
@@ -133,12 +135,14 @@ def _frames_with(demo: Any, constraint_id: str) -> NDArray[np.float64]:
 def upright_condition(data: str | Path | None = None) -> SamplingCondition:
     """The orientation cone with the real ipd_pouring demonstrations, else the built-in ones."""
     root = Path(data) if data is not None else data_dir()
-    pouring = root / IPD_POURING
-    participants = natural_sort(pouring.glob("participant_*")) if pouring.is_dir() else []
-    files = [f for p in participants for f in find_demo_files(p)]
-    config = next(
-        (pouring / n for n in ("config.json.gz", "config.json") if (pouring / n).is_file()), None
-    )
+    pouring, participants, files, config = root, (), (), None
+    try:
+        task = find_task(root, IPD_POURING)
+    except DemonstrationError:  # no data, or data without this task: the fallback below
+        task = None
+    if task is not None:
+        pouring, participants, config = task.directory, task.participants, task.config
+        files = task.files() if participants else ()
     if files and config is not None:
         cone = load_cairo_config(config)[UPRIGHT_ID]
         groups = tuple(_frames_with(load_demonstration(f), UPRIGHT_ID) for f in files)

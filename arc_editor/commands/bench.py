@@ -7,6 +7,7 @@ import argparse
 import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from arc_editor.commands._argtypes import fraction_list, positive_float, positive_int, random_seed
 from arc_editor.commands._lfd_inputs import (
@@ -19,6 +20,12 @@ from arc_editor.commands._lfd_inputs import (
 from arc_editor.commands._output import print_json, write_json
 from arc_editor.commands._progress import Progress
 
+if TYPE_CHECKING:
+    from arc_editor.demos.datasets import Task
+
+IPD_TASKS = {2: "cairo_2d_sim", 3: "ipd_pouring"}
+"""The data set task each ``bench ipd --domain`` reads."""
+
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser = subparsers.add_parser("bench", help="reproduce the thesis's benchmarks")
@@ -29,9 +36,21 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         description="Learn a skill per condition (Baseline = poor demos; +k good unannotated; "
         "Constrained = poor + the constrained demo), reconstruct it --trials times (seeds 0…), "
         "and judge every interpolated path with a task oracle derived from the good demos "
-        "alone. Works on any directory with poor/, constrained/, good/ and config.json[.gz].",
+        "alone. Works on our layout (poor/, constrained/, good/ and config.json[.gz]) and on a "
+        "cairo-lfd clone (cc_lfd/<task>/repairs/*/raw/).",
     )
-    repair.add_argument("--data", help="data directory (default: the shared cup_pour_repair)")
+    repair.add_argument(
+        "--data",
+        metavar="DIR",
+        help="data directory: ours, a clone of cairo-lfd, or the task's own folder "
+        "(default: $ARC_EDITOR_DATA)",
+    )
+    repair.add_argument(
+        "--task",
+        default="cup_pour_repair",
+        choices=("cup_pour_repair", "place_atop_repair"),
+        help="the repair experiment of --data (%(default)s)",
+    )
     repair.add_argument("--trials", type=positive_int, default=10)
     repair.add_argument("--scene", help="scene for collision checks during reconstruction")
     repair.add_argument(
@@ -63,7 +82,15 @@ def add_ipd_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser
     ipd.add_argument(
         "--trials", type=positive_int, default=3, help="trials per condition and participant"
     )
-    ipd.add_argument("--demos", metavar="DIR", help="default: the shared real data of the domain")
+    ipd.add_argument(
+        "--demos", metavar="DIR", help="a participant directory or a folder of participant_* ones"
+    )
+    ipd.add_argument(
+        "--data",
+        metavar="DIR",
+        help="data directory: ours or a clone of cairo-lfd (Domain III: ipdrelax/pouring) / "
+        "cairo_2d_sim (Domain II) (default: $ARC_EDITOR_DATA)",
+    )
     ipd.add_argument(
         "--gold",
         metavar="FILE",
@@ -96,7 +123,7 @@ def data_directory(given: str | None, option: str, *parts: str) -> Path:
     """``given`` (the value of ``option``), else ``$ARC_EDITOR_DATA/<parts>``; stops, naming
     both ways of pointing at the data, when that is not a directory."""
     from arc_editor.errors import ArcEditorError
-    from arc_editor.paths import DATA_ENV, data_dir
+    from arc_editor.paths import data_dir
 
     if given:
         if not Path(given).is_dir():
@@ -104,13 +131,35 @@ def data_directory(given: str | None, option: str, *parts: str) -> Path:
         return Path(given)
     path = data_dir().joinpath(*parts)
     if not path.is_dir():
-        configured = os.environ.get(DATA_ENV)
-        where = f"${DATA_ENV} is {configured}" if configured else f"${DATA_ENV} is not set"
         raise ArcEditorError(
-            f"no data at {path} ({where}): set ${DATA_ENV} to the shared data directory, the "
-            f"one holding {'/'.join(parts)}/, or give {option} DIR"
+            f"no data at {path} ({_data_env()}): set $ARC_EDITOR_DATA to the shared data "
+            f"directory or a clone of cairo-lfd / cairo_2d_sim, or give {option} DIR"
         )
     return path
+
+
+def _data_env() -> str:
+    from arc_editor.paths import DATA_ENV
+
+    configured = os.environ.get(DATA_ENV)
+    return f"${DATA_ENV} is {configured}" if configured else f"${DATA_ENV} is not set"
+
+
+def data_task(given: str | None, option: str, task: str) -> Task:
+    """Task ``task`` of the data directory ``given`` (our layout, a clone of cairo-lfd /
+    cairo_2d_sim, or the task's own folder), else of ``$ARC_EDITOR_DATA``; stops, naming both
+    ways of pointing at the data, when it is not there."""
+    from arc_editor.demos.datasets import find_task
+    from arc_editor.errors import ArcEditorError, DemonstrationError
+
+    root = data_directory(given, option)
+    try:
+        return find_task(root, task)
+    except DemonstrationError as exc:
+        where = f"{option} {given}" if given else _data_env()
+        raise ArcEditorError(
+            f"{exc} ({where}); `arc-editor data list {root}` shows what is there"
+        ) from exc
 
 
 def run_ipd(args: argparse.Namespace) -> int:
@@ -125,14 +174,20 @@ def run_ipd(args: argparse.Namespace) -> int:
         raise ArcEditorError("--plot draws Domain II (the 2D world); use it with --domain 2")
     if args.plot:
         plots.require_matplotlib()
+    if args.demos and args.data:
+        raise ArcEditorError("give --demos (participant folders) or --data (a data set), not both")
+    source: Path | Task
+    if args.demos:
+        source = data_directory(args.demos, "--demos")
+    else:
+        source = data_task(args.data, "--data", IPD_TASKS[args.domain])
+    root = source if isinstance(source, Path) else source.directory
     if args.domain == 2:
-        root = str(data_directory(args.demos, "--demos", "cairo_2d_sim"))
-        cases = ipd.domain2_cases(root, gold=args.gold)
+        cases = ipd.domain2_cases(source, gold=args.gold)
     else:
         from arc_editor.robot import Sawyer
 
-        root = str(data_directory(args.demos, "--demos", "cairo_lfd", "ipd_pouring"))
-        cases = ipd.domain3_cases(root, robot=Sawyer(), gold=args.gold, seed=args.seed)
+        cases = ipd.domain3_cases(source, robot=Sawyer(), gold=args.gold, seed=args.seed)
     with Progress("plans", quiet=args.json) as progress:
         trials = ipd.run_trials(
             args.domain,
@@ -204,7 +259,10 @@ def add_sampling_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentP
         help=f"KDE bandwidth in rad ({DEFAULT_BANDWIDTH}, the thesis's IPD setting)",
     )
     sampling.add_argument(
-        "--data", help="data directory with cairo_lfd/ipd_pouring (default: $ARC_EDITOR_DATA)"
+        "--data",
+        metavar="DIR",
+        help="data directory with the ipd_pouring task: ours or a cairo-lfd clone "
+        "(default: $ARC_EDITOR_DATA)",
     )
     sampling.add_argument(
         "--plot",
@@ -277,8 +335,9 @@ def run_repair(args: argparse.Namespace) -> int:
 
     if args.trials < 1:
         raise ArcEditorError("--trials must be at least 1")
-    directory = str(data_directory(args.data, "--data", "cairo_lfd", "cup_pour_repair"))
-    data = repair.load_repair_data(directory)
+    task = data_task(args.data, "--data", args.task)
+    directory = str(task.directory)
+    data = repair.load_repair_data(task)
     if args.constraints:
         from dataclasses import replace
 

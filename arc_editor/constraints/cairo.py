@@ -13,6 +13,12 @@ its mapping and the data it was checked on:
 * ``OverUnderConstraint`` →
   :meth:`~arc_editor.constraints.over_under.OverUnderConstraint.from_cairo`.
 
+Two dialects of ``init_args`` exist in the published configs, read by key in any order: the
+current one names the id ``constraint_id`` (and the item ``item_id``); the older one (e.g.
+``cc_lfd/transfer_learning``'s ``UprightConstraint``) names them ``id`` and ``item`` and adds the
+cuff ``button`` that toggled the constraint. Items and buttons mean nothing here and are ignored;
+an entry giving both ids must give the same one.
+
 Ids become the cairo numeric ids as strings (``"1"``, ``"2"`` …) so they match the demonstrations'
 applied ids. cairo-lfd quaternions are (x, y, z, w) and are converted to (w, x, y, z).
 """
@@ -32,6 +38,7 @@ from arc_editor.constraints.registry import cairo_classes, cairo_template
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ConstraintError
 from arc_editor.fileio import read_json
+from arc_editor.validation import describe
 
 
 def constraints_from_cairo_config(payload: Any, path: str | Path | None = None) -> ConstraintSet:
@@ -52,14 +59,36 @@ def constraints_from_cairo_config(payload: Any, path: str | Path | None = None) 
         if not isinstance(args, Mapping):
             raise ConstraintError(path, f"{where}.init_args", "a JSON object of arguments")
         read = CairoEntry(cls_name, "", args, f"{where}.init_args", payload, path)
-        raw_id = read.get("constraint_id", "the numeric constraint id")
-        if isinstance(raw_id, bool) or not isinstance(raw_id, int | str):
-            raise read.error("constraint_id", "an integer id")
-        constraints.append(template.from_cairo(read._replace(id=str(raw_id))))
+        constraints.append(template.from_cairo(read._replace(id=_entry_id(read))))
     try:
         return ConstraintSet(constraints)
     except ConstraintError as exc:
         raise ConstraintError(path, exc.field, exc.expected) from exc
+
+
+ID_KEYS: tuple[str, ...] = ("constraint_id", "id")
+"""Where an entry's numeric id lives: the current dialect's key, then the older dialect's."""
+
+
+def _entry_id(read: CairoEntry) -> str:
+    """The entry's id as a string, from ``constraint_id`` or (older dialect) ``id``."""
+    found = {key: read.args[key] for key in ID_KEYS if key in read.args}
+    if not found:
+        raise read.error(
+            ID_KEYS[0],
+            "the numeric constraint id, as constraint_id (or id, older dialect) (missing)",
+        )
+    for key, value in found.items():
+        if isinstance(value, bool) or not isinstance(value, int | str):
+            raise read.error(key, f"an integer id (got {describe(value)})")
+    ids = {str(value) for value in found.values()}
+    if len(ids) > 1:
+        raise read.error(
+            "id",
+            f"the same id as constraint_id (got id {found['id']!r}, "
+            f"constraint_id {found['constraint_id']!r})",
+        )
+    return ids.pop()
 
 
 def load_cairo_config(path: str | Path) -> ConstraintSet:

@@ -10,6 +10,7 @@ transition added, so every transition keyframe lies on the union of both sides, 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 from arc_editor.constraints import ConstraintSet
@@ -71,11 +72,16 @@ def load_pouring_problem(
     params: LearningParameters | None = None,
     bandwidth: float = IPD_BANDWIDTH,
     seed: int = 0,
+    files: Sequence[Path] | None = None,
+    name: str | None = None,
 ) -> PlanningProblem:
     """Domain III: a skill learnt from one participant's ``ipd_pouring`` demonstrations, in the
-    pouring scene with the cylinder and box obstacles (and the narrow-gap box if asked)."""
+    pouring scene with the cylinder and box obstacles (and the narrow-gap box if asked).
+
+    ``files`` (default: the demonstration files of ``participant_dir``) and ``name`` (default:
+    the folder's name) let a caller that resolved a data layout pass its own list."""
     directory = Path(participant_dir)
-    files = find_demo_files(directory)
+    files = list(files) if files is not None else find_demo_files(directory)
     if not files:
         raise PlanningError(f"{directory}: no demonstrations (*.json or *.json.gz) found")
     demos, errors = load_demonstrations(files)
@@ -84,5 +90,5 @@ def load_pouring_problem(
     constraints = constraints or ConstraintSet.load(CONSTRAINTS_DIR / "pouring.json")
     scene = load_scene("pouring").with_obstacle_enabled("narrow_gap_box", narrow_gap)
     skill = build_skill(demos, constraints, robot=robot, params=params, seed=seed)
-    label = f"{directory.name}{' narrow gap' if narrow_gap else ''}"
+    label = f"{name or directory.name}{' narrow gap' if narrow_gap else ''}"
     return skill_problem(skill, robot, scene, bandwidth=bandwidth, name=label)
