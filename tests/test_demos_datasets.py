@@ -18,6 +18,7 @@ from real_data import require_data
 from arc_editor.bench.repair import load_repair_data
 from arc_editor.bench.sampling import upright_condition
 from arc_editor.cli import main
+from arc_editor.demos import natural_sort
 from arc_editor.demos.datasets import (
     AGENT2D,
     CAIRO_2D_CLONE,
@@ -30,7 +31,8 @@ from arc_editor.demos.datasets import (
 from arc_editor.errors import DemonstrationError
 
 CLONE = Path(__file__).parent / "data" / "cairo_clone"
-EXPERIMENTS = CLONE / "cairo-lfd" / "lfd_experiments" / "experiment_data"
+CLONE_TASK_DIR = Path("cairo-lfd") / "lfd_experiments" / "experiment_data"
+EXPERIMENTS = CLONE / CLONE_TASK_DIR
 
 
 def reasons(layout) -> dict[str, str]:
@@ -261,3 +263,54 @@ def test_bench_names_the_missing_task_and_data_list(capsys: pytest.CaptureFixtur
     err = capsys.readouterr().err
     assert "'cup_pour_repair'" in err and "tasks found: cairo_2d_sim" in err
     assert "arc-editor data list" in err
+
+
+# --------------------------------------------------------------------------- real data as a clone
+
+
+def unzip_to(source: Path, target: Path) -> None:
+    """``source`` (a ``.json.gz`` of the shared data) as the clone's plain ``.json``."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_bytes(gzip.decompress(source.read_bytes()))
+
+
+def test_real_repair_data_read_from_a_clone_shaped_tree(tmp_path: Path) -> None:
+    """The shared cup_pour_repair, laid out as cairo-lfd publishes it, loads to the same demos."""
+    shared = require_data("cairo_lfd", "cup_pour_repair", what="the shared cup_pour_repair")
+    task = tmp_path / CLONE_TASK_DIR / "cc_lfd" / "cup_pour_repair"
+    unzip_to(shared / "config.json.gz", task / "config.json")
+    poor = sorted((shared / "poor").iterdir())
+    good = natural_sort((shared / "good").iterdir())
+    folders = {"broken": [], "constraint_repaired": list((shared / "constrained").iterdir())}
+    folders |= {f"{k:02d}_repairs": good[:k] for k in (7, 14, 21, 28)}
+    for folder, files in folders.items():
+        for path in [*poor, *files]:
+            unzip_to(path, task / "repairs" / folder / "raw" / path.name.removesuffix(".gz"))
+    ours = load_repair_data(shared.parent.parent)
+    clone = load_repair_data(tmp_path)
+    assert [len(clone.poor), len(clone.constrained), len(clone.good)] == [3, 1, 28]
+    for role in ("poor", "constrained", "good"):
+        assert same_demos(getattr(ours, role), getattr(clone, role)), role
+    assert list(clone.constraints) == list(ours.constraints) == ["1", "2"]
+
+
+def test_real_domain2_benchmark_runs_the_same_on_a_clone(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    """bench ipd --data on a cairo_2d_sim-shaped tree gives the rows of our layout's folder."""
+    shared = require_data("cairo_2d_sim", "participant_2", what="the shared cairo_2d_sim")
+    participant = tmp_path / "cairo_2d_sim" / "data" / "experiments" / "participant_2"
+    for path in shared.rglob("*.json.gz"):
+        relative = path.relative_to(shared).with_suffix("")
+        unzip_to(path, participant / relative)
+    common = ["bench", "ipd", "--domain", "2", "--trials", "1", "--condition", "biased OO"]
+    rows = []
+    for source in (["--demos", str(shared)], ["--data", str(tmp_path)]):
+        assert main([*common, *source, "--json"]) == 0
+        payload = json.loads(capsys.readouterr().out)
+        assert payload["participants"] == ["participant_2"]
+        # everything but the planning times (wall clock) is a function of the data and the seed
+        rows.append([{k: v for k, v in r.items() if "time" not in k} for r in payload["rows"]])
+    assert rows[0] == rows[1]
+    assert rows[1][0]["path_length"]["mean"] > 0
+    assert [row["success"] for row in rows[1]] == [100.0]

@@ -4,7 +4,8 @@ the fraction of seeds drawn from a demonstration KDE.
 Two conditions, as in the thesis:
 
 * **upright** (Fig. 4.12a) — an orientation cone. The KDE is fitted on the real kinesthetic
-  demonstrations of ``cairo_lfd/ipd_pouring`` (every frame labelled with the cone, id ``"1"``;
+  demonstrations of the ``ipd_pouring`` task (our ``cairo_lfd/ipd_pouring`` or a cairo-lfd
+  clone's ``ipdrelax/pouring``; every frame labelled with the cone, id ``"1"``;
   the cone itself from the data's ``config.json`` through the cairo importer). Without the data
   the project's scripted pouring demos (``scenes/pouring_demos``, constraint ``upright``) stand in,
   and the condition says so.
@@ -65,8 +66,10 @@ BANDWIDTHS = (0.02, 0.05, 0.1, 0.15, 0.3)
 """Bandwidths (rad) of :func:`bandwidth_fairness` and :func:`bandwidth_sensitivity`."""
 GLUE_HEIGHT_TOLERANCE = 0.005
 """Half-width (m) of the glue condition's height band around the trace height."""
-IPD_POURING = "ipd_pouring"
+IPD_TASK = "ipd_pouring"
 """The task (:mod:`arc_editor.demos.datasets`) whose demonstrations give the upright KDE."""
+IPD_POURING = Path("cairo_lfd") / IPD_TASK
+"""Where that task is in our layout (a clone has it in ``ipdrelax/pouring``)."""
 UPRIGHT_ID = "1"
 """The cone's id in the ipd_pouring data (config.json and the frames' applied sets)."""
 
@@ -137,7 +140,7 @@ def upright_condition(data: str | Path | None = None) -> SamplingCondition:
     root = Path(data) if data is not None else data_dir()
     pouring, participants, files, config = root, (), (), None
     try:
-        task = find_task(root, IPD_POURING)
+        task = find_task(root, IPD_TASK)
     except DemonstrationError:  # no data, or data without this task: the fallback below
         task = None
     if task is not None:

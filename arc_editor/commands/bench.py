@@ -119,9 +119,12 @@ def add_ipd_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser
     return ipd
 
 
-def data_directory(given: str | None, option: str, *parts: str) -> Path:
+def data_directory(
+    given: str | None, option: str, *parts: str, alternatives: tuple[str, ...] = ()
+) -> Path:
     """``given`` (the value of ``option``), else ``$ARC_EDITOR_DATA/<parts>``; stops, naming
-    both ways of pointing at the data, when that is not a directory."""
+    both ways of pointing at the data (and the ``alternatives`` options), when that is not a
+    directory."""
     from arc_editor.errors import ArcEditorError
     from arc_editor.paths import data_dir
 
@@ -133,7 +136,8 @@ def data_directory(given: str | None, option: str, *parts: str) -> Path:
     if not path.is_dir():
         raise ArcEditorError(
             f"no data at {path} ({_data_env()}): set $ARC_EDITOR_DATA to the shared data "
-            f"directory or a clone of cairo-lfd / cairo_2d_sim, or give {option} DIR"
+            f"directory or a clone of cairo-lfd / cairo_2d_sim, or give "
+            + " or ".join(f"{o} DIR" for o in (option, *alternatives))
         )
     return path
 
@@ -145,14 +149,16 @@ def _data_env() -> str:
     return f"${DATA_ENV} is {configured}" if configured else f"${DATA_ENV} is not set"
 
 
-def data_task(given: str | None, option: str, task: str) -> Task:
+def data_task(
+    given: str | None, option: str, task: str, alternatives: tuple[str, ...] = ()
+) -> Task:
     """Task ``task`` of the data directory ``given`` (our layout, a clone of cairo-lfd /
     cairo_2d_sim, or the task's own folder), else of ``$ARC_EDITOR_DATA``; stops, naming both
     ways of pointing at the data, when it is not there."""
     from arc_editor.demos.datasets import find_task
     from arc_editor.errors import ArcEditorError, DemonstrationError
 
-    root = data_directory(given, option)
+    root = data_directory(given, option, alternatives=alternatives)
     try:
         return find_task(root, task)
     except DemonstrationError as exc:
@@ -180,7 +186,7 @@ def run_ipd(args: argparse.Namespace) -> int:
     if args.demos:
         source = data_directory(args.demos, "--demos")
     else:
-        source = data_task(args.data, "--data", IPD_TASKS[args.domain])
+        source = data_task(args.data, "--data", IPD_TASKS[args.domain], ("--demos",))
     root = source if isinstance(source, Path) else source.directory
     if args.domain == 2:
         cases = ipd.domain2_cases(source, gold=args.gold)

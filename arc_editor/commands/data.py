@@ -8,6 +8,7 @@ read in place (:mod:`arc_editor.demos.datasets`); without it, ``$ARC_EDITOR_DATA
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from arc_editor.commands._output import print_json
@@ -32,10 +33,18 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from arc_editor.commands.bench import data_directory
     from arc_editor.demos.datasets import scan_data
+    from arc_editor.errors import ArcEditorError
+    from arc_editor.paths import DATA_ENV, data_dir
 
-    layout = scan_data(data_directory(args.directory, "DIR"))
+    root = Path(args.directory) if args.directory else data_dir()
+    if not root.is_dir():
+        given = "" if args.directory else f" (${DATA_ENV}, or its default)"
+        raise ArcEditorError(
+            f"{root}{given}: not a directory; give DIR, our data directory or a clone of "
+            f"cairo-lfd / cairo_2d_sim, or set ${DATA_ENV}"
+        )
+    layout = scan_data(root)
     if args.json:
         print_json(layout_json(layout))
     else:
