@@ -82,8 +82,14 @@ def layout_json(layout: DataLayout) -> dict[str, Any]:
     }
 
 
+def _shown(path: Path, root: Path) -> str:
+    """``path`` relative to the scanned root (the listing's first line names the root)."""
+    return path.relative_to(root).as_posix() if path.is_relative_to(root) else str(path)
+
+
 def format_layout(layout: DataLayout) -> str:
-    """The listing for a terminal: one block per task, then what was ignored."""
+    """The listing for a terminal: one block per task, then what was ignored (paths below
+    the root line are relative to it)."""
     layouts = ", ".join(layout.layouts) or "nothing recognised"
     lines = [f"{layout.root}: {layouts}"]
     if not layout.tasks:
@@ -93,7 +99,7 @@ def format_layout(layout: DataLayout) -> str:
         )
     for task in layout.tasks:
         counts = ", ".join(f"{n} {role}" for role, n in _counts(task).items())
-        lines.append(f"{task.name} ({task.layout}) {task.directory}")
+        lines.append(f"{task.name} ({task.layout}) {_shown(task.directory, layout.root)}")
         configs = ", ".join(p.name for p in task.configs) or "none"
         lines.append(f"  config: {configs}")
         lines.append(f"  files: {counts}")
@@ -106,5 +112,5 @@ def format_layout(layout: DataLayout) -> str:
             lines.append(f"  {participant}: {per}")
     if layout.ignored:
         lines.append(f"ignored ({len(layout.ignored)}):")
-        lines.extend(f"  {item.path}: {item.reason}" for item in layout.ignored)
+        lines.extend(f"  {_shown(i.path, layout.root)}: {i.reason}" for i in layout.ignored)
     return "\n".join(lines)

@@ -175,8 +175,7 @@ def _subdirs(directory: Path) -> list[Path]:
 class _Scan:
     """One scan's results as they accumulate, and the file checks that decide them."""
 
-    def __init__(self, root: Path, check: bool) -> None:
-        self.root = root
+    def __init__(self, check: bool) -> None:
         self.check = check
         self.layouts: list[str] = []
         self.tasks: list[Task] = []
@@ -236,9 +235,7 @@ class _Scan:
             self.ignore(task.directory, f"task {task.name}: no demonstration files")
 
 
-def _group(
-    scan: _Scan, task: str, kind: str, base: Path, directory: Path, files: Iterable[Path]
-) -> Iterator[DemoGroup]:
+def _group(task: str, base: Path, directory: Path, files: Iterable[Path]) -> Iterator[DemoGroup]:
     """The groups of one folder's files: one per role (roles by folder, else by file name)."""
     relative = directory.relative_to(base)
     parts = [p for p in relative.parts if p != "raw"]
@@ -265,7 +262,7 @@ def _our_task(scan: _Scan, name: str, directory: Path, kind: str) -> Task:
     folders += [d for sub in _subdirs(directory) for d in _subdirs(sub)]
     for folder in folders:
         files = scan.demo_files(folder, kind)
-        groups.extend(_group(scan, name, kind, directory, folder, files))
+        groups.extend(_group(name, directory, folder, files))
     configs = scan.configs(directory)
     return Task(name, kind, OURS, directory, configs, tuple(groups))
 
@@ -277,7 +274,7 @@ def _clone_task(scan: _Scan, name: str, directory: Path) -> Task:
         relative = raw.relative_to(directory).parts
         if name == "ipd_pouring" and not _PARTICIPANT.match(relative[0]):
             continue  # reported below with its top folder
-        groups.extend(_group(scan, name, SAWYER, directory, raw, scan.demo_files(raw, SAWYER)))
+        groups.extend(_group(name, directory, raw, scan.demo_files(raw, SAWYER)))
     for sub in _subdirs(directory):
         if name == "ipd_pouring" and not _PARTICIPANT.match(sub.name):
             scan.ignore(sub, "not a participant_* folder (earlier scenarios, not read)")
@@ -315,7 +312,7 @@ def _2d_task(scan: _Scan, directory: Path, layout: str) -> Task:
                 scan.ignore(sub, "not input/ or gold/ (the lab's planner output, not read)")
                 continue
             files = scan.demo_files(sub, AGENT2D)
-            groups.extend(_group(scan, "cairo_2d_sim", AGENT2D, directory, sub, files))
+            groups.extend(_group("cairo_2d_sim", directory, sub, files))
     for other in (p for p in _subdirs(directory) if not _PARTICIPANT.match(p.name)):
         scan.ignore(other, "not a participant_* folder (the lab's planner output, not read)")
     return Task("cairo_2d_sim", AGENT2D, layout, directory, (), tuple(groups))
@@ -351,7 +348,7 @@ def scan_data(root: str | Path, *, check: bool = True) -> DataLayout:
     root = Path(root)
     if not root.is_dir():
         raise DemonstrationError(root, "", "a data directory (it does not exist)")
-    scan = _Scan(root, check)
+    scan = _Scan(check)
     before = len(scan.tasks)
     _scan_ours(scan, root)
     if len(scan.tasks) > before:
@@ -375,7 +372,7 @@ def find_task(directory: str | Path, name: str, *, check: bool = True) -> Task:
     layout = scan_data(directory, check=check)
     if layout.tasks:
         return layout.task(name)
-    scan = _Scan(directory, check)
+    scan = _Scan(check)
     wanted = ALIASES.get(name, name)
     if wanted == "cairo_2d_sim":
         return _2d_task(scan, directory, OURS)
