@@ -297,12 +297,16 @@ def test_real_repair_data_read_from_a_clone_shaped_tree(tmp_path: Path) -> None:
 def test_real_domain2_benchmark_runs_the_same_on_a_clone(
     tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
-    """bench ipd --data on a cairo_2d_sim-shaped tree gives the rows of our layout's folder."""
+    """bench ipd --data on a cairo_2d_sim-shaped tree (with files the layout ignores) gives the
+    rows of our layout's folder."""
     shared = require_data("cairo_2d_sim", "participant_2", what="the shared cairo_2d_sim")
     participant = tmp_path / "cairo_2d_sim" / "data" / "experiments" / "participant_2"
     for path in shared.rglob("*.json.gz"):
         relative = path.relative_to(shared).with_suffix("")
         unzip_to(path, participant / relative)
+    (participant / "input" / "notes.json").write_text("{")  # the layout ignores it
+    (participant / "output" / "1_0_kf.json").parent.mkdir()
+    (participant / "output" / "1_0_kf.json").write_text('{"path": []}')
     common = ["bench", "ipd", "--domain", "2", "--trials", "1", "--condition", "biased OO"]
     rows = []
     for source in (["--demos", str(shared)], ["--data", str(tmp_path)]):
@@ -314,3 +318,32 @@ def test_real_domain2_benchmark_runs_the_same_on_a_clone(
     assert rows[0] == rows[1]
     assert rows[1][0]["path_length"]["mean"] > 0
     assert [row["success"] for row in rows[1]] == [100.0]
+
+
+def test_real_domain3_cases_from_a_clone_skip_what_it_ignores(tmp_path: Path, robot) -> None:
+    """ipdrelax/pouring/participant_1/raw/ (plus a serialisation and a bad file the layout
+    ignores) gives the models that our participant folder gives."""
+    from arc_editor.bench import ipd
+
+    shared = require_data("cairo_lfd", "ipd_pouring", what="the shared ipd_pouring")
+    pouring = tmp_path / CLONE_TASK_DIR / "ipdrelax" / "pouring"
+    unzip_to(shared / "config.json.gz", pouring / "config.json")
+    for path in (shared / "participant_1").iterdir():
+        unzip_to(path, pouring / "participant_1" / "raw" / path.name.removesuffix(".gz"))
+    (pouring / "participant_1" / "raw" / "notes.json").write_text("{")
+    (pouring / "participant_1" / "serialization_1.json").write_text('{"keyframes": {}}')
+    task = find_task(tmp_path, "ipd_pouring")
+    assert len(task.files()) == 3
+    ours = ipd.domain3_cases(shared / "participant_1", robot=robot)
+    clone = ipd.domain3_cases(task, robot=robot)
+    assert [(c.participant, c.problem.name, c.narrow_gap) for c in clone] == [
+        ("participant_1", "participant_1 narrow gap", True),
+        ("participant_1", "participant_1", False),
+    ]
+    for a, b in zip(ours, clone, strict=True):
+        assert [k.constraint_ids for k in a.problem.keyframes] == [
+            k.constraint_ids for k in b.problem.keyframes
+        ]
+        for ka, kb in zip(a.problem.keyframes, b.problem.keyframes, strict=True):
+            np.testing.assert_array_equal(ka.points, kb.points)
+        np.testing.assert_array_equal(a.gold, b.gold)

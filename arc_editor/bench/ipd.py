@@ -412,14 +412,21 @@ def domain2_cases(root: str | Path | Task, *, gold: str | Path | None = None) ->
     clone's ``data/experiments``), or a participant directory or a folder of them.
     """
     if isinstance(root, Task):
-        directories = list(root.participant_dirs())
-        if not directories:
+        participants = [
+            (d, root.files("demos", d.name), root.files("gold", d.name))
+            for d in root.participant_dirs()
+        ]
+        if not participants:
             raise PlanningError(f"{root.directory}: no participant_*/input/ demonstrations found")
     else:
         directories = participant_dirs(root, marker=lambda p: (p / "input").is_dir())
+        participants = [(d, None, None) for d in directories]
     cases = []
-    for directory in directories:
-        reference = load_2d_demonstration(gold).xy if gold else load_gold(directory)
-        problem = load_domain2_problem(directory)
+    for directory, files, gold_files in participants:
+        if gold:
+            reference = load_2d_demonstration(gold).xy
+        else:
+            reference = load_gold(directory, files=gold_files)
+        problem = load_domain2_problem(directory, files=files)
         cases.append(Case(directory.name, problem, np.asarray(reference), None))
     return cases

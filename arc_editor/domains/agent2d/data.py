@@ -121,16 +121,18 @@ def prepare_domain2(
     stride: int = 1,
     reference: str | int = DEFAULT_REFERENCE,
     inherit: str = "segment",
+    files: Sequence[Path] | None = None,
 ) -> Domain2Data:
-    """Read ``participant_dir/input/*`` (natural order), downsample, align (DTW on (x, y, θ)),
-    merge the annotations and segment keyframes with the both-sides boundary rule.
+    """Read ``participant_dir/input/*`` (natural order; or ``files``, e.g. the ones a data
+    layout kept), downsample, align (DTW on (x, y, θ)), merge the annotations and segment
+    keyframes with the both-sides boundary rule.
 
     DTW compares states with the Euclidean distance in (px, px, deg). Dropping the repeated
     states (:func:`downsample_indices`) cuts the real recordings from 3000–7000 frames to
     ~950–1050, and alignment from 2–7 s to 0.05–0.2 s with the same keyframe sequence.
     """
     directory = Path(participant_dir)
-    files = _demo_files(directory)
+    files = list(files) if files is not None else _demo_files(directory)
     started = time.perf_counter()
     demos: list[AgentDemo] = []
     raw_frames: list[int] = []
@@ -191,13 +193,14 @@ def load_domain2_problem(
     reference: str | int = DEFAULT_REFERENCE,
     inherit: str = "segment",
     space: AgentSpace | None = None,
+    files: Sequence[Path] | None = None,
 ) -> PlanningProblem:
     """The Domain II planning problem of one participant: the agent, the keyframes learnt from
     the demonstrations (one KDE of bandwidth ``bandwidth`` px/deg per keyframe, fit on the
     states of every demonstration in its window, repeats dropped) and the lab's start and goal.
 
-    ``window``/``interval`` are in aligned steps of the downsampled demonstrations (see
-    :func:`prepare_domain2`).
+    ``window``/``interval`` are in aligned steps of the downsampled demonstrations, and
+    ``files`` replaces the ``input/`` listing (see :func:`prepare_domain2`).
 
     Raises:
         DemonstrationError: no ``input`` directory, no demonstrations in it, or a bad file.
@@ -212,6 +215,7 @@ def load_domain2_problem(
         stride=stride,
         reference=reference,
         inherit=inherit,
+        files=files,
     )
     space = AgentSpace() if space is None else space
     unknown = set().union(*(spec.constraint_ids for spec in data.specs)) - space.constraint_ids()
@@ -263,14 +267,21 @@ def held_out_bandwidth_scores(data: Domain2Data, bandwidths: Iterable[float]) ->
     }
 
 
-def load_gold(participant_dir: str | Path, *, drop_repeats: bool = False) -> NDArray[np.float64]:
-    """The task points (N, 2) px of the participant's gold demonstration (``gold/*``), for A2S.
+def load_gold(
+    participant_dir: str | Path,
+    *,
+    drop_repeats: bool = False,
+    files: Sequence[Path] | None = None,
+) -> NDArray[np.float64]:
+    """The task points (N, 2) px of the participant's gold demonstration (``gold/*``, or
+    ``files``), for A2S.
 
     Exactly one gold file is expected. The frames are kept as recorded, repeats included (the
     lab's A2S used the whole recording); ``drop_repeats`` removes consecutive equal points.
     """
     gold_dir = Path(participant_dir) / "gold"
-    files = find_demo_files(gold_dir) if gold_dir.is_dir() else []
+    if files is None:
+        files = find_demo_files(gold_dir) if gold_dir.is_dir() else []
     if not files:
         raise DemonstrationError(
             gold_dir, "", "one cairo_2d_sim gold demonstration (*.json.gz): found none"
