@@ -347,3 +347,19 @@ def test_real_domain3_cases_from_a_clone_skip_what_it_ignores(tmp_path: Path, ro
         for ka, kb in zip(a.problem.keyframes, b.problem.keyframes, strict=True):
             np.testing.assert_array_equal(ka.points, kb.points)
         np.testing.assert_array_equal(a.gold, b.gold)
+
+
+def test_data_list_defaults_to_arc_editor_data(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
+) -> None:
+    monkeypatch.setenv("ARC_EDITOR_DATA", str(CLONE / "cairo-lfd"))
+    assert main(["data", "list", "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["root"] == str((CLONE / "cairo-lfd").resolve())
+    assert [t["name"] for t in payload["tasks"]] == [
+        "cup_pour_repair",
+        "transfer_learning",
+        "ipd_pouring",
+    ]
+    # and the benchmarks resolve their task there too
+    assert upright_condition().source.startswith(f"real data: {payload['tasks'][2]['directory']}")
