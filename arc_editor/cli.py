@@ -21,6 +21,7 @@ COMMANDS: tuple[str, ...] = (
     "teleop",
     "plan",
     "export",
+    "data",
 )
 """Modules of :mod:`arc_editor.commands`, each with ``add_parser(subparsers)`` and ``run(args)``."""
 
