@@ -120,7 +120,11 @@ def add_ipd_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser
 
 
 def data_directory(
-    given: str | None, option: str, *parts: str, alternatives: tuple[str, ...] = ()
+    given: str | None,
+    option: str,
+    *parts: str,
+    alternatives: tuple[str, ...] = (),
+    task: str | None = None,
 ) -> Path:
     """``given`` (the value of ``option``), else ``$ARC_EDITOR_DATA/<parts>``; stops, naming
     both ways of pointing at the data (and the ``alternatives`` options), when that is not a
@@ -138,7 +142,8 @@ def data_directory(
         raise DataDirectoryError(
             f"no data directory configured (ARC Editor is installed, so there is no default "
             f"beside a checkout): set ${DATA_ENV} to the shared data directory, the one holding "
-            f"{'/'.join(parts) or 'cairo_lfd'}/, or give {option} DIR"
+            f"{'/'.join(parts) or 'cairo_lfd'}/ (or a clone of cairo-lfd / cairo_2d_sim"
+            f"{' with ' + task if task else ''}), or give {option} DIR"
         ) from None
     if not path.is_dir():
         raise ArcEditorError(
@@ -165,7 +170,7 @@ def data_task(
     from arc_editor.demos.datasets import find_task
     from arc_editor.errors import ArcEditorError, DemonstrationError
 
-    root = data_directory(given, option, alternatives=alternatives)
+    root = data_directory(given, option, alternatives=alternatives, task=task)
     try:
         return find_task(root, task)
     except DemonstrationError as exc:
