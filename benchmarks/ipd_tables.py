@@ -16,7 +16,7 @@ import time
 
 from _common import RESULTS_DIR, save
 
-from arc_editor.bench import ipd
+from arc_editor.bench import ipd, ipd_report
 from arc_editor.bench.plots import plot_domain2_plans
 from arc_editor.paths import data_dir
 from arc_editor.robot import Sawyer
@@ -33,9 +33,9 @@ def run(domain: int, trials: int) -> None:
     seconds = time.perf_counter() - start
     participants = sorted({c.participant for c in cases})
     print(f"\nDomain {domain}: {trials} trials × {len(participants)} participants, {seconds:.0f} s")
-    print(ipd.format_report(domain, rows, trials, participants))
-    ratios = ipd.relative_to_co(rows)
-    print(ipd.format_relative_to_co(ratios))
+    print(ipd_report.format_report(domain, rows, trials, participants))
+    ratios = ipd_report.relative_to_co(rows)
+    print(ipd_report.format_relative_to_co(ratios))
     if domain == 2:
         picture = plot_domain2_plans(cases[0], records, RESULTS_DIR / "ipd_domain2_paths.png")
         print(f"  wrote {picture}")
