@@ -134,10 +134,12 @@ def demo_feasibility(
 ) -> dict[str, Any]:
     """Which frames of ``demo`` the robot could not execute, per check.
 
-    ``joint_limits``: frames outside the position limits. ``collision``: frames touching the
-    scene (``None`` when no scene is given). ``velocity``: steps whose finite-difference joint
-    speed exceeds ``speed_scale`` × the URDF limit (a step of zero duration that moves counts as
-    infinitely fast; repeated identical frames do not).
+    ``joint_limits``: frames outside the position limits. ``collision``: frames penetrating the
+    scene or the robot itself, or reached by a straight motion from the previous frame that
+    certification finds colliding (exact FCL geometry; ``None`` when no scene is given).
+    ``velocity``: steps whose finite-difference joint speed exceeds ``speed_scale`` × the URDF
+    limit (a step of zero duration that moves counts as infinitely fast; repeated identical
+    frames do not).
     """
     limits = robot.joint_limits
     outside = ~limits.contains(demo.q)
@@ -153,7 +155,10 @@ def demo_feasibility(
     else:
         from arc_editor.robot import CollisionWorld  # lazily, as demos.io: reading loads no MuJoCo
 
-        hits = np.asarray(CollisionWorld.for_scene(robot, scene).in_collision(demo.q), dtype=bool)
+        world = CollisionWorld.for_scene(robot, scene)
+        hits = np.asarray(world.in_collision(demo.q), dtype=bool).copy()
+        if demo.n_frames > 1:
+            hits[1:] |= np.array([not v.free for v in world.path_verdicts(demo.q)], dtype=bool)
         checks["collision"] = {
             "ok": not hits.any(),
             "frames": int(hits.sum()),

@@ -12,6 +12,13 @@ configuration is checked against the constraints that both end keyframes share (
 applied at both ends must hold in between) and against collisions; the fraction that passes is
 the path's *compliance*. Joint interpolation is not constrained planning: a low compliance is
 reported, not hidden (IPD-Relaxation replaces this step).
+
+Collisions are exact (FCL: meshes as triangles, robot self-collision included) and, with
+``certify`` (the default), each straight waypoint-to-waypoint line is also *certified*
+(:mod:`arc_editor.robot.certify`): a contact between two checked states — a thin obstacle the
+``interpolation_step`` steps over — marks the first state after it as colliding. The editor may
+reconstruct with ``certify=False`` and certify off-thread
+(:func:`arc_editor.robot.certify.certify_path`), so that an edit does not wait for it.
 """
 
 from __future__ import annotations
@@ -133,8 +140,10 @@ def reconstruct(
     params: LearningParameters,
     seed: int,
     scene: Scene | None = None,
+    certify: bool = True,
 ) -> Reconstruction:
-    """One reconstruction of the skill: waypoints per keyframe, then the checked path."""
+    """One reconstruction of the skill: waypoints per keyframe, then the checked path
+    (certified between waypoints unless ``certify`` is off; module docstring)."""
     waypoints: list[Waypoint] = []
     skipped: list[int] = []
     for keyframe in keyframes:
@@ -166,7 +175,7 @@ def reconstruct(
         waypoints.append(waypoint)
     if len(waypoints) < 2:
         return _failure(seed, waypoints, skipped, "fewer than two valid waypoints")
-    path = checked_path(waypoints, keyframes, robot, constraints, params, scene)
+    path = checked_path(waypoints, keyframes, robot, constraints, params, scene, certify)
     return Reconstruction(
         True,
         "",
@@ -179,10 +188,31 @@ def reconstruct(
     )
 
 
-def _collisions(robot: Sawyer, qs: NDArray[np.float64], scene: Scene | None) -> NDArray[np.bool_]:
+def _collisions(
+    robot: Sawyer,
+    qs: NDArray[np.float64],
+    segments: NDArray[np.int64],
+    waypoints: Sequence[Waypoint],
+    scene: Scene | None,
+    certify: bool,
+) -> NDArray[np.bool_]:
+    """Per state, exact collision; with ``certify``, also the first state after a certified
+    contact on its waypoint line that the states themselves step over."""
     if scene is None:
         return np.zeros(len(qs), dtype=bool)
-    return np.asarray(CollisionWorld.for_scene(robot, scene).in_collision(qs), dtype=bool)
+    world = CollisionWorld.for_scene(robot, scene)
+    collision = np.asarray(world.in_collision(qs), dtype=bool)
+    if not certify:
+        return collision
+    verdicts = world.path_verdicts(np.array([w.q for w in waypoints]))
+    for segment, verdict in enumerate(verdicts):
+        steps = np.flatnonzero(segments == segment)
+        if verdict.free or verdict.fraction is None or collision[steps].any():
+            continue
+        # states of segment s are at fractions k / count, k = 1..count (interpolate)
+        after = min(len(steps) - 1, int(np.ceil(verdict.fraction * len(steps))) - 1)
+        collision[steps[max(after, 0)]] = True
+    return collision
 
 
 def checked_path(
@@ -192,12 +222,14 @@ def checked_path(
     constraints: ConstraintSet,
     params: LearningParameters,
     scene: Scene | None,
+    certify: bool = True,
 ) -> JointPath:
-    """Interpolate between waypoints and check every step against its segment's constraints."""
+    """Interpolate between waypoints and check every step against its segment's constraints
+    and collisions (certified between waypoints with ``certify``)."""
     by_index = {k.index: k for k in keyframes}
     qs, segments = interpolate(waypoints, params.interpolation_step)
     positions, quats = robot.fk_pose(qs)
-    collision = _collisions(robot, qs, scene)
+    collision = _collisions(robot, qs, segments, waypoints, scene, certify)
     compliant = ~collision
     for segment in range(len(waypoints) - 1):
         shared = (

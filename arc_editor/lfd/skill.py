@@ -109,9 +109,15 @@ class Skill:
         return replace(self, constraints=new_constraints, keyframes=keyframes, timings=timings)
 
     def reconstruct(
-        self, robot: Sawyer, *, seed: int | None = None, scene: Scene | None = None
+        self,
+        robot: Sawyer,
+        *,
+        seed: int | None = None,
+        scene: Scene | None = None,
+        certify: bool = True,
     ) -> Reconstruction:
-        """One reconstruction (deterministic given ``seed``, default the skill's seed)."""
+        """One reconstruction (deterministic given ``seed``, default the skill's seed); its path
+        certified between waypoints unless ``certify`` is off."""
         return reconstruct(
             self.keyframes,
             robot,
@@ -119,6 +125,7 @@ class Skill:
             self.params,
             self.seed if seed is None else seed,
             scene,
+            certify,
         )
 
 

@@ -18,6 +18,9 @@ path — off the manifold, and counted as such by the compliance (A2F).
 Every returned path is re-checked independently — densely interpolated at ``CHECK_SPACING`` ×
 the space's resolution, each state against the constraints' own Boolean tests and the collision
 world — before it is called a success; only the declared bridges may be off the constraints.
+On the Sawyer the collision re-check is the *verdict*: every straight motion between the
+path's states certified free with exact FCL geometry, self-collision included
+(:meth:`SawyerSpace.colliding_motions`); the search itself uses MuJoCo's faster convex geoms.
 
 A plan given a :class:`~arc_editor.planning.cancel.CancelToken` stops soon after it is cancelled
 and raises :class:`~arc_editor.errors.PlanningCancelled`. OMPL's planners consult their
@@ -108,12 +111,15 @@ def _seed_once(ou: object, seed: int) -> None:
 def path_compliance(
     robot: Sawyer, constraints: Sequence[Constraint], qs: NDArray[np.float64], scene: Scene | None
 ) -> tuple[float, int]:
-    """Fraction of states meeting every constraint's Boolean test, and colliding states."""
+    """Fraction of states meeting every constraint's Boolean test, and colliding states
+    (exact FCL geometry, self-collision included)."""
     if len(qs) == 0:
         return 0.0, 0
     space = SawyerSpace(robot, {c.id: c for c in constraints}, scene)
     holds = space.holds(space.constraint_ids(), qs)
-    return float(np.mean(holds)), int(np.sum(space.collides(qs)))
+    if space.world is None:
+        return float(np.mean(holds)), 0
+    return float(np.mean(holds)), int(np.sum(space.world.in_collision(np.atleast_2d(qs))))
 
 
 def ompl_tree(
@@ -378,6 +384,15 @@ def plan_segment(
     )
     if hits:
         return result._replace(success=False, reason=f"the re-check found {hits} colliding states")
+    if isinstance(space, SawyerSpace):
+        motions = space.colliding_motions(qs)
+        if motions:
+            index, first = motions[0]
+            return result._replace(
+                success=False,
+                reason=f"the certified re-check found {len(motions)} colliding motions (first: "
+                f"{first.link} against {first.obstacle} between states {index} and {index + 1})",
+            )
     core_holds = holds[len(before) : len(before) + len(core)]
     if not core_holds.all():
         return result._replace(

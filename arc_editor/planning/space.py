@@ -21,6 +21,7 @@ from sklearn.neighbors import KernelDensity
 from arc_editor.constraints.base import Constraint
 from arc_editor.errors import PlanningError
 from arc_editor.robot import CollisionWorld, Sawyer
+from arc_editor.robot.certify import MotionVerdict
 
 if TYPE_CHECKING:
     from arc_editor.scene import Scene
@@ -144,7 +145,10 @@ class SawyerSpace:
     ``terms`` are the constraints' IK forms (same zero sets as their Boolean tests) chained
     through the world Jacobian by :meth:`Constraint.ik_rows`, as the teleop assist does;
     ``collides`` uses the scene's collision world (:meth:`CollisionWorld.for_scene`, got once
-    here; none without a scene); the task space is the tool position in metres.
+    here; none without a scene) through MuJoCo's convex geoms — the search's inner loop, ≈ 3×
+    faster than exact; :meth:`colliding_motions` is the *verdict* a finished plan is re-checked
+    with (exact FCL geometry, self-collision, certified between states); the task space is the
+    tool position in metres.
     """
 
     task_unit = "m"
@@ -201,7 +205,19 @@ class SawyerSpace:
         qs = np.atleast_2d(qs)
         if self.world is None or len(qs) == 0:
             return np.zeros(len(qs), dtype=bool)
-        return np.atleast_1d(np.asarray(self.world.in_collision(qs), dtype=bool))
+        return np.atleast_1d(np.asarray(self.world.in_collision_hull(qs), dtype=bool))
+
+    def colliding_motions(self, qs: NDArray[np.float64]) -> list[tuple[int, MotionVerdict]]:
+        """The certified verdicts on the straight motions between consecutive states of ``qs``
+        that collide, with each one's segment index (empty: the whole path is certified free).
+        A single state is checked as a motion of length zero."""
+        qs = np.atleast_2d(qs)
+        if self.world is None or len(qs) == 0:
+            return []
+        if len(qs) == 1:
+            qs = np.vstack([qs, qs])
+        verdicts = self.world.path_verdicts(qs)
+        return [(index, v) for index, v in enumerate(verdicts) if not v.free]
 
     def task_points(self, qs: NDArray[np.float64]) -> NDArray[np.float64]:
         positions, _ = self.robot.fk_pose(np.atleast_2d(qs))

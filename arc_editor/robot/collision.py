@@ -6,33 +6,35 @@ teleoperation). A caller that checks collisions gets its world explicitly with
 from explicit shapes with ``CollisionWorld(robot, shapes)``; :class:`~arc_editor.robot.Sawyer`
 itself is pure kinematics and knows nothing of scenes.
 
-The interface callers rely on, kept narrow so that the backend can change (a later issue puts
-python-fcl behind it: exact mesh collision and certified continuous motion checks, where MuJoCo
-collides with convex hulls and checks motions at discrete samples):
+The verdicts callers rely on are exact, from python-fcl (:mod:`arc_editor.robot.fcl_world`:
+meshes as their triangles, not their convex hulls; robot self-collision between non-adjacent
+links included):
 
 - :meth:`CollisionWorld.in_collision` — does ``q`` (7,) / each row of ``q`` (N, 7) penetrate an
-  obstacle (a contact at distance < 0; touching within ``margin`` does not count);
-- :meth:`CollisionWorld.contacts` — the penetrating (robot link, obstacle, depth) pairs at ``q``;
+  obstacle or itself;
+- :meth:`CollisionWorld.contacts` — the penetrating (robot link, obstacle, depth) pairs at ``q``
+  (a self pair's obstacle is ``self/<link>``);
 - :meth:`CollisionWorld.motion_in_collision` — does the joint-space straight line ``q0 → q1``
-  collide; today checked at samples at most ``step`` apart (joint ∞-norm), both ends included.
+  collide: *certified* by conservative advancement (:mod:`arc_editor.robot.certify`), or, with
+  ``step`` given, the old sampled check at samples at most ``step`` apart.
 
-``model``, ``robot_geom_ids`` and ``scene_geom_ids`` are MuJoCo specifics used only by the
-teleoperation IK (mink's collision limit is built on the same model).
+Where speed is everything, MuJoCo's convex geoms stay: :meth:`CollisionWorld.in_collision_hull`
+(≈ 7× faster, hulls, no self-collision) for a planner's inner-loop state validity, and
+``model``, ``robot_geom_ids``, ``scene_geom_ids`` for the teleoperation IK (mink's collision
+limit in the 200 Hz loop is built on the same model). MuJoCo backend: the scene's obstacles
+become static geoms added to the robot's own MuJoCo spec; robot geoms only collide with scene
+geoms (``contype``/``conaffinity`` bits), never with each other or scene with scene.
 
-MuJoCo backend: the scene's obstacles become static geoms added to the robot's own MuJoCo spec.
-Robot geoms only collide with scene geoms (``contype``/``conaffinity`` bits), never with each
-other or scene with scene.
-
-Worlds of :meth:`CollisionWorld.for_scene` are cached here, keyed by the scene *value* (scenes are
-frozen, hashable dataclasses; the GUI edits by copying), the robot class (the robot's spec is a
-static method of it) and the modification times of mesh files the scene refers to — never by
-``id()``, which Python reuses once a scene is garbage-collected. The key holds the scene itself,
-so an equal scene shares the world and a different one never gets it.
+Worlds of :meth:`CollisionWorld.for_scene` are cached here, keyed by
+:func:`~arc_editor.robot.fcl_world.scene_cache_key` — the scene *value* (scenes are frozen,
+hashable dataclasses; the GUI edits by copying), the robot class and the modification times of
+mesh files the scene refers to — never by ``id()``, which Python reuses once a scene is
+garbage-collected. The key holds the scene itself, so an equal scene shares the world and a
+different one never gets it.
 """
 
 from __future__ import annotations
 
-import os
 import threading
 from collections import OrderedDict
 from collections.abc import Hashable
@@ -42,6 +44,8 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from arc_editor.robot.certify import MotionVerdict, certifier
+from arc_editor.robot.fcl_world import FclWorld, scene_cache_key
 from arc_editor.scene.model import Scene
 from arc_editor.scene.shapes import CollisionShape
 
@@ -101,10 +105,11 @@ _worlds_lock = threading.Lock()
 class CollisionWorld:
     """The robot among static obstacles; answers "does configuration q touch anything?".
 
-    Thread-safe: each thread gets its own ``MjData``.
+    Thread-safe: each thread gets its own ``MjData`` and FCL objects.
     """
 
     def __init__(self, robot: Sawyer, shapes: list[CollisionShape], margin: float = 0.0) -> None:
+        self.robot = robot
         spec = robot.build_spec()
         for geom in spec.geoms:
             geom.contype = ROBOT_BIT
@@ -128,7 +133,7 @@ class CollisionWorld:
     def for_scene(cls, robot: Sawyer, scene: Scene | None) -> CollisionWorld:
         """The world of ``robot`` among ``scene``'s collision shapes (none for ``None``), built
         once per scene value and shared (see the module docstring for the cache key)."""
-        key = _cache_key(robot, scene)
+        key = scene_cache_key(robot, scene)
         if key is not None:
             with _worlds_lock:
                 world = _worlds.get(key)
@@ -137,6 +142,7 @@ class CollisionWorld:
                     return world
         shapes = scene.collision_shapes() if scene is not None else []
         world = cls(robot, shapes)
+        world.__dict__["_exact"] = FclWorld.for_scene(robot, scene)  # one FCL world per scene
         if key is not None:
             with _worlds_lock:  # built outside the lock: a concurrent twin is merely dropped
                 world = _worlds.setdefault(key, world)
@@ -160,8 +166,23 @@ class CollisionWorld:
         mujoco.mj_collision(self.model, data)
         return data
 
+    @property
+    def exact(self) -> FclWorld:
+        """The FCL world of the same robot and shapes (built on first use)."""
+        world = self.__dict__.get("_exact")
+        if world is None:
+            world = FclWorld(self.robot, self.shapes)
+            self.__dict__["_exact"] = world  # a benign race: two equal worlds
+        return world
+
     def in_collision(self, q: ArrayLike) -> bool | NDArray[np.bool_]:
-        """Whether ``q`` (7,) or each row of ``q`` (N, 7) penetrates an obstacle."""
+        """Whether ``q`` (7,) or each row of ``q`` (N, 7) penetrates an obstacle or itself
+        (exact, FCL)."""
+        return self.exact.in_collision(q)
+
+    def in_collision_hull(self, q: ArrayLike) -> bool | NDArray[np.bool_]:
+        """Whether ``q`` (7,) or each row (N, 7) penetrates an obstacle's MuJoCo geom: meshes as
+        convex hulls, no self-collision; for inner loops, never for a verdict."""
         array = np.asarray(q, dtype=float)
         flat = array.reshape(-1, self.dof)
         hits = np.zeros(flat.shape[0], dtype=bool)
@@ -171,9 +192,22 @@ class CollisionWorld:
                 hits[index] = bool(np.any(data.contact.dist < 0.0))
         return bool(hits[0]) if array.ndim == 1 else hits
 
-    def motion_in_collision(self, q0: ArrayLike, q1: ArrayLike, step: float) -> bool:
-        """Whether the joint-space straight line ``q0 → q1`` collides, checked at both ends and
-        at evenly spaced samples no joint moves more than ``step`` (rad) between."""
+    def motion_verdict(self, q0: ArrayLike, q1: ArrayLike) -> MotionVerdict:
+        """The certified verdict on the straight line ``q0 → q1`` (first contact if any)."""
+        return certifier(self.exact).motion(q0, q1)
+
+    def path_verdicts(self, qs: ArrayLike) -> list[MotionVerdict]:
+        """The certified verdict on each straight segment of ``qs`` (N, 7)."""
+        return certifier(self.exact).path(qs)
+
+    def motion_in_collision(self, q0: ArrayLike, q1: ArrayLike, step: float | None = None) -> bool:
+        """Whether the joint-space straight line ``q0 → q1`` collides.
+
+        Certified (no step is stepped over) when ``step`` is ``None``; otherwise checked at both
+        ends and at evenly spaced samples no joint moves more than ``step`` (rad) between.
+        """
+        if step is None:
+            return not self.motion_verdict(q0, q1).free
         start = np.asarray(q0, dtype=float)
         end = np.asarray(q1, dtype=float)
         count = max(1, int(np.ceil(np.max(np.abs(end - start)) / step)))
@@ -181,7 +215,13 @@ class CollisionWorld:
         return bool(np.any(self.in_collision(start + fractions * (end - start))))
 
     def contacts(self, q: ArrayLike) -> list[Contact]:
-        """Every penetrating (robot link, obstacle) pair at ``q`` (7,), deepest first."""
+        """Every penetrating (robot link, obstacle) pair at ``q`` (7,), deepest first (exact,
+        FCL; self pairs named ``self/<link>``)."""
+        return [Contact(*contact) for contact in self.exact.contacts(q)]
+
+    def hull_contacts(self, q: ArrayLike) -> list[Contact]:
+        """The penetrating pairs of MuJoCo's geoms (meshes as hulls) at ``q`` (7,), deepest
+        first: what the teleoperation IK's collision limit sees."""
         data = self._collide(np.asarray(q, dtype=float))
         scene_ids = set(self.scene_geom_ids.tolist())
         found = []
@@ -195,27 +235,3 @@ class CollisionWorld:
             obstacle = self.model.geom(second).name.removeprefix("scene/")
             found.append(Contact(link, obstacle, float(-dist)))
         return sorted(found, key=lambda c: -c.depth)
-
-
-def _cache_key(robot: Sawyer, scene: Scene | None) -> Hashable | None:
-    """The cache key of ``scene``'s world, or ``None`` for "do not cache" (an object that is not
-    a hashable :class:`~arc_editor.scene.Scene`, e.g. a test double)."""
-
-    if scene is None:
-        return (type(robot), None)
-    if not isinstance(scene, Scene):
-        return None
-    meshes = tuple((str(o.mesh), _mtime_ns(o.mesh)) for o in scene.obstacles if o.mesh is not None)
-    key = (type(robot), scene, meshes)
-    try:
-        hash(key)
-    except TypeError:  # a scene built by hand with a list or an array somewhere
-        return None
-    return key
-
-
-def _mtime_ns(path: os.PathLike[str]) -> int:
-    try:
-        return os.stat(path).st_mtime_ns
-    except OSError:  # building the world reports the missing mesh itself
-        return -1

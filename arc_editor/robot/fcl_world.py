@@ -1,0 +1,559 @@
+"""Exact robot collision with python-fcl: the robot's links and a scene's obstacles as FCL shapes.
+
+MuJoCo collides every mesh as its convex hull (a capsule through a ring's hole "collides");
+FCL keeps a mesh exact as a ``BVHModel`` of its triangles, and the primitives (table, boxes,
+cylinders, spheres) as FCL's own shapes. The robot is the *same* geometry MuJoCo uses — the URDF
+collision primitives compiled into :attr:`Sawyer.model` (cylinders, spheres, the gripper's
+boxes), posed by MuJoCo's forward kinematics — so FCL and MuJoCo describe one robot.
+
+Two broadphase managers (``DynamicAABBTreeCollisionManager``): the static scene, and the robot,
+whose objects are re-posed per configuration. Robot **self-collision** is checked between
+link pairs that can move relative to each other and are not adjacent: pairs joined by a joint
+(parent and child, after collapsing bodies without geometry) and pairs with no joint between them
+(the fingers on the gripper base) are excluded — they touch by construction.
+
+A mesh is a triangle *surface*: a link wholly inside a closed mesh touches no triangle and is not
+reported. A motion into a mesh crosses its surface, so certified motions (:mod:`.certify`) from
+a free start still catch it.
+
+Worlds are cached per (robot class, scene value, mesh file times), like
+:meth:`~arc_editor.robot.collision.CollisionWorld.for_scene`. Thread-safe: each thread gets its
+own MuJoCo data and FCL objects.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import threading
+from collections import OrderedDict
+from collections.abc import Hashable, Iterable, Sequence
+from typing import TYPE_CHECKING, NamedTuple
+
+import fcl
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from arc_editor.geometry import quat_to_matrix
+from arc_editor.scene.model import Scene
+from arc_editor.scene.shapes import CollisionShape
+
+if TYPE_CHECKING:
+    from arc_editor.robot.sawyer import Sawyer
+
+SELF_PREFIX = "self/"
+"""Obstacle names of self-collisions: ``self/<other link>``."""
+
+MAX_CONTACTS = 64
+
+
+class FclContact(NamedTuple):
+    """A penetrating pair: robot link, obstacle (``self/<link>`` for a self pair), depth (m)."""
+
+    robot_link: str
+    obstacle: str
+    depth: float
+
+
+class Clearance(NamedTuple):
+    """Distances at one configuration: per link to the scene, per self pair, and the minimum.
+
+    A distance ≤ 0 means the pair touches or penetrates (FCL reports penetration as −1).
+    """
+
+    link_scene: NDArray[np.float64]
+    """(L,) each link's distance to the nearest obstacle (``inf`` without obstacles)."""
+    pairs: NDArray[np.float64]
+    """(P,) distance of each self pair of :attr:`FclWorld.self_pairs`."""
+    nearest: float
+    link: str
+    obstacle: str
+
+
+class RobotLink(NamedTuple):
+    """One robot collision geom: its MuJoCo geom id, body name, kind and MuJoCo size."""
+
+    geom_id: int
+    body: str
+    kind: str
+    size: tuple[float, float, float]
+
+
+def robot_links(robot: Sawyer) -> list[RobotLink]:
+    """The robot's collision geoms (one per link on the Sawyer), from the compiled model."""
+    model = robot.model
+    kinds = {
+        int(mujoco.mjtGeom.mjGEOM_BOX): "box",
+        int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
+        int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
+        int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule",
+    }
+    links = []
+    for geom in range(model.ngeom):
+        if model.geom_contype[geom] == 0 and model.geom_conaffinity[geom] == 0:
+            continue  # visual-only geom
+        kind = kinds.get(int(model.geom_type[geom]))
+        if kind is None:
+            raise ValueError(
+                f"robot geom {geom} on {model.body(model.geom_bodyid[geom]).name!r} has a type "
+                "FCL worlds do not model (expected box, cylinder, sphere or capsule)"
+            )
+        size = tuple(float(s) for s in model.geom_size[geom])
+        links.append(RobotLink(geom, model.body(model.geom_bodyid[geom]).name, kind, size))
+    return links
+
+
+def covering_balls(link: RobotLink) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Balls whose union holds the geom: centres (k, 3) in the geom's frame and radii (k,).
+
+    A long cylinder (or box) is cut along its axis (its longest side) into ``k`` slices about
+    twice as long as it is thick, each inside the ball through its corners, so a ball's radius
+    is at most ≈ 1.41× the cross-section's: tight enough bounds for the cheap distance tests,
+    few enough balls (≈ 30 on the Sawyer) to test every pair of them.
+    """
+    a, b, c = link.size
+    if link.kind == "sphere":
+        return np.zeros((1, 3)), np.array([a])
+    if link.kind in ("cylinder", "capsule"):
+        axis, half, cross = 2, b, a  # MuJoCo: radius, half-length along z
+    else:
+        halves = np.array([a, b, c])
+        axis = int(np.argmax(halves))
+        half = float(halves[axis])
+        cross = float(np.linalg.norm(np.delete(halves, axis)))
+    count = max(1, int(np.ceil(half / max(cross, 1e-9))))
+    piece = half / count  # half-length of a slice
+    centres = np.zeros((count, 3))
+    centres[:, axis] = -half + piece * (2 * np.arange(count) + 1)
+    radius = float(np.hypot(cross, piece))
+    if link.kind == "capsule":
+        radius = float(np.hypot(a, piece)) + a
+    return centres, np.full(count, radius)
+
+
+def _robot_geometry(link: RobotLink) -> fcl.CollisionGeometry:
+    a, b, c = link.size
+    if link.kind == "box":
+        return fcl.Box(2 * a, 2 * b, 2 * c)
+    if link.kind == "cylinder":
+        return fcl.Cylinder(a, 2 * b)
+    if link.kind == "capsule":
+        return fcl.Capsule(a, 2 * b)
+    return fcl.Sphere(a)
+
+
+def scene_geometry(shape: CollisionShape) -> fcl.CollisionGeometry:
+    """``shape`` as an FCL geometry in its own frame (a mesh exact, as a ``BVHModel``)."""
+    if shape.kind == "box":
+        return fcl.Box(*[float(s) for s in shape.size[:3]])
+    if shape.kind == "cylinder":
+        return fcl.Cylinder(float(shape.size[0]), float(shape.size[1]))
+    if shape.kind == "sphere":
+        return fcl.Sphere(float(shape.size[0]))
+    if shape.kind == "mesh":
+        if shape.vertices is None or shape.faces is None or len(shape.faces) == 0:
+            raise ValueError(f"mesh obstacle {shape.name!r} has no vertices or faces")
+        vertices = np.ascontiguousarray(shape.vertices, dtype=np.float64)
+        faces = np.ascontiguousarray(shape.faces, dtype=np.int32)
+        if faces.min() < 0 or faces.max() >= len(vertices):
+            raise ValueError(f"mesh obstacle {shape.name!r} has faces outside its vertices")
+        model = fcl.BVHModel()
+        model.beginModel(len(vertices), len(faces))
+        model.addSubModel(vertices, faces)
+        model.endModel()
+        return model
+    raise ValueError(f"unknown shape kind {shape.kind!r}")  # guarded by the scene schema
+
+
+def _transform(position: ArrayLike, quaternion_wxyz: ArrayLike) -> fcl.Transform:
+    return fcl.Transform(
+        np.asarray(quat_to_matrix(np.asarray(quaternion_wxyz, dtype=float)), dtype=float),
+        np.asarray(position, dtype=float),
+    )
+
+
+def _joint_groups(robot: Sawyer, links: Sequence[RobotLink]) -> list[int]:
+    """Per link, the id of the nearest joint upstream of its body (−1: moves with the world)."""
+    model = robot.model
+    groups = []
+    for link in links:
+        body = int(model.geom_bodyid[link.geom_id])
+        joint = -1
+        while body > 0:
+            if model.body_jntnum[body] > 0:
+                joint = int(model.body_jntadr[body])
+                break
+            body = int(model.body_parentid[body])
+        groups.append(joint)
+    return groups
+
+
+def self_pairs(robot: Sawyer, links: Sequence[RobotLink]) -> list[tuple[int, int]]:
+    """Link index pairs checked for self-collision: not rigidly joined, not adjacent.
+
+    Adjacent: the nearest upstream joints of the two links are consecutive in the chain (the
+    link of joint ``j`` and the link of joint ``j + 1``, or the fixed base and joint 0's link).
+    """
+    groups = _joint_groups(robot, links)
+    parent_joint = {}
+    model = robot.model
+    for joint in range(model.njnt):
+        body = int(model.body_parentid[model.jnt_bodyid[joint]])
+        upstream = -1
+        while body > 0:
+            if model.body_jntnum[body] > 0:
+                upstream = int(model.body_jntadr[body])
+                break
+            body = int(model.body_parentid[body])
+        parent_joint[joint] = upstream
+    pairs = []
+    for a, b in itertools.combinations(range(len(links)), 2):
+        ga, gb = groups[a], groups[b]
+        if ga == gb or parent_joint.get(gb) == ga or parent_joint.get(ga) == gb:
+            continue
+        pairs.append((a, b))
+    return pairs
+
+
+def _scene_box(shape: CollisionShape) -> NDArray[np.float64]:
+    """The world axis-aligned bounding box (2, 3) of a scene shape: lower and upper corners."""
+    rotation = quat_to_matrix(np.asarray(shape.quaternion_wxyz, dtype=float))
+    centre = np.asarray(shape.position, dtype=float)
+    if shape.kind == "mesh" and shape.vertices is not None:
+        points = np.asarray(shape.vertices, dtype=float) @ rotation.T + centre
+        return np.vstack([points.min(axis=0), points.max(axis=0)])
+    if shape.kind == "box":
+        half = np.asarray(shape.size[:3], dtype=float) / 2.0
+    elif shape.kind == "cylinder":
+        half = np.array([shape.size[0], shape.size[0], shape.size[1] / 2.0], dtype=float)
+    else:
+        half = np.full(3, float(shape.size[0]))
+    reach = np.abs(rotation) @ half
+    return np.vstack([centre - reach, centre + reach])
+
+
+class _Objects(NamedTuple):
+    """One thread's MuJoCo data, FCL objects and managers."""
+
+    data: mujoco.MjData
+    robot: list[fcl.CollisionObject]
+    robot_manager: fcl.DynamicAABBTreeCollisionManager
+    scene: list[fcl.CollisionObject]
+    scene_manager: fcl.DynamicAABBTreeCollisionManager
+
+
+class FclWorld:
+    """The robot among static obstacles, collided exactly by FCL, with self-collision.
+
+    Re-posing an FCL object from Python costs more than the exact test itself (≈ 9 µs), so the
+    per-configuration checks first bound every pair cheaply — each link's bounding ball against
+    each obstacle's bounding box and against the other links' balls, vectorised — and pose and
+    test exactly only the links of pairs that bound cannot separate. :meth:`contacts` poses every
+    link and collides the two broadphase managers.
+    """
+
+    def __init__(
+        self, robot: Sawyer, shapes: Sequence[CollisionShape], self_collision: bool = True
+    ) -> None:
+        self.robot = robot
+        self.shapes = list(shapes)
+        self.dof = robot.dof
+        self.links = robot_links(robot)
+        self.link_names = [link.body for link in self.links]
+        self.self_pairs = self_pairs(robot, self.links) if self_collision else []
+        pairs = np.array(self.self_pairs, dtype=int).reshape(-1, 2)
+        self._pair_a, self._pair_b = pairs[:, 0], pairs[:, 1]
+        balls = [covering_balls(link) for link in self.links]
+        self._ball_link = np.concatenate(
+            [np.full(len(r), index) for index, (_, r) in enumerate(balls)]
+        )
+        self._ball_offset = np.vstack([centres for centres, _ in balls])
+        self._ball_radius = np.concatenate([r for _, r in balls])
+        self._link_first_ball = np.searchsorted(self._ball_link, np.arange(len(self.links)))
+        first, second, owner = [], [], []
+        for index, (a, b) in enumerate(self.self_pairs):
+            for u in np.flatnonzero(self._ball_link == a):
+                for v in np.flatnonzero(self._ball_link == b):
+                    first.append(u)
+                    second.append(v)
+                    owner.append(index)
+        self._bp_first = np.array(first, dtype=int)
+        self._bp_second = np.array(second, dtype=int)
+        self._bp_reach = self._ball_radius[self._bp_first] + self._ball_radius[self._bp_second]
+        self._bp_starts = np.searchsorted(
+            np.array(owner, dtype=int), np.arange(len(self.self_pairs))
+        )
+        self._geom_ids = np.array([link.geom_id for link in self.links], dtype=int)
+        self._boxes = np.array([_scene_box(shape) for shape in self.shapes]).reshape(-1, 2, 3)
+        self._robot_geometry = [_robot_geometry(link) for link in self.links]
+        self._scene_geometry = [scene_geometry(shape) for shape in self.shapes]
+        self._names: dict[int, tuple[str, int]] = {}
+        for index, geometry in enumerate(self._robot_geometry):
+            self._names[id(geometry)] = ("robot", index)
+        for index, geometry in enumerate(self._scene_geometry):
+            self._names[id(geometry)] = ("scene", index)
+        self._local = threading.local()
+
+    @classmethod
+    def for_scene(cls, robot: Sawyer, scene: Scene | None) -> FclWorld:
+        """The FCL world of ``robot`` among ``scene`` (none for ``None``), cached by value."""
+        key = scene_cache_key(robot, scene)
+        if key is not None:
+            with _worlds_lock:
+                world = _worlds.get(key)
+                if world is not None:
+                    _worlds.move_to_end(key)
+                    return world
+        world = cls(robot, scene.collision_shapes() if scene is not None else [])
+        if key is not None:
+            with _worlds_lock:
+                world = _worlds.setdefault(key, world)
+                _worlds.move_to_end(key)
+                while len(_worlds) > MAX_CACHED_WORLDS:
+                    _worlds.popitem(last=False)
+        return world
+
+    @property
+    def _objects(self) -> _Objects:
+        objects = getattr(self._local, "objects", None)
+        if objects is None:
+            robot_objects = [fcl.CollisionObject(g, fcl.Transform()) for g in self._robot_geometry]
+            robot_manager = fcl.DynamicAABBTreeCollisionManager()
+            robot_manager.registerObjects(robot_objects)
+            robot_manager.setup()
+            scene_objects = [
+                fcl.CollisionObject(g, _transform(s.position, s.quaternion_wxyz))
+                for g, s in zip(self._scene_geometry, self.shapes, strict=True)
+            ]
+            scene_manager = fcl.DynamicAABBTreeCollisionManager()
+            if scene_objects:
+                scene_manager.registerObjects(scene_objects)
+            scene_manager.setup()
+            objects = _Objects(
+                mujoco.MjData(self.robot.model),
+                robot_objects,
+                robot_manager,
+                scene_objects,
+                scene_manager,
+            )
+            self._local.objects = objects
+        return objects
+
+    def _kinematics(self, q: NDArray[np.float64]) -> _Objects:
+        """Forward kinematics only: the geoms' poses in ``data``, FCL objects not yet moved."""
+        objects = self._objects
+        objects.data.qpos[: self.dof] = q
+        mujoco.mj_kinematics(self.robot.model, objects.data)
+        return objects
+
+    def _place(self, objects: _Objects, links: Iterable[int]) -> None:
+        """Move the FCL objects of ``links`` to their geoms' poses in ``objects.data``."""
+        data = objects.data
+        for index in links:
+            geom = self.links[index].geom_id
+            objects.robot[index].setTransform(
+                fcl.Transform(
+                    data.geom_xmat[geom].reshape(3, 3).copy(), data.geom_xpos[geom].copy()
+                )
+            )
+
+    def _pose(self, q: NDArray[np.float64]) -> _Objects:
+        objects = self._kinematics(q)
+        self._place(objects, range(len(self.links)))
+        objects.robot_manager.update()
+        return objects
+
+    def _bounds(self, objects: _Objects) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`_batch_bounds` at the configuration in ``objects.data``: (L, S) and (P,)."""
+        data = objects.data
+        scene, pairs = self._batch_bounds(
+            data.geom_xpos[self._geom_ids][None], data.geom_xmat[self._geom_ids][None]
+        )
+        return scene[0], pairs[0]
+
+    def geom_poses(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """World positions (L, 3) and rotations (L, 3, 3) of the robot's geoms at ``q``."""
+        objects = self._kinematics(np.asarray(q, dtype=float))
+        return (
+            objects.data.geom_xpos[self._geom_ids].copy(),
+            objects.data.geom_xmat[self._geom_ids].reshape(-1, 3, 3).copy(),
+        )
+
+    def _name(self, geometry: fcl.CollisionGeometry) -> tuple[str, int]:
+        return self._names[id(geometry)]
+
+    def contacts(self, q: ArrayLike) -> list[FclContact]:
+        """Every penetrating (link, obstacle) pair at ``q`` (7,), self pairs included, deepest
+        first; each pair once with its deepest contact."""
+        objects = self._pose(np.asarray(q, dtype=float))
+        deepest: dict[tuple[str, str], float] = {}
+        if objects.scene:
+            data = fcl.CollisionData(
+                request=fcl.CollisionRequest(num_max_contacts=MAX_CONTACTS, enable_contact=True)
+            )
+            objects.robot_manager.collide(objects.scene_manager, data, fcl.defaultCollisionCallback)
+            for contact in data.result.contacts:
+                first, second = self._name(contact.o1), self._name(contact.o2)
+                if first[0] == "scene":
+                    first, second = second, first
+                key = (self.link_names[first[1]], self.shapes[second[1]].name)
+                deepest[key] = max(deepest.get(key, 0.0), float(contact.penetration_depth))
+        _, pair_bounds = self._bounds(objects)
+        for (a, b), bound in zip(self.self_pairs, pair_bounds, strict=True):
+            if bound > 0.0:
+                continue
+            result = fcl.CollisionResult()
+            request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=True)
+            if fcl.collide(objects.robot[a], objects.robot[b], request, result):
+                depth = max((float(c.penetration_depth) for c in result.contacts), default=0.0)
+                deepest[(self.link_names[a], SELF_PREFIX + self.link_names[b])] = depth
+        found = [FclContact(link, obstacle, depth) for (link, obstacle), depth in deepest.items()]
+        return sorted(found, key=lambda c: -c.depth)
+
+    def _poses(self, flat: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The geoms' world positions (N, L, 3) and rotations (N, L, 9) at each row of ``flat``."""
+        objects = self._objects
+        data = objects.data
+        positions = np.empty((len(flat), len(self.links), 3))
+        rotations = np.empty((len(flat), len(self.links), 9))
+        for row, q in enumerate(flat):
+            data.qpos[: self.dof] = q
+            mujoco.mj_kinematics(self.robot.model, data)
+            positions[row] = data.geom_xpos[self._geom_ids]
+            rotations[row] = data.geom_xmat[self._geom_ids]
+        return positions, rotations
+
+    def _batch_bounds(
+        self, positions: NDArray[np.float64], rotations: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Lower bounds link↔obstacle (N, L, S) and per self pair (N, P) for geom positions
+        (N, L, 3) and rotations (N, L, 9): the links' covering balls against the obstacles'
+        bounding boxes and against each other (a lower bound, never more than the distance)."""
+        count = len(positions)
+        frames = rotations.reshape(count, -1, 3, 3)[:, self._ball_link]
+        centres = positions[:, self._ball_link] + np.einsum(
+            "nbij,bj->nbi", frames, self._ball_offset
+        )
+        below = self._boxes[None, None, :, 0, :] - centres[:, :, None, :]
+        above = centres[:, :, None, :] - self._boxes[None, None, :, 1, :]
+        outside = np.maximum(np.maximum(below, above), 0.0)
+        balls = np.sqrt(np.sum(outside * outside, axis=3)) - self._ball_radius[None, :, None]
+        scene = np.minimum.reduceat(balls, self._link_first_ball, axis=1)
+        if len(self._bp_first) == 0:
+            return scene, np.full((count, len(self.self_pairs)), np.inf)
+        offsets = centres[:, self._bp_first] - centres[:, self._bp_second]
+        gaps = np.sqrt(np.sum(offsets * offsets, axis=2)) - self._bp_reach[None, :]
+        return scene, np.minimum.reduceat(gaps, self._bp_starts, axis=1)
+
+    def in_collision(self, q: ArrayLike) -> bool | NDArray[np.bool_]:
+        """Whether ``q`` (7,) or each row of ``q`` (N, 7) penetrates an obstacle or itself.
+
+        Bounds for every row at once; exact FCL tests only where a bound cannot separate a pair.
+        """
+        array = np.asarray(q, dtype=float)
+        flat = array.reshape(-1, self.dof)
+        positions, rotations = self._poses(flat)
+        scene_bounds, pair_bounds = self._batch_bounds(positions, rotations)
+        hits = np.zeros(len(flat), dtype=bool)
+        suspects = np.flatnonzero(
+            np.any(scene_bounds.reshape(len(flat), -1) <= 0.0, axis=1)
+            | np.any(pair_bounds <= 0.0, axis=1)
+        )
+        if len(suspects):
+            objects = self._objects
+            request = fcl.CollisionRequest()
+            for row in suspects:
+                near = np.argwhere(scene_bounds[row] <= 0.0)
+                close = np.flatnonzero(pair_bounds[row] <= 0.0)
+                links = set(near[:, 0].tolist())
+                links.update(self._pair_a[close].tolist())
+                links.update(self._pair_b[close].tolist())
+                for index in links:
+                    objects.robot[index].setTransform(
+                        fcl.Transform(
+                            rotations[row, index].reshape(3, 3).copy(), positions[row, index].copy()
+                        )
+                    )
+                tests = [(objects.robot[a], objects.scene[b]) for a, b in near]
+                tests += [
+                    (objects.robot[self._pair_a[p]], objects.robot[self._pair_b[p]]) for p in close
+                ]
+                hits[row] = any(
+                    fcl.collide(first, second, request, fcl.CollisionResult())
+                    for first, second in tests
+                )
+        return bool(hits[0]) if array.ndim == 1 else hits
+
+    def clearance(self, q: ArrayLike, exact_within: float = np.inf) -> Clearance:
+        """Each link's distance to the scene and each self pair's distance at ``q`` (7,).
+
+        Pairs whose bounds (bounding ball / box) are more than ``exact_within`` apart get that
+        lower bound instead of FCL's exact distance: certification needs only lower bounds, and
+        most pairs are far apart. A penetrating pair is −1 (FCL's convention).
+        """
+        objects = self._kinematics(np.asarray(q, dtype=float))
+        scene_bounds, pairs = self._bounds(objects)
+        near = np.argwhere(scene_bounds <= exact_within)
+        close = np.flatnonzero(pairs <= exact_within)
+        placed = set(near[:, 0].tolist())
+        placed.update(self._pair_a[close].tolist())
+        placed.update(self._pair_b[close].tolist())
+        self._place(objects, placed)
+        request = fcl.DistanceRequest()
+        for link, obstacle in near:
+            scene_bounds[link, obstacle] = fcl.distance(
+                objects.robot[link], objects.scene[obstacle], request, fcl.DistanceResult()
+            )
+        for pair in close:
+            a, b = self._pair_a[pair], self._pair_b[pair]
+            pairs[pair] = fcl.distance(
+                objects.robot[a], objects.robot[b], request, fcl.DistanceResult()
+            )
+        link_scene = scene_bounds.min(axis=1) if self.shapes else np.full(len(self.links), np.inf)
+        nearest, link, obstacle = np.inf, "", ""
+        if self.shapes:
+            at = np.unravel_index(int(np.argmin(scene_bounds)), scene_bounds.shape)
+            nearest = float(scene_bounds[at])
+            link, obstacle = self.link_names[at[0]], self.shapes[at[1]].name
+        if len(pairs) and float(pairs.min()) < nearest:
+            pair = int(np.argmin(pairs))
+            nearest = float(pairs[pair])
+            link = self.link_names[self._pair_a[pair]]
+            obstacle = SELF_PREFIX + self.link_names[self._pair_b[pair]]
+        return Clearance(link_scene, pairs, nearest, link, obstacle)
+
+    def distance(self, q: ArrayLike) -> float:
+        """The smallest robot↔scene or self-pair distance at ``q`` (≤ 0: touching/penetrating)."""
+        return self.clearance(q).nearest
+
+
+MAX_CACHED_WORLDS = 8
+"""Worlds :meth:`FclWorld.for_scene` keeps (least recently used dropped)."""
+
+_worlds: OrderedDict[Hashable, FclWorld] = OrderedDict()
+_worlds_lock = threading.Lock()
+
+
+def scene_cache_key(robot: Sawyer, scene: Scene | None) -> Hashable | None:
+    """The cache key of ``scene``'s world: (robot class, scene value, mesh file times), or
+    ``None`` for "do not cache" (not a hashable :class:`~arc_editor.scene.Scene`, e.g. a test
+    double). Never ``id()``, which Python reuses once a scene is garbage-collected."""
+    if scene is None:
+        return (type(robot), None)
+    if not isinstance(scene, Scene):
+        return None
+    meshes = tuple((str(o.mesh), _mtime_ns(o.mesh)) for o in scene.obstacles if o.mesh is not None)
+    key = (type(robot), scene, meshes)
+    try:
+        hash(key)
+    except TypeError:  # a scene built by hand with a list or an array somewhere
+        return None
+    return key
+
+
+def _mtime_ns(path: os.PathLike[str]) -> int:
+    try:
+        return os.stat(path).st_mtime_ns
+    except OSError:  # building the world reports the missing mesh itself
+        return -1
