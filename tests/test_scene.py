@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import json
 import re
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -84,8 +85,10 @@ def test_round_trip(name: str, tmp_path: Path) -> None:
 
 def test_builtin_files_are_in_canonical_form(tmp_path: Path) -> None:
     """The shipped files are exactly what save_scene writes, so a GUI save produces no noise."""
+    shutil.copytree(SCENES_DIR / "meshes", tmp_path / "meshes")  # mesh paths stay relative
     for name in ("pouring", "cup_pour"):
-        out = save_scene(load_scene(name), tmp_path / f"{name}.json")
+        copy_path = Path(shutil.copy(SCENES_DIR / f"{name}.json", tmp_path / f"{name}.json"))
+        out = save_scene(load_scene(copy_path), tmp_path / f"{name}.saved.json")
         assert out.read_text() == (SCENES_DIR / f"{name}.json").read_text()
 
 
@@ -197,6 +200,7 @@ def test_bad_scene_is_rejected_naming_file_and_key(
 ) -> None:
     payload = copy.deepcopy(read_json(SCENES_DIR / "pouring.json"))
     edit(payload)
+    shutil.copytree(SCENES_DIR / "meshes", tmp_path / "meshes")  # the ring's mesh file
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(payload))  # NaN is written as NaN, which Python's json accepts
     with pytest.raises(SceneError) as info:
@@ -310,7 +314,7 @@ def test_pouring_demos_clear_table_receptacle_and_cylinder(pouring: Scene, robot
     )
     assert len(demos) == 9
     shapes = [s for s in pouring.collision_shapes() if s.name not in {"box", "narrow_gap_box"}]
-    assert {s.name for s in shapes} == {"table", "receptacle", "cylinder"}
+    assert {s.name for s in shapes} == {"table", "receptacle", "cylinder", "ring"}
     world = CollisionWorld(robot, shapes)
     for path, q in demos.items():
         hits = world.in_collision(q)
