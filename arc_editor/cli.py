@@ -20,6 +20,7 @@ COMMANDS: tuple[str, ...] = (
     "bench",
     "teleop",
     "plan",
+    "check_path",
 )
 """Modules of :mod:`arc_editor.commands`, each with ``add_parser(subparsers)`` and ``run(args)``."""
 

@@ -33,7 +33,10 @@ first pose or :math:`(t_b - t) c_k` of the second; so :math:`D_a + D_b > (t_b - 
 every link and every self pair) proves the interval free. Otherwise the interval is bisected at
 its midpoint, left half first, so the first penetrating configuration met is the first contact
 (to within the floor). Below ``min_step`` (rad, joint ∞-norm) an interval that still cannot be
-certified is reported *colliding* (``certain=False``): conservative, never "free" wrongly.
+certified is given up; the search goes on (the approach to a contact always ends in such an
+interval), and the motion is *colliding* — ``certain`` when a penetration was found after it,
+``certain=False`` when none was (a graze closer than the bound can resolve): conservative,
+never "free" wrongly.
 
 python-fcl's ``continuousCollide`` is not used: it crashes on meshes and ignores rotations.
 """
@@ -173,26 +176,29 @@ class Certifier:
         pairs = a.clearance.pairs + b.clearance.pairs > span * pair_speeds
         return bool(np.all(links) and np.all(pairs))
 
-    def _verdict(self, q: NDArray, t: float, evaluations: int, lowest: float) -> MotionVerdict:
-        """Colliding at ``q``: its deepest contact, or (none: the floor was reached) the nearest
-        pair with ``certain=False``."""
+    def _verdict(
+        self, q: NDArray, t: float, evaluations: int, lowest: float, penetrating: bool
+    ) -> MotionVerdict:
+        """Colliding at ``q``: its deepest contact; at the onset of a contact (FCL's distance
+        says penetrating, its contact query finds none yet) or where the floor was reached
+        without a penetration, the nearest pair, ``certain`` saying which."""
         contacts = self.world.contacts(q)
         if contacts:
-            first = contacts[0]
+            deepest = contacts[0]
             return MotionVerdict(
                 False,
                 t,
                 q,
-                first.robot_link,
-                first.obstacle,
-                first.depth,
+                deepest.robot_link,
+                deepest.obstacle,
+                deepest.depth,
                 True,
                 evaluations,
                 lowest,
             )
         clearance = self.world.clearance(q)
         return MotionVerdict(
-            False, t, q, clearance.link, clearance.obstacle, 0.0, False, evaluations, lowest
+            False, t, q, clearance.link, clearance.obstacle, 0.0, penetrating, evaluations, lowest
         )
 
     def motion(
@@ -217,7 +223,7 @@ class Certifier:
             first = first._replace(t=0.0)
         lowest = first.clearance.nearest
         if first.colliding:
-            return self._verdict(start, 0.0, evaluations, lowest), last
+            return self._verdict(start, 0.0, evaluations, lowest, True), last
         if last is None:
             last = self._evaluate(start, delta, 1.0)
             evaluations += 1
@@ -226,19 +232,26 @@ class Certifier:
         lowest = min(lowest, last.clearance.nearest)
         total = float(np.max(np.abs(delta))) if delta.size else 0.0
         stack = [(first, last)]  # intervals still to certify, leftmost on top
+        unresolved: _Point | None = None  # the first interval given up at the floor
         while stack:
             a, b = stack.pop()
             if not b.colliding and self._covered(a, b, speeds, pair_speeds):
                 continue
             if (b.t - a.t) * total <= self.min_step:
-                hit = b if b.colliding else a
-                q = start + hit.t * delta
-                return self._verdict(q, hit.t, evaluations, lowest), last
+                if b.colliding:  # a penetration, every earlier interval certified or given up
+                    q = start + b.t * delta
+                    return self._verdict(q, b.t, evaluations, lowest, True), last
+                # grazing, or just before a contact: go on, a penetration may follow
+                unresolved = unresolved or a
+                continue
             middle = self._evaluate(start, delta, 0.5 * (a.t + b.t))
             evaluations += 1
             lowest = min(lowest, middle.clearance.nearest)
             stack.append((middle, b))
             stack.append((a, middle))
+        if unresolved is not None:
+            q = start + unresolved.t * delta
+            return self._verdict(q, unresolved.t, evaluations, lowest, False), last
         return MotionVerdict(True, evaluations=evaluations, clearance=lowest), last
 
     def path(self, qs: ArrayLike) -> list[MotionVerdict]:
