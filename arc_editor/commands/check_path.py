@@ -83,7 +83,7 @@ def segment_json(segment: Segment) -> dict[str, Any]:
             )
             return entry
     clearance = min((v.clearance for v in segment.verdicts), default=float("inf"))
-    entry.update(free=True, clearance_m=clearance)
+    entry.update(free=True, closest_checked_m=clearance)
     return entry
 
 
@@ -189,7 +189,7 @@ def run(args: argparse.Namespace) -> int:
         if row["free"]:
             print(
                 f"  segment {row['segment']:>3}: certified free ({span}, "
-                f"clearance {1e3 * row['clearance_m']:.1f} mm)"
+                f"nearest pair {1e3 * row['closest_checked_m']:.1f} mm at the checked states)"
             )
         else:
             what = "collides" if row["certain"] else "not certifiable (clearance below resolution)"
