@@ -30,13 +30,17 @@ most :math:`(t_b - t_a)(c_a + c_b)`.
 **Certificate.** If link :math:`k` is :math:`D_a` from every obstacle at :math:`t_a` and
 :math:`D_b` at :math:`t_b`, every :math:`t` in between is within :math:`(t - t_a) c_k` of the
 first pose or :math:`(t_b - t) c_k` of the second; so :math:`D_a + D_b > (t_b - t_a) c_k` (for
-every link and every self pair) proves the interval free. Otherwise the interval is bisected at
-its midpoint, left half first, so the first penetrating configuration met is the first contact
-(to within the floor). Below ``min_step`` (rad, joint ∞-norm) an interval that still cannot be
-certified is given up; the search goes on (the approach to a contact always ends in such an
-interval), and the motion is *colliding* — ``certain`` when a penetration was found after it,
-``certain=False`` when none was (a graze closer than the bound can resolve): conservative,
-never "free" wrongly.
+every link and every self pair) proves the interval free. Otherwise the interval is split
+(in :data:`SPLIT` equal parts: bisection) and searched left part first, so the first
+penetrating configuration met is the first contact (to within the floor). Below ``min_step``
+(rad, joint ∞-norm) an interval that still cannot be certified is given up; the search goes
+on (the approach to a contact always ends in such an interval), and the motion is *colliding* —
+``certain`` when a penetration was found after it, ``certain=False`` when none was (a graze
+closer than the bound can resolve): conservative, never "free" wrongly.
+
+A path (:meth:`Certifier.path`) is a polyline: a run of its motions is certified at once when
+its ends' distances exceed the run's summed bound, since every point of it is within its path
+length of either end.
 
 python-fcl's ``continuousCollide`` is not used: it crashes on meshes and ignores rotations.
 """
@@ -61,9 +65,16 @@ MIN_STEP = 1e-4
 """Smallest interval (rad, joint ∞-norm) bisection refines before it gives up and says
 "colliding": a link then comes within about 0.1 mm of an obstacle (radii are ≲ 1.3 m)."""
 
-EXACT_WITHIN = 0.1
-"""Self pairs whose bounding balls are farther apart than this (m) use that gap as their
-distance bound instead of FCL's exact distance (see :meth:`FclWorld.clearance`)."""
+RUN = 8
+"""Motions :meth:`Certifier.path` first tries to certify at once (see there)."""
+
+SPLIT = 2
+"""Parts an interval that cannot be certified is split into: 2, bisection (measured: 4 parts,
+three states per batch, evaluate more states than they save on the Domain III plans)."""
+
+EXACT_WITHIN = 0.05
+"""Pairs whose bounds (links' covering balls, obstacles' boxes) are farther apart than this (m)
+use that bound as their distance instead of FCL's exact one (see :meth:`FclWorld.clearance`)."""
 
 
 class MotionVerdict(NamedTuple):
@@ -244,61 +255,72 @@ class Certifier:
                 # grazing, or just before a contact: go on, a penetration may follow
                 unresolved = unresolved or a
                 continue
-            middle = self._evaluate(start, delta, 0.5 * (a.t + b.t))
-            evaluations += 1
-            lowest = min(lowest, middle.clearance.nearest)
-            stack.append((middle, b))
-            stack.append((a, middle))
+            # split in SPLIT equal parts, their inner points' distances in one batch
+            ts = a.t + (b.t - a.t) * np.arange(1, SPLIT) / SPLIT
+            inner = [
+                point._replace(t=float(t))
+                for point, t in zip(self._points(start + ts[:, None] * delta), ts, strict=True)
+            ]
+            evaluations += len(inner)
+            lowest = min(lowest, *(p.clearance.nearest for p in inner))
+            bounds = [a, *inner, b]
+            for left, right in reversed(list(itertools.pairwise(bounds))):
+                stack.append((left, right))
         if unresolved is not None:
             q = start + unresolved.t * delta
             return self._verdict(q, unresolved.t, evaluations, lowest, False), last
         return MotionVerdict(True, evaluations=evaluations, clearance=lowest), last
 
+    def _points(self, qs: NDArray) -> list[_Point]:
+        """The distances of each state of ``qs``, computed in one batch."""
+        return [
+            _Point(0.0, c, bool(np.any(c.link_scene <= 0.0) or np.any(c.pairs <= 0.0)))
+            for c in self.world.clearances(qs, exact_within=EXACT_WITHIN)
+        ]
+
     def path(self, qs: ArrayLike) -> list[MotionVerdict]:
         """One verdict per consecutive pair of ``qs`` (N, 7).
 
-        A run of segments is certified at once when its ends' distances exceed the run's summed
-        bound (every point of a polyline is within its path length of either end), so a dense
-        path costs about as much as its sparse waypoints; runs that fail are halved down to
-        single segments, which are then bisected (:meth:`motion`).
+        A run of motions is certified at once when its ends' distances exceed the run's summed
+        bound (every point of a polyline is within its path length of either end). Runs of
+        :data:`RUN` motions are tried first, their end states' distances computed in one batch;
+        the states inside a run that fails are computed in one batch too, each of its motions
+        is tried alone, and the ones that still fail are bisected (:meth:`motion`).
         """
         qs = np.atleast_2d(np.asarray(qs, dtype=float))
         count = len(qs) - 1
         if count < 1:
             return []
-        speeds = np.abs(np.diff(qs, axis=0)) @ self.radii  # (S, L)
+        speeds = np.abs(np.diff(qs, axis=0)) @ self.radii  # (S, L): c_k of each motion
         prefix = np.vstack([np.zeros((1, speeds.shape[1])), np.cumsum(speeds, axis=0)])
+        ends = [*range(0, count, RUN), count]
+        points = dict(zip(ends, self._points(qs[ends]), strict=True))
         verdicts: list[MotionVerdict | None] = [None] * count
-        points: dict[int, _Point] = {}
-
-        def point(index: int) -> _Point:
-            found = points.get(index)
-            if found is None:
-                found = self._evaluate(qs[index], np.zeros(self.world.dof), 0.0)
-                points[index] = found
-            return found
-
-        stack = [(0, count)]  # runs of segments [i, j) still to certify, leftmost on top
-        while stack:
-            first, last = stack.pop()
-            a, b = point(first), point(last)
-            if last - first == 1:
-                verdicts[first], _ = self._motion(qs[first], qs[last], (a, b))
+        for first, last in itertools.pairwise(ends):
+            if self._run_covered(points[first], points[last], prefix[last] - prefix[first]):
+                lowest = min(points[first].clearance.nearest, points[last].clearance.nearest)
+                verdicts[first:last] = [MotionVerdict(True, clearance=lowest)] * (last - first)
                 continue
-            run = prefix[last] - prefix[first]
-            pair_run = run[self._pair_a] + run[self._pair_b]
-            if not (a.colliding or b.colliding):
-                links = a.clearance.link_scene + b.clearance.link_scene > run
-                pairs = a.clearance.pairs + b.clearance.pairs > pair_run
-                if bool(np.all(links) and np.all(pairs)):
-                    lowest = min(a.clearance.nearest, b.clearance.nearest)
-                    for segment in range(first, last):
-                        verdicts[segment] = MotionVerdict(True, clearance=lowest)
-                    continue
-            middle = (first + last) // 2
-            stack.append((middle, last))
-            stack.append((first, middle))
+            inner = list(range(first + 1, last))
+            if inner:
+                points.update(zip(inner, self._points(qs[inner]), strict=True))
+            for index in range(first, last):
+                a, b = points[index], points[index + 1]
+                if self._run_covered(a, b, speeds[index]):
+                    verdicts[index] = MotionVerdict(
+                        True, clearance=min(a.clearance.nearest, b.clearance.nearest)
+                    )
+                else:
+                    verdicts[index], _ = self._motion(qs[index], qs[index + 1], (a, b))
         return [v for v in verdicts if v is not None]
+
+    def _run_covered(self, a: _Point, b: _Point, run: NDArray) -> bool:
+        """Whether ``a`` and ``b``'s distances certify a polyline of per-link bound ``run``."""
+        if a.colliding or b.colliding:
+            return False
+        links = a.clearance.link_scene + b.clearance.link_scene > run
+        pairs = a.clearance.pairs + b.clearance.pairs > run[self._pair_a] + run[self._pair_b]
+        return bool(np.all(links) and np.all(pairs))
 
 
 def certifier(world: FclWorld) -> Certifier:

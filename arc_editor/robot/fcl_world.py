@@ -492,27 +492,51 @@ class FclWorld:
         lower bound instead of FCL's exact distance: certification needs only lower bounds, and
         most pairs are far apart. A penetrating pair is −1 (FCL's convention).
         """
-        objects = self._kinematics(np.asarray(q, dtype=float))
-        scene_bounds, pairs = self._bounds(objects)
-        near = np.argwhere(scene_bounds <= exact_within)
-        close = np.flatnonzero(pairs <= exact_within)
-        placed = set(near[:, 0].tolist())
-        placed.update(self._pair_a[close].tolist())
-        placed.update(self._pair_b[close].tolist())
-        self._place(objects, placed)
+        return self.clearances(np.asarray(q, dtype=float)[None], exact_within)[0]
+
+    def clearances(self, qs: ArrayLike, exact_within: float = np.inf) -> list[Clearance]:
+        """:meth:`clearance` of each row of ``qs`` (N, 7): the bounds of every row at once, FCL
+        only for the pairs they cannot put beyond ``exact_within``."""
+        flat = np.asarray(qs, dtype=float).reshape(-1, self.dof)
+        positions, rotations = self._poses(flat)
+        scene_all, pairs_all = self._batch_bounds(positions, rotations)
+        objects = self._objects
         request = fcl.DistanceRequest()
-        for link, obstacle in near:
-            scene_bounds[link, obstacle] = fcl.distance(
-                objects.robot[link], objects.scene[obstacle], request, fcl.DistanceResult()
-            )
-        for pair in close:
-            a, b = self._pair_a[pair], self._pair_b[pair]
-            pairs[pair] = fcl.distance(
-                objects.robot[a], objects.robot[b], request, fcl.DistanceResult()
-            )
-        link_scene = scene_bounds.min(axis=1) if self.shapes else np.full(len(self.links), np.inf)
-        nearest, link, obstacle = np.inf, "", ""
-        if self.shapes:
+        found = []
+        for row in range(len(flat)):
+            scene_bounds, pairs = scene_all[row], pairs_all[row]
+            near = np.argwhere(scene_bounds <= exact_within)
+            close = np.flatnonzero(pairs <= exact_within)
+            links = set(near[:, 0].tolist())
+            links.update(self._pair_a[close].tolist())
+            links.update(self._pair_b[close].tolist())
+            for index in links:
+                objects.robot[index].setTransform(
+                    fcl.Transform(
+                        rotations[row, index].reshape(3, 3).copy(), positions[row, index].copy()
+                    )
+                )
+            for link, obstacle in near:
+                scene_bounds[link, obstacle] = fcl.distance(
+                    objects.robot[link], objects.scene[obstacle], request, fcl.DistanceResult()
+                )
+            for pair in close:
+                a, b = self._pair_a[pair], self._pair_b[pair]
+                pairs[pair] = fcl.distance(
+                    objects.robot[a], objects.robot[b], request, fcl.DistanceResult()
+                )
+            found.append(self._summarise(scene_bounds, pairs))
+        return found
+
+    def _summarise(
+        self, scene_bounds: NDArray[np.float64], pairs: NDArray[np.float64]
+    ) -> Clearance:
+        """Per-link minima and the nearest pair of one configuration's distances."""
+        if not self.shapes:
+            link_scene = np.full(len(self.links), np.inf)
+            nearest, link, obstacle = np.inf, "", ""
+        else:
+            link_scene = scene_bounds.min(axis=1)
             at = np.unravel_index(int(np.argmin(scene_bounds)), scene_bounds.shape)
             nearest = float(scene_bounds[at])
             link, obstacle = self.link_names[at[0]], self.shapes[at[1]].name
