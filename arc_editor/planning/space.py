@@ -145,8 +145,9 @@ class SawyerSpace:
     ``terms`` are the constraints' IK forms (same zero sets as their Boolean tests) chained
     through the world Jacobian by :meth:`Constraint.ik_rows`, as the teleop assist does;
     ``collides`` uses the scene's collision world (:meth:`CollisionWorld.for_scene`, got once
-    here; none without a scene) through MuJoCo's convex geoms — the search's inner loop, ≈ 3×
-    faster than exact; :meth:`colliding_motions` is the *verdict* a finished plan is re-checked
+    here; none without a scene) through MuJoCo's convex geoms for the scene and FCL for
+    self-collision — the search's inner loop, faster than the exact scene check;
+    :meth:`colliding_motions` is the *verdict* a finished plan is re-checked
     with (exact FCL geometry, self-collision, certified between states); the task space is the
     tool position in metres.
     """
@@ -205,7 +206,8 @@ class SawyerSpace:
         qs = np.atleast_2d(qs)
         if self.world is None or len(qs) == 0:
             return np.zeros(len(qs), dtype=bool)
-        return np.atleast_1d(np.asarray(self.world.in_collision_hull(qs), dtype=bool))
+        hull = np.atleast_1d(np.asarray(self.world.in_collision_hull(qs), dtype=bool))
+        return hull | np.atleast_1d(np.asarray(self.world.self_collision(qs), dtype=bool))
 
     def colliding_motions(self, qs: NDArray[np.float64]) -> list[tuple[int, MotionVerdict]]:
         """The certified verdicts on the straight motions between consecutive states of ``qs``

@@ -19,7 +19,8 @@ links included):
   ``step`` given, the old sampled check at samples at most ``step`` apart.
 
 Where speed is everything, MuJoCo's convex geoms stay: :meth:`CollisionWorld.in_collision_hull`
-(≈ 7× faster, hulls, no self-collision) for a planner's inner-loop state validity, and
+(≈ 3× faster in batches, hulls, no self-collision; with :meth:`CollisionWorld.self_collision`
+for a planner's inner-loop state validity), and
 ``model``, ``robot_geom_ids``, ``scene_geom_ids`` for the teleoperation IK (mink's collision
 limit in the 200 Hz loop is built on the same model). MuJoCo backend: the scene's obstacles
 become static geoms added to the robot's own MuJoCo spec; robot geoms only collide with scene
@@ -191,6 +192,11 @@ class CollisionWorld:
                 data = self._collide(config)
                 hits[index] = bool(np.any(data.contact.dist < 0.0))
         return bool(hits[0]) if array.ndim == 1 else hits
+
+    def self_collision(self, q: ArrayLike) -> bool | NDArray[np.bool_]:
+        """Whether ``q`` (7,) or each row (N, 7) has two non-adjacent links penetrating (exact,
+        FCL; cheap when no two links' covering balls meet, which is most configurations)."""
+        return self.exact.in_collision(q, scene=False)
 
     def motion_verdict(self, q0: ArrayLike, q1: ArrayLike) -> MotionVerdict:
         """The certified verdict on the straight line ``q0 → q1`` (first contact if any)."""

@@ -446,8 +446,9 @@ class FclWorld:
         gaps = np.sqrt(np.sum(offsets * offsets, axis=2)) - self._bp_reach[None, :]
         return scene, np.minimum.reduceat(gaps, self._bp_starts, axis=1)
 
-    def in_collision(self, q: ArrayLike) -> bool | NDArray[np.bool_]:
-        """Whether ``q`` (7,) or each row of ``q`` (N, 7) penetrates an obstacle or itself.
+    def in_collision(self, q: ArrayLike, *, scene: bool = True) -> bool | NDArray[np.bool_]:
+        """Whether ``q`` (7,) or each row of ``q`` (N, 7) penetrates an obstacle or itself
+        (itself only with ``scene=False``).
 
         Bounds for every row at once; exact FCL tests only where a bound cannot separate a pair.
         """
@@ -455,6 +456,8 @@ class FclWorld:
         flat = array.reshape(-1, self.dof)
         positions, rotations = self._poses(flat)
         scene_bounds, pair_bounds = self._batch_bounds(positions, rotations)
+        if not scene:
+            scene_bounds = np.full_like(scene_bounds, np.inf)
         hits = np.zeros(len(flat), dtype=bool)
         suspects = np.flatnonzero(
             np.any(scene_bounds.reshape(len(flat), -1) <= 0.0, axis=1)
