@@ -97,7 +97,11 @@ class SkillEditor:
         self.draft_revision = 0
         """Increases with every change of the draft (edits, undo, redo, loads, relearns)."""
         if self.reconstruction is None:
-            self.reconstruction = self.model.reconstruct(self.robot, scene=self.scene)
+            # an edit must not wait for certification: the UI certifies the path off-thread
+            # (arc_editor.robot.certify.certify_path) and recolours it when done
+            self.reconstruction = self.model.reconstruct(
+                self.robot, scene=self.scene, certify=False
+            )
 
     # ---------------------------------------------------------------- draft edits
     def _change(self, draft: Draft) -> bool:

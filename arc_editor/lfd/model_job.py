@@ -88,7 +88,8 @@ def run_model_job(job: ModelJob, progress: Progress | None = None) -> ModelOutco
                 robot=job.robot,
                 progress=progress,
             )
-        reconstruction = skill.reconstruct(job.robot, scene=job.scene)
+        # not certified here: an edit must not wait for it (the UI certifies off-thread)
+        reconstruction = skill.reconstruct(job.robot, scene=job.scene, certify=False)
         if not reconstruction.success:
             raise LfdError(
                 f"the {'relearnt' if job.kind == 'relearn' else 'rebuilt'} skill cannot be "

@@ -241,7 +241,7 @@ class TeleopSolver:
         )
         if not released:
             return []
-        contacts = [c for c in built.world.contacts(q) if c.obstacle in released]
+        contacts = [c for c in built.world.hull_contacts(q) if c.obstacle in released]
         logger.warning(
             "the arm is inside an obstacle switched on (%s): not avoided until it is out",
             describe_contacts(contacts),
