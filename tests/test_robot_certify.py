@@ -12,7 +12,8 @@ from real_data import require_data
 from arc_editor.geometry import quaternion_z_to
 from arc_editor.robot import CollisionWorld, Sawyer
 from arc_editor.robot.certify import Certifier, certify_path
-from arc_editor.robot.fcl_world import FclWorld, RobotLink
+from arc_editor.robot.fcl_world import FclWorld
+from arc_editor.robot.link_geometry import RobotLink
 from arc_editor.scene import CollisionShape, Scene, load_scene
 
 DENSE_STEP = 0.025

@@ -55,7 +55,8 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from arc_editor.robot.fcl_world import Clearance, FclWorld, RobotLink
+from arc_editor.robot.fcl_world import Clearance, FclWorld
+from arc_editor.robot.link_geometry import RobotLink
 
 if TYPE_CHECKING:
     from arc_editor.robot.sawyer import Sawyer
@@ -161,6 +162,8 @@ def link_radii(robot: Sawyer, links: Sequence[RobotLink]) -> NDArray[np.float64]
 
 
 class _Point(NamedTuple):
+    """A configuration on a motion: its fraction, its distances, whether it penetrates."""
+
     t: float
     clearance: Clearance
     colliding: bool
@@ -175,11 +178,6 @@ class Certifier:
         self.radii = link_radii(world.robot, world.links)
         pairs = np.array(world.self_pairs, dtype=int).reshape(-1, 2)
         self._pair_a, self._pair_b = pairs[:, 0], pairs[:, 1]
-
-    def _evaluate(self, q0: NDArray, delta: NDArray, t: float) -> _Point:
-        clearance = self.world.clearance(q0 + t * delta, exact_within=EXACT_WITHIN)
-        colliding = bool(np.any(clearance.link_scene <= 0.0) or np.any(clearance.pairs <= 0.0))
-        return _Point(t, clearance, colliding)
 
     def _covered(self, a: _Point, b: _Point, speeds: NDArray, pair_speeds: NDArray) -> bool:
         span = b.t - a.t
@@ -212,35 +210,23 @@ class Certifier:
             False, t, q, clearance.link, clearance.obstacle, 0.0, penetrating, evaluations, lowest
         )
 
-    def motion(
-        self, q0: ArrayLike, q1: ArrayLike, ends: tuple[_Point | None, _Point | None] = (None, None)
-    ) -> MotionVerdict:
+    def motion(self, q0: ArrayLike, q1: ArrayLike) -> MotionVerdict:
         """Certify the straight line ``q0 → q1`` (see the module docstring)."""
-        verdict, _ = self._motion(np.asarray(q0, dtype=float), np.asarray(q1, dtype=float), ends)
-        return verdict
+        start, end = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
+        first, last = self._points(np.vstack([start, end]))
+        return self._motion(start, end, first, last, evaluations=2)
 
     def _motion(
-        self, start: NDArray, end: NDArray, ends: tuple[_Point | None, _Point | None]
-    ) -> tuple[MotionVerdict, _Point | None]:
+        self, start: NDArray, end: NDArray, first: _Point, last: _Point, evaluations: int = 0
+    ) -> MotionVerdict:
+        """Certify ``start → end`` from its ends' known distances (bisection)."""
         delta = end - start
         speeds = np.abs(delta) @ self.radii  # (L,) c_k
         pair_speeds = speeds[self._pair_a] + speeds[self._pair_b]
-        evaluations = 0
-        first, last = ends
-        if first is None:
-            first = self._evaluate(start, delta, 0.0)
-            evaluations += 1
-        else:
-            first = first._replace(t=0.0)
-        lowest = first.clearance.nearest
+        first, last = first._replace(t=0.0), last._replace(t=1.0)
+        lowest = min(first.clearance.nearest, last.clearance.nearest)
         if first.colliding:
-            return self._verdict(start, 0.0, evaluations, lowest, True), last
-        if last is None:
-            last = self._evaluate(start, delta, 1.0)
-            evaluations += 1
-        else:
-            last = last._replace(t=1.0)
-        lowest = min(lowest, last.clearance.nearest)
+            return self._verdict(start, 0.0, evaluations, lowest, True)
         total = float(np.max(np.abs(delta))) if delta.size else 0.0
         stack = [(first, last)]  # intervals still to certify, leftmost on top
         unresolved: _Point | None = None  # the first interval given up at the floor
@@ -251,7 +237,7 @@ class Certifier:
             if (b.t - a.t) * total <= self.min_step:
                 if b.colliding:  # a penetration, every earlier interval certified or given up
                     q = start + b.t * delta
-                    return self._verdict(q, b.t, evaluations, lowest, True), last
+                    return self._verdict(q, b.t, evaluations, lowest, True)
                 # grazing, or just before a contact: go on, a penetration may follow
                 unresolved = unresolved or a
                 continue
@@ -268,8 +254,8 @@ class Certifier:
                 stack.append((left, right))
         if unresolved is not None:
             q = start + unresolved.t * delta
-            return self._verdict(q, unresolved.t, evaluations, lowest, False), last
-        return MotionVerdict(True, evaluations=evaluations, clearance=lowest), last
+            return self._verdict(q, unresolved.t, evaluations, lowest, False)
+        return MotionVerdict(True, evaluations=evaluations, clearance=lowest)
 
     def _points(self, qs: NDArray) -> list[_Point]:
         """The distances of each state of ``qs``, computed in one batch."""
@@ -311,7 +297,7 @@ class Certifier:
                         True, clearance=min(a.clearance.nearest, b.clearance.nearest)
                     )
                 else:
-                    verdicts[index], _ = self._motion(qs[index], qs[index + 1], (a, b))
+                    verdicts[index] = self._motion(qs[index], qs[index + 1], a, b)
         return [v for v in verdicts if v is not None]
 
     def _run_covered(self, a: _Point, b: _Point, run: NDArray) -> bool:

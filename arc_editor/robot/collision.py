@@ -46,7 +46,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.robot.certify import MotionVerdict, certifier
-from arc_editor.robot.fcl_world import FclWorld, scene_cache_key
+from arc_editor.robot.fcl_world import FclWorld
+from arc_editor.robot.link_geometry import scene_cache_key
 from arc_editor.scene.model import Scene
 from arc_editor.scene.shapes import CollisionShape
 
