@@ -22,6 +22,7 @@ COMMANDS: tuple[str, ...] = (
     "plan",
     "export",
     "data",
+    "check_path",
 )
 """Modules of :mod:`arc_editor.commands`, each with ``add_parser(subparsers)`` and ``run(args)``."""
 
