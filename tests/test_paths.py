@@ -74,6 +74,7 @@ def test_installed_without_data_the_sampling_bench_falls_back_to_builtin_demos()
 def test_a_scene_given_by_path_is_builtin_by_its_name(tmp_path: Path) -> None:
     copy = tmp_path / "copied.json"
     shutil.copyfile(paths.SCENES_DIR / "pouring.json", copy)
+    shutil.copytree(paths.SCENES_DIR / "meshes", tmp_path / "meshes")  # the ring's mesh file
     by_path = open_workspace(copy)
     by_name = open_workspace("pouring", robot=by_path.robot)
     assert by_path.scene.name == "pouring"

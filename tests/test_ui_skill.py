@@ -38,6 +38,7 @@ def scripted_edit(ctl: EditorController) -> None:
     skill.set_slider(cid, "reference_height", 0.30)
     skill.apply_constraint(cid, 6, 7)
     assert skill.send_to_robot().result(timeout=60)
+    skill.wait_idle()  # the new path's certification is in (it runs after the ghosts update)
 
 
 def test_ghosts_are_ordered_coloured_and_flag_violations(controller: EditorController) -> None:

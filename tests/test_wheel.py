@@ -154,6 +154,8 @@ def test_a_scene_given_by_path_gets_its_builtin_demos_and_skill(installed: Insta
     copy = installed.workdir / "my_pouring.json"
     assert SOURCE_CHECKOUT is not None
     shutil.copyfile(SOURCE_CHECKOUT / "scenes" / "pouring.json", copy)
+    # the scene's mesh obstacle (the ring) is a file relative to it: a copy takes its meshes along
+    shutil.copytree(SOURCE_CHECKOUT / "scenes" / "meshes", installed.workdir / "meshes")
     done = installed.run("snapshot", "--scene", str(copy), "--frame", "40", "--out", "y.json")
     assert done.returncode == 0, done.stderr
     actual = json.loads((installed.workdir / "y.json").read_text())

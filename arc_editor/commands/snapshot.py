@@ -58,6 +58,8 @@ def run(args: argparse.Namespace) -> int:
     if workspace.demos:
         controller.select_demo(args.demo - 1)
         controller.seek(args.frame)
+    if controller.skill is not None:
+        controller.skill.wait_idle()  # the state once background work (certification) is in
     path = controller.state.save(args.out, decimals=args.decimals)
     controller.close()
     print(f"wrote {len(controller.state.nodes)} nodes to {path}")

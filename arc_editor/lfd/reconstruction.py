@@ -39,6 +39,7 @@ from arc_editor.lfd.keyframe_model import (
 )
 from arc_editor.lfd.parameters import LearningParameters
 from arc_editor.robot import CollisionWorld, Sawyer
+from arc_editor.robot.certify import MotionVerdict
 
 if TYPE_CHECKING:
     from arc_editor.scene import Scene
@@ -204,15 +205,25 @@ def _collisions(
     collision = np.asarray(world.in_collision(qs), dtype=bool)
     if not certify:
         return collision
-    verdicts = world.path_verdicts(np.array([w.q for w in waypoints]))
+    return mark_certified_contacts(
+        collision, segments, world.path_verdicts(np.array([w.q for w in waypoints]))
+    )
+
+
+def mark_certified_contacts(
+    collision: NDArray[np.bool_], segments: NDArray[np.int64], verdicts: Sequence[MotionVerdict]
+) -> NDArray[np.bool_]:
+    """``collision`` (per state) with, for each waypoint line certified colliding whose states
+    all miss the contact (a thin obstacle stepped over), the first state after it marked."""
+    marked = np.array(collision, dtype=bool)
     for segment, verdict in enumerate(verdicts):
         steps = np.flatnonzero(segments == segment)
-        if verdict.free or verdict.fraction is None or collision[steps].any():
+        if verdict.free or verdict.fraction is None or not len(steps) or marked[steps].any():
             continue
         # states of segment s are at fractions k / count, k = 1..count (interpolate)
         after = min(len(steps) - 1, int(np.ceil(verdict.fraction * len(steps))) - 1)
-        collision[steps[max(after, 0)]] = True
-    return collision
+        marked[steps[max(after, 0)]] = True
+    return marked
 
 
 def checked_path(

@@ -48,6 +48,9 @@ class Owner:
     def __init__(self, name: str = "arc-editor-owner", *, workers: int = 2) -> None:
         self._queue: queue.SimpleQueue[Any] = queue.SimpleQueue()
         self._jobs = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="arc-job")
+        self._background = ThreadPoolExecutor(max_workers=1, thread_name_prefix="arc-background")
+        """Its own lane for work nobody waits on (path certification), so it never takes the
+        worker a rebuild, relearn or plan needs."""
         self._job_threads: set[int] = set()
         self._job_threads_lock = threading.Lock()  # guards only the set above, never held out
         self.after_commands: list[Callable[[], None]] = []
@@ -92,9 +95,14 @@ class Owner:
         return future.result(timeout)
 
     def submit(
-        self, job: Callable[[], T], done: Callable[[T | None, BaseException | None], None]
+        self,
+        job: Callable[[], T],
+        done: Callable[[T | None, BaseException | None], None],
+        *,
+        background: bool = False,
     ) -> Future[T]:
-        """Run ``job`` on a worker; then post ``done(result, error)`` to the owner.
+        """Run ``job`` on a worker (``background``: on the one-worker background lane); then post
+        ``done(result, error)`` to the owner.
 
         ``done`` always runs exactly once, with the job's exception if it raised anything at
         all (not only our own errors), so a job can never leave a progress bar running.
@@ -116,7 +124,7 @@ class Owner:
             self.post(lambda: done(result, None))
             return result
 
-        return self._jobs.submit(work)
+        return (self._background if background else self._jobs).submit(work)
 
     def drain(self, timeout: float = 120.0) -> None:
         """Wait until every command posted before this call has run (for scripts and tests)."""
@@ -164,6 +172,7 @@ class Owner:
         if not self.on_owner_thread:
             self._thread.join(timeout)
         self._jobs.shutdown(wait=False, cancel_futures=True)
+        self._background.shutdown(wait=False, cancel_futures=True)
 
 
 def _print_error(exc: BaseException) -> None:

@@ -34,6 +34,7 @@ from arc_editor.lfd.model_job import ModelJob, ModelOutcome, run_model_job
 from arc_editor.lfd.session import SessionWriter, load_session
 from arc_editor.ui.holograms import hologram_nodes
 from arc_editor.ui.owner import Owner, owned
+from arc_editor.ui.path_certifier import PathCertifier
 from arc_editor.ui.preview_controller import PreviewController
 from arc_editor.ui.skill_nodes import (
     PATH_NODE,
@@ -76,6 +77,9 @@ class SkillController:
         self._table: list[Ghost] = []
         self._writer = SessionWriter()
         self._model_futures: dict[int, Future[bool]] = {}
+        self.certifier = PathCertifier(
+            lambda: self.editor, owner, notify=self.notify, certified=self._path_certified
+        )
         self.preview = PreviewController(
             lambda: self.editor, state, owner, notify=self.notify, publish=self._publish
         )
@@ -317,8 +321,13 @@ class SkillController:
         """Block until no rebuild, relearn or plan is running (scripts and tests)."""
         while True:
             futures = self.owner.call(
-                lambda: [*self._model_futures.values(), *self.preview.pending()]
+                lambda: [
+                    *self._model_futures.values(),
+                    *self.preview.pending(),
+                    *self.certifier.pending(),
+                ]
             )
+            futures = [f for f in futures if not f.done()]
             if not futures:
                 return
             for future in futures:
@@ -380,11 +389,20 @@ class SkillController:
             self.state.remove(SELECTION_NODE)
         for node in ghost_nodes(self._table, self.selected):
             self.state.put(node)
-        self.state.put(path_node(self.editor.reconstruction))
+        self._refresh_path()
+        self._refresh_holograms()
+        self.certifier.certify_if_new()
+        self._publish()
+
+    def _path_certified(self) -> None:
+        """A certification came in for the path on screen: recolour it (owner thread)."""
+        self._refresh_path()
+        self._publish()
+
+    def _refresh_path(self) -> None:
+        self.state.put(path_node(self.certifier.shown_reconstruction()))
         if self.preview.showing_plan:  # the planned path is the preview: one path at a time
             self.state.update(PATH_NODE, visible=False)
-        self._refresh_holograms()
-        self._publish()
 
     def _refresh_holograms(self) -> None:
         self.state.remove(HOLOGRAM_ROOT)
@@ -406,6 +424,7 @@ class SkillController:
                 self.editor, self._table, self.selected, self.editing, self.session_path
             ),
             **self.preview.gui_state(),
+            "certification": self.certifier.gui_state(),
         }
 
     def _publish(self) -> None:

@@ -299,7 +299,9 @@ class SkillPanels:
             dirty = " · unsent edits" if state["dirty"] else ""
             took = self.skill.editor.status.duration_s
             timing = f" in {took:.2f} s" if rebuild["message"].startswith("rebuilt") else ""
-            self.rebuild_info.content = f"{rebuild['message']}{timing}{problem}{dirty}"
+            certified = state["certification"]["message"]
+            certified = f"\n\n{certified}" if certified else ""
+            self.rebuild_info.content = f"{rebuild['message']}{timing}{problem}{dirty}{certified}"
             preview = state["preview"]
             self.preview_slider.max = max(preview["frames"] - 1, 1)
             self.mirror.set(
