@@ -9,9 +9,12 @@ alone touches the :class:`~arc_editor.lfd.editing.SkillEditor`, the selection, t
 scene state. After each call the scene state holds the ghosts, the selected keyframe's holograms,
 the preview path and the GUI's status.
 
-Background work — Send to Robot (rebuild), relearn, Plan — runs as jobs on frozen inputs; their
-outcomes come back as commands and are installed only when still current (generations in
-:class:`~arc_editor.lfd.editing.SkillEditor` and :class:`~arc_editor.planning.plan_job.PlanRunner`).
+Background work — Send to Robot (rebuild), relearn (:attr:`SkillController.jobs`,
+:mod:`arc_editor.ui.model_jobs`), Plan, and the path's certification
+(:attr:`SkillController.certifier`, :mod:`arc_editor.ui.path_certifier`) — runs as jobs on frozen
+inputs; their outcomes come back as commands and are installed only when still current
+(generations in :class:`~arc_editor.lfd.editing.SkillEditor` and
+:class:`~arc_editor.planning.plan_job.PlanRunner`, identity for certification).
 A newer Plan cancels the running one; a model change cancels a running plan and marks a shown
 plan *stale*. Sessions are saved and loaded as transactions (:mod:`arc_editor.lfd.session`).
 """
@@ -30,9 +33,10 @@ from numpy.typing import ArrayLike
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError, LfdError
 from arc_editor.lfd.editing import SkillEditor
-from arc_editor.lfd.model_job import ModelJob, ModelOutcome, run_model_job
+from arc_editor.lfd.model_job import ModelOutcome
 from arc_editor.lfd.session import SessionWriter, load_session
 from arc_editor.ui.holograms import hologram_nodes
+from arc_editor.ui.model_jobs import ModelJobs
 from arc_editor.ui.owner import Owner, owned
 from arc_editor.ui.path_certifier import PathCertifier
 from arc_editor.ui.preview_controller import PreviewController
@@ -76,7 +80,13 @@ class SkillController:
         self.warnings: list[str] = []
         self._table: list[Ghost] = []
         self._writer = SessionWriter()
-        self._model_futures: dict[int, Future[bool]] = {}
+        self.jobs = ModelJobs(
+            lambda: self.editor,
+            owner,
+            publish=self._publish,
+            notify=self.notify,
+            finished=self._show_verdict,
+        )
         self.certifier = PathCertifier(
             lambda: self.editor, owner, notify=self.notify, certified=self._path_certified
         )
@@ -211,7 +221,7 @@ class SkillController:
         if not step():
             return False
         if self.editor.model is not model:  # a relearn undone or redone: jobs are stale
-            self._drop_model_futures()
+            self.jobs.drop()
             self._model_changed()
         else:
             self._draft_changed()
@@ -225,13 +235,13 @@ class SkillController:
         The future resolves to ``True`` when this rebuild's result was installed, ``False`` when
         it was superseded or failed (then ``editor.status.last_error`` says why).
         """
-        return self._start(self.editor.begin_rebuild())
+        return self.jobs.start(self.editor.begin_rebuild())
 
     @owned
     def relearn(self) -> Future[bool]:
         """Learn the skill again from the listed demonstrations in training, in the background
         (see :meth:`send_to_robot`)."""
-        return self._start(self.editor.begin_relearn())
+        return self.jobs.start(self.editor.begin_relearn())
 
     # ------------------------------------------------------------------ demonstrations
     @owned
@@ -240,12 +250,12 @@ class SkillController:
         relearn, another undo step) — a failed relearn leaves it listed, out of training."""
         key = self.editor.add_demo(demo, origin="recorded", file=file)
         self._draft_changed()
-        return self._start_or_done(self.editor.set_demo_training(key, True))
+        return self.jobs.start_or_done(self.editor.set_demo_training(key, True))
 
     @owned
     def set_demo_training(self, key: str, in_training: bool) -> Future[bool]:
         """Tick a demonstration in or out of training: a relearn in the background."""
-        return self._start_or_done(self.editor.set_demo_training(key, in_training))
+        return self.jobs.start_or_done(self.editor.set_demo_training(key, in_training))
 
     @owned
     def rename_demo(self, key: str, name: str) -> None:
@@ -259,52 +269,7 @@ class SkillController:
         job = self.editor.remove_demo(key)
         if job is None:
             self._draft_changed()
-        return self._start_or_done(job)
-
-    def _start_or_done(self, job: ModelJob | None) -> Future[bool]:
-        if job is not None:
-            return self._start(job)
-        done: Future[bool] = Future()
-        done.set_result(True)
-        return done
-
-    def _start(self, job: ModelJob) -> Future[bool]:
-        future: Future[bool] = Future()
-        self._drop_model_futures()
-        self._model_futures[job.generation] = future
-        self._publish()
-
-        def progress(stage: str, done: int, total: int) -> None:
-            self.owner.post(lambda: self._job_progress(job, stage, done, total))
-
-        self.owner.submit(lambda: run_model_job(job, progress), self._job_done)
-        return future
-
-    def _drop_model_futures(self) -> None:
-        """Resolve the futures of superseded model jobs to ``False`` (their results will drop)."""
-        for future in self._model_futures.values():
-            if not future.done():
-                future.set_result(False)
-        self._model_futures.clear()
-
-    def _job_progress(self, job: ModelJob, stage: str, done: int, total: int) -> None:
-        self.editor.progress(job, stage, done, total)
-        self._publish()
-
-    def _job_done(self, outcome: ModelOutcome | None, error: BaseException | None) -> None:
-        if outcome is None:  # run_model_job itself never raises; if it did, say so
-            self.notify("Rebuild failed", f"{type(error).__name__}: {error}")
-            self.editor.status.running = False
-            self._publish()
-            return
-        job = outcome.job
-        verdict = self.editor.finish(outcome)
-        try:
-            self._show_verdict(outcome, verdict)
-        finally:  # resolved after the scene state shows the outcome
-            future = self._model_futures.pop(job.generation, None)
-            if future is not None and not future.done():
-                future.set_result(verdict == "installed")
+        return self.jobs.start_or_done(job)
 
     def _show_verdict(self, outcome: ModelOutcome, verdict: str) -> None:
         job = outcome.job
@@ -322,7 +287,7 @@ class SkillController:
         while True:
             futures = self.owner.call(
                 lambda: [
-                    *self._model_futures.values(),
+                    *self.jobs.pending(),
                     *self.preview.pending(),
                     *self.certifier.pending(),
                 ]
@@ -356,7 +321,7 @@ class SkillController:
             path, self.editor.robot, self.editor.scene, known_demos=self.editor.demos
         )
         self.editor.install(loaded.model, loaded.reconstruction, loaded.draft, loaded.demos)
-        self._drop_model_futures()
+        self.jobs.drop()
         # Autosaves from here on go to the loaded file, never over the previous session.
         self.session_path = loaded.path
         self.selected = None

@@ -1,0 +1,89 @@
+"""The skill editor's model jobs as the GUI runs them: Send to Robot (rebuild) and relearns.
+
+A job is made by the :class:`~arc_editor.lfd.editing.SkillEditor` from frozen inputs, runs on
+the owner's workers (:func:`~arc_editor.lfd.model_job.run_model_job`), reports progress to the
+owner thread and ends with the editor's verdict on its outcome (installed, failed, superseded,
+or dropped because the skill was edited meanwhile). Each job has a future that resolves to
+``True`` only when its result was installed — after the scene state shows it; a newer job
+resolves every older one's future to ``False`` at once (their results will be dropped).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from concurrent.futures import Future
+
+from arc_editor.lfd.editing import SkillEditor
+from arc_editor.lfd.model_job import ModelJob, ModelOutcome, run_model_job
+from arc_editor.ui.owner import Owner
+
+
+class ModelJobs:
+    """Model jobs of one skill controller; every method on the owner thread."""
+
+    def __init__(
+        self,
+        editor: Callable[[], SkillEditor],
+        owner: Owner,
+        *,
+        publish: Callable[[], None],
+        notify: Callable[[str, str], None],
+        finished: Callable[[ModelOutcome, str], None],
+    ) -> None:
+        self._editor = editor
+        self.owner = owner
+        self.publish = publish
+        self.notify = notify
+        self.finished = finished
+        """Shows a finished job's verdict (the scene state and notifications)."""
+        self._futures: dict[int, Future[bool]] = {}
+
+    def start(self, job: ModelJob) -> Future[bool]:
+        future: Future[bool] = Future()
+        self.drop()
+        self._futures[job.generation] = future
+        self.publish()
+
+        def progress(stage: str, done: int, total: int) -> None:
+            self.owner.post(lambda: self._progress(job, stage, done, total))
+
+        self.owner.submit(lambda: run_model_job(job, progress), self._done)
+        return future
+
+    def start_or_done(self, job: ModelJob | None) -> Future[bool]:
+        """Start ``job``, or (no job: the change needed no model) a future already ``True``."""
+        if job is not None:
+            return self.start(job)
+        done: Future[bool] = Future()
+        done.set_result(True)
+        return done
+
+    def drop(self) -> None:
+        """Resolve the futures of superseded jobs to ``False`` (their results will drop)."""
+        for future in self._futures.values():
+            if not future.done():
+                future.set_result(False)
+        self._futures.clear()
+
+    def pending(self) -> list[Future[bool]]:
+        return [f for f in self._futures.values() if not f.done()]
+
+    def _progress(self, job: ModelJob, stage: str, done: int, total: int) -> None:
+        self._editor().progress(job, stage, done, total)
+        self.publish()
+
+    def _done(self, outcome: ModelOutcome | None, error: BaseException | None) -> None:
+        editor = self._editor()
+        if outcome is None:  # run_model_job itself never raises; if it did, say so
+            self.notify("Rebuild failed", f"{type(error).__name__}: {error}")
+            editor.status.running = False
+            self.publish()
+            return
+        job = outcome.job
+        verdict = editor.finish(outcome)
+        try:
+            self.finished(outcome, verdict)
+        finally:  # resolved after the scene state shows the outcome
+            future = self._futures.pop(job.generation, None)
+            if future is not None and not future.done():
+                future.set_result(verdict == "installed")
