@@ -146,7 +146,9 @@ def test_snapshot_from_another_directory_matches_the_golden_default_scene(
     actual = json.loads((installed.workdir / "x.json").read_text())
     problems = differences(json.loads(GOLDEN.read_text()), actual)
     assert not problems, "\n".join(problems[:20])
-    assert len(actual["nodes"]) == 20
+    names = {n["name"] for n in actual["nodes"]}  # the whole default: demos, skill, the ring
+    assert sum(n.startswith("/demos/") for n in names) == 8
+    assert {"/skill/ghosts", "/skill/path", "/scene/obstacles/ring"} <= names
 
 
 def test_a_scene_given_by_path_gets_its_builtin_demos_and_skill(installed: Installed) -> None:
