@@ -309,3 +309,23 @@ def test_unlabelled_recordings_keep_the_config_columns_or_leave_the_feature_out(
     assert export(str(bare), "-o", str(out)) == 0
     data = check_dataset(out, [load_demonstration(bare)], 20)
     assert "observation.constraints" not in data["info"]["features"]
+
+
+def test_only_numeric_constraint_ids_without_a_name_are_warned_about(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Word ids ("upright") name themselves; a cairo-lfd number alone says nothing."""
+    assert (
+        main(["export", "lerobot", str(builtin_demo_dir("pouring")), "-o", str(tmp_path / "a")])
+        == 0
+    )
+    assert "warning" not in capsys.readouterr().err
+    recording = next(
+        iter(find_demo_files(require_data("cairo_lfd", "ipd_pouring", "participant_1")))
+    )
+    alone = tmp_path / "alone" / recording.name  # no config.json beside it to name its ids
+    alone.parent.mkdir()
+    alone.write_bytes(recording.read_bytes())
+    assert main(["export", "lerobot", str(alone.parent), "-o", str(tmp_path / "b")]) == 0
+    err = capsys.readouterr().err
+    assert "warning: numeric constraint ids 1" in err and "--cairo-config" in err

@@ -151,10 +151,11 @@ def run(args: argparse.Namespace) -> int:
         {"name": e.name, "origin": e.origin, "source": e.source, "frames": e.demo.n_frames}
         for e in collected.episodes
     ]
-    unnamed = [cid for cid in applied if not names.get(cid)]
+    # a word id ("upright") names itself; a cairo-lfd number ("2") says nothing without its set
+    unnamed = [cid for cid in applied if not names.get(cid) and cid.isdigit()]
     if unnamed:
         print(
-            f"arc-editor: warning: constraint ids {', '.join(unnamed)} have no name (give "
+            f"arc-editor: warning: numeric constraint ids {', '.join(unnamed)} have no name (give "
             "--constraints or --cairo-config to name them); they are exported by id",
             file=sys.stderr,
         )
