@@ -37,8 +37,6 @@ different one never gets it.
 from __future__ import annotations
 
 import threading
-from collections import OrderedDict
-from collections.abc import Hashable
 from typing import TYPE_CHECKING, NamedTuple
 
 import mujoco
@@ -47,7 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.robot.certify import MotionVerdict, certifier
 from arc_editor.robot.fcl_world import FclWorld
-from arc_editor.robot.link_geometry import scene_cache_key
+from arc_editor.robot.link_geometry import SceneWorlds
 from arc_editor.scene.model import Scene
 from arc_editor.scene.shapes import CollisionShape
 
@@ -100,8 +98,7 @@ MAX_CACHED_WORLDS = 8
 """Worlds :meth:`CollisionWorld.for_scene` keeps (least recently used dropped): each obstacle
 toggle in the GUI makes a new scene value, so the cache must stay bounded."""
 
-_worlds: OrderedDict[Hashable, CollisionWorld] = OrderedDict()
-_worlds_lock = threading.Lock()
+_worlds: SceneWorlds[CollisionWorld] = SceneWorlds(MAX_CACHED_WORLDS)
 
 
 class CollisionWorld:
@@ -135,23 +132,13 @@ class CollisionWorld:
     def for_scene(cls, robot: Sawyer, scene: Scene | None) -> CollisionWorld:
         """The world of ``robot`` among ``scene``'s collision shapes (none for ``None``), built
         once per scene value and shared (see the module docstring for the cache key)."""
-        key = scene_cache_key(robot, scene)
-        if key is not None:
-            with _worlds_lock:
-                world = _worlds.get(key)
-                if world is not None:
-                    _worlds.move_to_end(key)
-                    return world
-        shapes = scene.collision_shapes() if scene is not None else []
-        world = cls(robot, shapes)
-        world.__dict__["_exact"] = FclWorld.for_scene(robot, scene)  # one FCL world per scene
-        if key is not None:
-            with _worlds_lock:  # built outside the lock: a concurrent twin is merely dropped
-                world = _worlds.setdefault(key, world)
-                _worlds.move_to_end(key)
-                while len(_worlds) > MAX_CACHED_WORLDS:
-                    _worlds.popitem(last=False)
-        return world
+
+        def build() -> CollisionWorld:
+            world = cls(robot, scene.collision_shapes() if scene is not None else [])
+            world.__dict__["_exact"] = FclWorld.for_scene(robot, scene)  # one FCL world per scene
+            return world
+
+        return _worlds.get(robot, scene, build)
 
     @property
     def _data(self) -> mujoco.MjData:

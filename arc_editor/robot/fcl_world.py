@@ -25,8 +25,7 @@ own MuJoCo data and FCL objects.
 from __future__ import annotations
 
 import threading
-from collections import OrderedDict
-from collections.abc import Hashable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
 import fcl
@@ -34,13 +33,12 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from arc_editor.geometry import quat_to_matrix
+from arc_editor.robot.fcl_shapes import fcl_transform, robot_geometry, scene_geometry
 from arc_editor.robot.link_geometry import (
-    RobotLink,
+    SceneWorlds,
     covering_balls,
     robot_links,
     scene_box,
-    scene_cache_key,
     self_pairs,
 )
 from arc_editor.scene.model import Scene
@@ -76,47 +74,6 @@ class Clearance(NamedTuple):
     nearest: float
     link: str
     obstacle: str
-
-
-def _robot_geometry(link: RobotLink) -> fcl.CollisionGeometry:
-    a, b, c = link.size
-    if link.kind == "box":
-        return fcl.Box(2 * a, 2 * b, 2 * c)
-    if link.kind == "cylinder":
-        return fcl.Cylinder(a, 2 * b)
-    if link.kind == "capsule":
-        return fcl.Capsule(a, 2 * b)
-    return fcl.Sphere(a)
-
-
-def scene_geometry(shape: CollisionShape) -> fcl.CollisionGeometry:
-    """``shape`` as an FCL geometry in its own frame (a mesh exact, as a ``BVHModel``)."""
-    if shape.kind == "box":
-        return fcl.Box(*[float(s) for s in shape.size[:3]])
-    if shape.kind == "cylinder":
-        return fcl.Cylinder(float(shape.size[0]), float(shape.size[1]))
-    if shape.kind == "sphere":
-        return fcl.Sphere(float(shape.size[0]))
-    if shape.kind == "mesh":
-        if shape.vertices is None or shape.faces is None or len(shape.faces) == 0:
-            raise ValueError(f"mesh obstacle {shape.name!r} has no vertices or faces")
-        vertices = np.ascontiguousarray(shape.vertices, dtype=np.float64)
-        faces = np.ascontiguousarray(shape.faces, dtype=np.int32)
-        if faces.min() < 0 or faces.max() >= len(vertices):
-            raise ValueError(f"mesh obstacle {shape.name!r} has faces outside its vertices")
-        model = fcl.BVHModel()
-        model.beginModel(len(vertices), len(faces))
-        model.addSubModel(vertices, faces)
-        model.endModel()
-        return model
-    raise ValueError(f"unknown shape kind {shape.kind!r}")  # guarded by the scene schema
-
-
-def _transform(position: ArrayLike, quaternion_wxyz: ArrayLike) -> fcl.Transform:
-    return fcl.Transform(
-        np.asarray(quat_to_matrix(np.asarray(quaternion_wxyz, dtype=float)), dtype=float),
-        np.asarray(position, dtype=float),
-    )
 
 
 class _Objects(NamedTuple):
@@ -172,7 +129,7 @@ class FclWorld:
         )
         self._geom_ids = np.array([link.geom_id for link in self.links], dtype=int)
         self._boxes = np.array([scene_box(shape) for shape in self.shapes]).reshape(-1, 2, 3)
-        self._robot_geometry = [_robot_geometry(link) for link in self.links]
+        self._robot_geometry = [robot_geometry(link) for link in self.links]
         self._scene_geometry = [scene_geometry(shape) for shape in self.shapes]
         self._names: dict[int, tuple[str, int]] = {}
         for index, geometry in enumerate(self._robot_geometry):
@@ -184,21 +141,9 @@ class FclWorld:
     @classmethod
     def for_scene(cls, robot: Sawyer, scene: Scene | None) -> FclWorld:
         """The FCL world of ``robot`` among ``scene`` (none for ``None``), cached by value."""
-        key = scene_cache_key(robot, scene)
-        if key is not None:
-            with _worlds_lock:
-                world = _worlds.get(key)
-                if world is not None:
-                    _worlds.move_to_end(key)
-                    return world
-        world = cls(robot, scene.collision_shapes() if scene is not None else [])
-        if key is not None:
-            with _worlds_lock:
-                world = _worlds.setdefault(key, world)
-                _worlds.move_to_end(key)
-                while len(_worlds) > MAX_CACHED_WORLDS:
-                    _worlds.popitem(last=False)
-        return world
+        return _worlds.get(
+            robot, scene, lambda: cls(robot, scene.collision_shapes() if scene is not None else [])
+        )
 
     @property
     def _objects(self) -> _Objects:
@@ -209,7 +154,7 @@ class FclWorld:
             robot_manager.registerObjects(robot_objects)
             robot_manager.setup()
             scene_objects = [
-                fcl.CollisionObject(g, _transform(s.position, s.quaternion_wxyz))
+                fcl.CollisionObject(g, fcl_transform(s.position, s.quaternion_wxyz))
                 for g, s in zip(self._scene_geometry, self.shapes, strict=True)
             ]
             scene_manager = fcl.DynamicAABBTreeCollisionManager()
@@ -242,6 +187,24 @@ class FclWorld:
                 fcl.Transform(
                     data.geom_xmat[geom].reshape(3, 3).copy(), data.geom_xpos[geom].copy()
                 )
+            )
+
+    def _place_undecided(
+        self,
+        objects: _Objects,
+        near: NDArray[np.int64],
+        close: NDArray[np.int64],
+        rotations: NDArray[np.float64],
+        positions: NDArray[np.float64],
+    ) -> None:
+        """Pose only the links the bounds could not decide: those of the (link, obstacle) rows
+        ``near`` and of the self pairs ``close`` (setting an FCL pose costs more than a test)."""
+        links = set(near[:, 0].tolist())
+        links.update(self._pair_a[close].tolist())
+        links.update(self._pair_b[close].tolist())
+        for index in links:
+            objects.robot[index].setTransform(
+                fcl.Transform(rotations[index].reshape(3, 3).copy(), positions[index].copy())
             )
 
     def _pose(self, q: NDArray[np.float64]) -> _Objects:
@@ -355,15 +318,7 @@ class FclWorld:
             for row in suspects:
                 near = np.argwhere(scene_bounds[row] <= 0.0)
                 close = np.flatnonzero(pair_bounds[row] <= 0.0)
-                links = set(near[:, 0].tolist())
-                links.update(self._pair_a[close].tolist())
-                links.update(self._pair_b[close].tolist())
-                for index in links:
-                    objects.robot[index].setTransform(
-                        fcl.Transform(
-                            rotations[row, index].reshape(3, 3).copy(), positions[row, index].copy()
-                        )
-                    )
+                self._place_undecided(objects, near, close, rotations[row], positions[row])
                 tests = [(objects.robot[a], objects.scene[b]) for a, b in near]
                 tests += [
                     (objects.robot[self._pair_a[p]], objects.robot[self._pair_b[p]]) for p in close
@@ -396,15 +351,7 @@ class FclWorld:
             scene_bounds, pairs = scene_all[row], pairs_all[row]
             near = np.argwhere(scene_bounds <= exact_within)
             close = np.flatnonzero(pairs <= exact_within)
-            links = set(near[:, 0].tolist())
-            links.update(self._pair_a[close].tolist())
-            links.update(self._pair_b[close].tolist())
-            for index in links:
-                objects.robot[index].setTransform(
-                    fcl.Transform(
-                        rotations[row, index].reshape(3, 3).copy(), positions[row, index].copy()
-                    )
-                )
+            self._place_undecided(objects, near, close, rotations[row], positions[row])
             for link, obstacle in near:
                 scene_bounds[link, obstacle] = fcl.distance(
                     objects.robot[link], objects.scene[obstacle], request, fcl.DistanceResult()
@@ -444,5 +391,4 @@ class FclWorld:
 MAX_CACHED_WORLDS = 8
 """Worlds :meth:`FclWorld.for_scene` keeps (least recently used dropped)."""
 
-_worlds: OrderedDict[Hashable, FclWorld] = OrderedDict()
-_worlds_lock = threading.Lock()
+_worlds: SceneWorlds[FclWorld] = SceneWorlds(MAX_CACHED_WORLDS)

@@ -16,8 +16,10 @@ from __future__ import annotations
 
 import itertools
 import os
-from collections.abc import Hashable, Sequence
-from typing import TYPE_CHECKING, NamedTuple
+import threading
+from collections import OrderedDict
+from collections.abc import Callable, Hashable, Sequence
+from typing import TYPE_CHECKING, Generic, NamedTuple, TypeVar
 
 import mujoco
 import numpy as np
@@ -29,6 +31,8 @@ from arc_editor.scene.shapes import CollisionShape
 
 if TYPE_CHECKING:
     from arc_editor.robot.sawyer import Sawyer
+
+W = TypeVar("W")
 
 
 class RobotLink(NamedTuple):
@@ -150,6 +154,37 @@ def scene_box(shape: CollisionShape) -> NDArray[np.float64]:
         half = np.full(3, float(shape.size[0]))
     reach = np.abs(rotation) @ half
     return np.vstack([centre - reach, centre + reach])
+
+
+class SceneWorlds(Generic[W]):
+    """Worlds built once per (robot, scene value) and shared, least recently used dropped past
+    ``size`` (each obstacle toggle in the GUI makes a new scene value, so it must stay bounded).
+
+    A world is built outside the lock; a concurrent twin is merely dropped. Scenes that cannot
+    be keyed (:func:`scene_cache_key` is ``None``) get a fresh world every time.
+    """
+
+    def __init__(self, size: int) -> None:
+        self.size = size
+        self._worlds: OrderedDict[Hashable, W] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, robot: Sawyer, scene: Scene | None, build: Callable[[], W]) -> W:
+        key = scene_cache_key(robot, scene)
+        if key is not None:
+            with self._lock:
+                world = self._worlds.get(key)
+                if world is not None:
+                    self._worlds.move_to_end(key)
+                    return world
+        world = build()
+        if key is not None:
+            with self._lock:
+                world = self._worlds.setdefault(key, world)
+                self._worlds.move_to_end(key)
+                while len(self._worlds) > self.size:
+                    self._worlds.popitem(last=False)
+        return world
 
 
 def scene_cache_key(robot: Sawyer, scene: Scene | None) -> Hashable | None:
