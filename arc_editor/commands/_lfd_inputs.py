@@ -236,3 +236,76 @@ def warn_label_conflicts(report: dict[str, dict], constraints: ConstraintSet) ->
                 "differently — edit the constraint if the labels are right",
                 file=sys.stderr,
             )
+
+
+def add_fit_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--fit-constraints`` and its options (issue #14: fit parameters to the labels)."""
+    from arc_editor.constraints.fit import (
+        DEFAULT_MARGIN_DEG,
+        DEFAULT_MARGIN_M,
+        DEFAULT_QUANTILE,
+        MAX_MARGIN_DEG,
+        MAX_MARGIN_M,
+    )
+
+    group = parser.add_argument_group("fit constraints to labels")
+    group.add_argument(
+        "--fit-constraints",
+        action="store_true",
+        help="fit each labelled constraint's parameters to the frames labelled with it "
+        "(cone/twist angle, height plane, over-under centre and radius) before learning",
+    )
+    group.add_argument(
+        "--fit-quantile",
+        type=bounded_float(0.0, 1.0, unit="", low_open=True),
+        default=DEFAULT_QUANTILE,
+        metavar="Q",
+        help=f"fraction of labelled frames a fitted angle or radius admits (default "
+        f"{DEFAULT_QUANTILE}; the height plane always takes the extreme)",
+    )
+    group.add_argument(
+        "--fit-margin-deg",
+        type=bounded_float(0.0, MAX_MARGIN_DEG, unit="degrees"),
+        default=DEFAULT_MARGIN_DEG,
+        metavar="D",
+        help=f"degrees added to a fitted cone or twist angle (default {DEFAULT_MARGIN_DEG})",
+    )
+    group.add_argument(
+        "--fit-margin-m",
+        type=bounded_float(0.0, MAX_MARGIN_M, unit="metres"),
+        default=DEFAULT_MARGIN_M,
+        metavar="M",
+        help=f"metres a fitted height plane or over-under radius is widened by (default "
+        f"{DEFAULT_MARGIN_M})",
+    )
+    group.add_argument(
+        "--fit-reference",
+        action="store_true",
+        help="also refit an orientation constraint's reference to the labelled frames' mean",
+    )
+
+
+def fit_if_asked(
+    args: argparse.Namespace, constraints: ConstraintSet, demos: Sequence[Demonstration]
+) -> tuple[ConstraintSet, Any]:
+    """The constraints fitted to the demos' labels when ``--fit-constraints`` is given, and the
+    :class:`~arc_editor.constraints.fit.FitReport` (``None`` without the option)."""
+    if not args.fit_constraints:
+        return constraints, None
+    from arc_editor.constraints.fit import fit_constraints
+
+    report = fit_constraints(
+        constraints,
+        demos,
+        quantile=args.fit_quantile,
+        margin_deg=args.fit_margin_deg,
+        margin_m=args.fit_margin_m,
+        refit_reference=args.fit_reference,
+    )
+    if not any(entry.fitted for entry in report.entries):
+        raise ArcEditorError(
+            "--fit-constraints: no constraint has a labelled frame in the demonstrations "
+            f"(constraint ids {_id_list(sorted(constraints))}); label frames with them, or leave "
+            "the option out"
+        )
+    return report.constraints, report

@@ -11,7 +11,9 @@ from typing import TYPE_CHECKING
 from arc_editor.commands._argtypes import fraction_list, positive_float, positive_int, random_seed
 from arc_editor.commands._data_args import data_directory, data_task
 from arc_editor.commands._lfd_inputs import (
+    add_fit_arguments,
     add_learning_arguments,
+    fit_if_asked,
     label_report,
     learning_parameters,
     missing_constraint_ids,
@@ -62,6 +64,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     repair.add_argument("--json", action="store_true", help="print the results as JSON")
     repair.add_argument("--paths-out", metavar="FILE", help="write every reconstructed path")
     add_learning_arguments(repair)
+    add_fit_arguments(repair)
     repair.set_defaults(_bench=run_repair)
     add_sampling_parser(kinds)
     add_ipd_parser(kinds)
@@ -286,7 +289,10 @@ def run_sampling(args: argparse.Namespace) -> int:
 
 
 def run_repair(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
     from arc_editor.bench import repair
+    from arc_editor.constraints.fit import format_fit_report
     from arc_editor.errors import ArcEditorError
     from arc_editor.scene import load_scene
 
@@ -296,8 +302,6 @@ def run_repair(args: argparse.Namespace) -> int:
     directory = str(task.directory)
     data = repair.load_repair_data(task)
     if args.constraints:
-        from dataclasses import replace
-
         from arc_editor.constraints import ConstraintSet
 
         data = replace(data, constraints=ConstraintSet.load(args.constraints))
@@ -312,8 +316,15 @@ def run_repair(args: argparse.Namespace) -> int:
                 "the cup-pour config converted, as constraints/cup_pour_upright20.json is)"
             )
     scene = load_scene(args.scene) if args.scene else None
-    labels = label_report(data.constraints, [*data.poor, *data.constrained, *data.good])
-    warn_label_conflicts(labels, data.constraints)
+    demos = [*data.poor, *data.constrained, *data.good]
+    labels = label_report(data.constraints, demos)
+    fitted, fit = fit_if_asked(args, data.constraints, demos)
+    if fit is None:
+        warn_label_conflicts(labels, data.constraints)
+    else:
+        data = replace(data, constraints=fitted)
+        if not args.json:
+            print(format_fit_report(fit))
     with Progress("trials", quiet=args.json) as progress:
         oracle, results = repair.run_benchmark(
             data,
@@ -337,6 +348,7 @@ def run_repair(args: argparse.Namespace) -> int:
                 "data": directory,
                 "oracle": oracle.to_json(),
                 "label_consistency": labels,
+                "fit": None if fit is None else fit.to_json(),
                 "conditions": rows,
             },
             indent=1,

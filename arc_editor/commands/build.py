@@ -8,8 +8,10 @@ from typing import Any
 
 from arc_editor.commands._argtypes import random_seed
 from arc_editor.commands._lfd_inputs import (
+    add_fit_arguments,
     add_learning_arguments,
     check_constraint_ids,
+    fit_if_asked,
     label_report,
     learning_parameters,
     load_constraints,
@@ -37,6 +39,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--seed", type=random_seed, default=0)
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_learning_arguments(parser)
+    add_fit_arguments(parser)
     return parser
 
 
@@ -103,7 +106,13 @@ def run(args: argparse.Namespace) -> int:
     demos = load_demos_or_fail(args.demos)
     check_constraint_ids(constraints, demos, args.demos, args.constraints or args.cairo_config)
     labels = label_report(constraints, demos)
-    warn_label_conflicts(labels, constraints)
+    constraints, fit = fit_if_asked(args, constraints, demos)
+    if fit is None:
+        warn_label_conflicts(labels, constraints)
+    elif not args.json:
+        from arc_editor.constraints.fit import format_fit_report
+
+        print(format_fit_report(fit))
     robot = Sawyer()
     scene = load_scene(args.scene) if args.scene else None
     with Progress("keyframes", quiet=args.json) as progress:
@@ -135,6 +144,7 @@ def run(args: argparse.Namespace) -> int:
             "skipped": reconstruction.skipped,
         },
         "label_consistency": labels,
+        "fit": None if fit is None else fit.to_json(),
         "timings": {k: round(v, 4) if isinstance(v, float) else v for k, v in timings.items()},
         "output": args.output,
     }

@@ -37,6 +37,7 @@ from arc_editor.constraints._checks import (
     check_choice,
     check_number,
 )
+from arc_editor.constraints._fit_checks import check_quantile, fit_poses
 from arc_editor.constraints.base import Constraint, Terms
 from arc_editor.constraints.cairo_entry import CairoEntry
 from arc_editor.constraints.gizmo import (
@@ -106,6 +107,35 @@ class HeightConstraint(Constraint):
         if self.direction == "above":
             return f"reference_height ≤ {float(height.max()):.3f} m"
         return f"reference_height ≥ {float(height.min()):.3f} m"
+
+    # ------------------------------------------------------------------ fit to labels
+
+    fit_margin_unit: ClassVar[str] = "m"
+    """:meth:`fitted`'s margin is in metres."""
+
+    def fitted(
+        self,
+        positions: ArrayLike,
+        quaternions_wxyz: ArrayLike,
+        *,
+        quantile: float,
+        margin: float,
+        refit_reference: bool = False,
+    ) -> Self:
+        """The plane at the given (labelled) poses' extreme, moved ``margin`` metres outward.
+
+        With heights :math:`z_i = p_i \\cdot n`: ``"above"`` → :math:`h = \\min_i z_i - m`,
+        ``"below"`` → :math:`h = \\max_i z_i + m`, so every frame is admitted. The extreme, not
+        a quantile (the issue's rule: a height bound the demonstrations kept is a hard floor),
+        so ``quantile`` is only checked; the normal and the direction are kept
+        (``refit_reference`` has nothing more to move).
+        """
+        p, _ = fit_poses(positions, quaternions_wxyz, self.id)
+        check_quantile(quantile)
+        height = p @ axis_vector(self.axis)
+        if self.direction == "above":
+            return self.with_params(reference_height=float(height.min()) - margin)
+        return self.with_params(reference_height=float(height.max()) + margin)
 
     # ------------------------------------------------------------------ gizmo and sliders
 

@@ -73,6 +73,13 @@ from arc_editor.constraints._checks import (
     check_axis,
     check_unit,
 )
+from arc_editor.constraints._fit_checks import (
+    FIT_SLACK,
+    check_quantile,
+    chordal_mean_quaternion,
+    fit_poses,
+    quaternion_between,
+)
 from arc_editor.constraints.base import Constraint, Terms
 from arc_editor.constraints.cairo_entry import CairoEntry
 from arc_editor.constraints.gizmo import Slider, check_gizmo_pose, keep_quaternion, slider
@@ -229,6 +236,60 @@ class OrientationConstraint(Constraint):
         if self.max_twist is not None and phi[best] > self.max_twist:
             needs.append(f"max_twist_deg ≥ {math.degrees(phi[best]):.1f}")
         return " and ".join(needs)
+
+    # ------------------------------------------------------------------ fit to labels
+
+    fit_margin_unit: ClassVar[str] = "deg"
+    """:meth:`fitted`'s margin is in degrees."""
+
+    def fitted(
+        self,
+        positions: ArrayLike,
+        quaternions_wxyz: ArrayLike,
+        *,
+        quantile: float,
+        margin: float,
+        refit_reference: bool = False,
+    ) -> Self:
+        """The cone (and twist) angle covering ``quantile`` of the given (labelled) poses.
+
+        With the frames' cone angles :math:`\\theta_i` (and twists :math:`\\varphi_i`),
+        :math:`\\theta_{max} = Q_q(\\theta) + m` where :math:`Q_q` is the empirical quantile
+        taking an observed value (numpy's ``"higher"``), so at least a fraction ``quantile`` of
+        the frames is admitted even with margin :math:`m = 0` (plus :data:`FIT_SLACK` against
+        rounding); the twist bound likewise, if set.
+        Angles are clamped to :data:`ANGLE_RANGE_DEG`.
+
+        ``refit_reference`` first moves the reference: the tool axis's reference becomes the
+        normalised mean :math:`\\bar u` of the frames' tool axes :math:`u_i = R_i a`, by the
+        shortest rotation :math:`r \\to \\bar u` applied to :math:`R_{ref}` (so the twist
+        origin turns with it); with a twist bound the whole reference becomes the chordal mean
+        rotation (the principal eigenvector of :math:`\\sum_i q_i q_i^T`).
+        """
+        _, quats = fit_poses(positions, quaternions_wxyz, self.id)
+        level = check_quantile(quantile)
+        fit = self
+        if refit_reference:
+            if self.max_twist_deg is None:
+                mean_axis = rotate(quats, axis_vector(self.axis)).mean(axis=0)
+                turn = quaternion_between(self.reference_axis, mean_axis)
+                reference = quat_multiply(turn, np.asarray(self.reference_quaternion_wxyz))
+            else:
+                reference = chordal_mean_quaternion(quats)
+            fit = fit.with_params(
+                reference_quaternion_wxyz=tuple(float(v) for v in positive_w(reference))
+            )
+        theta, phi = fit.angles(positions, quats)
+        low, high = ANGLE_RANGE_DEG
+
+        def bound(angles: NDArray[np.float64]) -> float:
+            top = float(np.quantile(np.degrees(angles), level, method="higher"))
+            return float(np.clip(top + margin + FIT_SLACK, low, high))
+
+        changes: dict[str, float] = {"max_angle_deg": bound(theta)}
+        if fit.max_twist_deg is not None:
+            changes["max_twist_deg"] = bound(phi)
+        return fit.with_params(**changes)
 
     # ------------------------------------------------------------------ gizmo and sliders
 

@@ -40,6 +40,7 @@ from arc_editor.constraints._checks import (
     check_vector,
     fail,
 )
+from arc_editor.constraints._fit_checks import FIT_SLACK, check_quantile, fit_poses
 from arc_editor.constraints.base import Constraint, Terms
 from arc_editor.constraints.cairo_entry import CairoEntry
 from arc_editor.constraints.gizmo import (
@@ -145,6 +146,42 @@ class OverUnderConstraint(Constraint):
             return ""
         _, perp, _ = self._offsets(p)
         return f"radius ≥ {float(np.linalg.norm(perp, axis=1).min()):.3f} m"
+
+    # ------------------------------------------------------------------ fit to labels
+
+    fit_margin_unit: ClassVar[str] = "m"
+    """:meth:`fitted`'s margin is in metres."""
+
+    def fitted(
+        self,
+        positions: ArrayLike,
+        quaternions_wxyz: ArrayLike,
+        *,
+        quantile: float,
+        margin: float,
+        refit_reference: bool = True,
+    ) -> Self:
+        """Centre and radius from the given (labelled) positions.
+
+        The centre moves across the axis to the mean of the positions there, keeping its
+        coordinate along the axis (the height bounds are measured from it):
+        :math:`c' = c + \\overline{d_\\perp}` with :math:`d_\\perp` as in the module docstring
+        (``refit_reference=False`` keeps :math:`c`). The radius is
+        :math:`\\rho = Q_q(\\delta') + m`, the empirical quantile (an observed value) of the
+        distances :math:`\\delta'` to the new axis plus ``margin`` metres, at least
+        :data:`RADIUS_RANGE`'s lower end. Height bounds are kept.
+        """
+        p, _ = fit_poses(positions, quaternions_wxyz, self.id)
+        level = check_quantile(quantile)
+        fit = self
+        if refit_reference:
+            _, perp, _ = self._offsets(p)
+            center = np.asarray(self.center) + perp.mean(axis=0)
+            fit = fit.with_params(center=tuple(float(v) for v in center))
+        _, perp, _ = fit._offsets(p)
+        distance = np.linalg.norm(perp, axis=1)
+        radius = float(np.quantile(distance, level, method="higher")) + margin + FIT_SLACK
+        return fit.with_params(radius=max(radius, RADIUS_RANGE[0]))
 
     # ------------------------------------------------------------------ gizmo and sliders
 
