@@ -230,3 +230,18 @@ def test_build_fit_constraints_cli() -> None:
     assert code != 0 and "no constraint has a labelled frame" in err
     code, _, err = run_cli([*base, "--fit-quantile", "0"])
     assert code == 2 and "--fit-quantile" in err
+
+
+def test_bench_repair_fit_constraints_repairs_the_config_as_recorded() -> None:
+    """Issue #14's goal: the config as recorded (upright 5°, Constrained 0 %) repairs once fit."""
+    root = require_data("cairo_lfd", "cup_pour_repair")
+    args = ["bench", "repair", "--data", str(root), "--trials", "3", "--fit-constraints"]
+    args += ["--condition", "Baseline", "--condition", "Constrained", "--json"]
+    code, out, err = run_cli(args)
+    assert code == 0, err
+    report = json.loads(out)
+    upright = next(c for c in report["fit"]["constraints"] if c["name"] == "upright")
+    assert upright["admitted_current"] == 53 and upright["admitted_fitted"] >= 0.95 * 652
+    assert 5.0 < upright["new_params"]["max_angle_deg"] < 20.0
+    rates = {row["name"]: row["success_percent"] for row in report["conditions"]}
+    assert rates["Constrained"] >= 90.0 and rates["Baseline"] <= 10.0

@@ -6,14 +6,15 @@ derived from :class:`~arc_editor.constraints.base.Constraint` and listed in
 :data:`~arc_editor.constraints.registry.TEMPLATES`. Each knows its terms, defaults, gizmo,
 sliders, hologram and cairo-lfd import; the modules import one another without a cycle::
 
-    _checks, hologram, cairo_entry, expression   (no package imports)
+    _checks, _fit_checks, hologram, cairo_entry, expression   (no package imports)
     gizmo → _checks
     base → _checks, gizmo
-    height, orientation, over_under → _checks, base, cairo_entry, gizmo, hologram
+    height, orientation, over_under → _checks, _fit_checks, base, cairo_entry, gizmo, hologram
     registry → _checks, base, templates
     constraint_set → _checks, base, expression, registry
     cairo → base, cairo_entry, constraint_set, registry
     annotation → constraint_set
+    fit → _fit_checks, base, constraint_set   (fitting to labels, issue #14)
 """
 
 from arc_editor.constraints.annotation import propagate_applied, toggle_applied
