@@ -14,7 +14,7 @@ sliders, hologram and cairo-lfd import; the modules import one another without a
     constraint_set → _checks, base, expression, registry
     cairo → base, cairo_entry, constraint_set, registry
     annotation → constraint_set
-    fit → _fit_checks, base, constraint_set   (fitting to labels, issue #14)
+    fit → _fit_checks, base, constraint_set, demos.model   (fitting to labels, issue #14)
 """
 
 from arc_editor.constraints.annotation import propagate_applied, toggle_applied

@@ -126,7 +126,8 @@ def fit_constraints(
     Each template's ``fitted(positions, quaternions_wxyz, quantile=, margin=)`` holds its rule
     and maths; its ``fit_margin_unit`` ("deg" or "m") picks ``margin_deg`` or ``margin_m``.
     ``refit_reference`` also moves the orientation reference (over-under always refits its
-    centre, as the issue asks). Constraints without labelled frames are kept and reported so.
+    centre, as the issue asks; a height plane has no reference beyond its height).
+    Constraints without labelled frames are kept and reported so.
     """
     level = check_quantile(quantile)
     margin_deg = _check_margin(margin_deg, MAX_MARGIN_DEG, "fit margin (degrees)", "degrees")
@@ -145,10 +146,7 @@ def fit_constraints(
         else:
             unit = getattr(constraint, "fit_margin_unit", "m")
             margin = margin_deg if unit == "deg" else margin_m
-            options: dict[str, Any] = {"quantile": level, "margin": margin}
-            if constraint.template == "orientation":
-                options["refit_reference"] = refit_reference
-            new = rule(p, q, **options)
+            new = rule(p, q, quantile=level, margin=margin, refit_reference=refit_reference)
             fitted_set = fitted_set.with_constraint(new)
         entries.append(
             FitEntry(

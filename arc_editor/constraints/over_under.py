@@ -159,25 +159,23 @@ class OverUnderConstraint(Constraint):
         *,
         quantile: float,
         margin: float,
-        refit_reference: bool = True,
+        refit_reference: bool = False,
     ) -> Self:
         """Centre and radius from the given (labelled) positions.
 
-        The centre moves across the axis to the mean of the positions there, keeping its
-        coordinate along the axis (the height bounds are measured from it):
-        :math:`c' = c + \\overline{d_\\perp}` with :math:`d_\\perp` as in the module docstring
-        (``refit_reference=False`` keeps :math:`c`). The radius is
-        :math:`\\rho = Q_q(\\delta') + m`, the empirical quantile (an observed value) of the
-        distances :math:`\\delta'` to the new axis plus ``margin`` metres, at least
-        :data:`RADIUS_RANGE`'s lower end. Height bounds are kept.
+        The centre always moves across the axis to the mean of the positions there (the issue's
+        rule: a region is fitted by where the tool was, so ``refit_reference`` adds nothing),
+        keeping its coordinate along the axis (the height bounds are measured from it):
+        :math:`c' = c + \\overline{d_\\perp}` with :math:`d_\\perp` as in the module docstring.
+        The radius is :math:`\\rho = Q_q(\\delta') + m`, the empirical quantile (an observed
+        value) of the distances :math:`\\delta'` to the new axis plus ``margin`` metres (plus
+        :data:`FIT_SLACK`), at least :data:`RADIUS_RANGE`'s lower end. Height bounds are kept.
         """
         p, _ = fit_poses(positions, quaternions_wxyz, self.id)
         level = check_quantile(quantile)
-        fit = self
-        if refit_reference:
-            _, perp, _ = self._offsets(p)
-            center = np.asarray(self.center) + perp.mean(axis=0)
-            fit = fit.with_params(center=tuple(float(v) for v in center))
+        _, perp, _ = self._offsets(p)
+        center = np.asarray(self.center) + perp.mean(axis=0)
+        fit = self.with_params(center=tuple(float(v) for v in center))
         _, perp, _ = fit._offsets(p)
         distance = np.linalg.norm(perp, axis=1)
         radius = float(np.quantile(distance, level, method="higher")) + margin + FIT_SLACK
