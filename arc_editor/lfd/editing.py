@@ -41,6 +41,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from arc_editor.constraints import ConstraintSet
 from arc_editor.constraints.base import Constraint
 from arc_editor.constraints.registry import TEMPLATES
 from arc_editor.demos.demo_set import DemoEntry, DemoSet
@@ -166,6 +167,13 @@ class SkillEditor:
         self._change(
             Draft(self.draft.constraints.with_constraint(constraint), self.draft.assignments)
         )
+
+    def replace_constraints(self, constraints: ConstraintSet) -> bool:
+        """Put a whole edited set (the same ids, e.g. fitted to labels) into the draft as one
+        undo step; ``False`` when nothing changed."""
+        if set(constraints) != set(self.draft.constraints):
+            raise LfdError("a replacement constraint set must keep the draft's constraint ids")
+        return self._change(Draft(constraints, self.draft.assignments))
 
     def delete_constraint(self, constraint_id: str) -> None:
         """Remove a constraint from the set and from every keyframe it was applied to."""

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from arc_editor.constraints.fit import FitReport, fit_constraints
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError, LfdError
 from arc_editor.lfd.editing import SkillEditor
@@ -48,7 +49,7 @@ from arc_editor.ui.skill_nodes import (
     ghosts,
     path_node,
 )
-from arc_editor.ui.skill_view import hologram_ids, skill_gui_state, verdict_notice
+from arc_editor.ui.skill_view import fit_summary, hologram_ids, skill_gui_state, verdict_notice
 from arc_editor.ui.state import SceneState
 
 HOLOGRAM_ROOT = "/holograms"
@@ -158,6 +159,25 @@ class SkillController:
         self.editor.replace_constraint(updated)
         self._draft_changed()
         return used
+
+    @owned
+    def fit_to_labels(self) -> FitReport:
+        """Fit every labelled constraint to the labelled frames of the demonstrations in training
+        (:func:`~arc_editor.constraints.fit.fit_constraints`) and put the result into the draft
+        as one undoable edit; the notification shows the proposal (frames admitted before and
+        after, the changed values). Send to Robot then rebuilds with it."""
+        report = fit_constraints(self.editor.draft.constraints, self.editor.demos.training())
+        changed = [e for e in report.entries if e.fitted and e.new_params != e.old_params]
+        if not changed:
+            reasons = "; ".join(
+                f"{e.constraint_id}: {e.note or 'already fits'}" for e in report.entries
+            )
+            self.notify("Nothing to fit", reasons or "the skill has no constraints")
+            return report
+        self.editor.replace_constraints(report.constraints)
+        self.notify("Fitted to labels", fit_summary(changed))
+        self._draft_changed()
+        return report
 
     @owned
     def set_choice(self, constraint_id: str, param: str, value: str) -> None:

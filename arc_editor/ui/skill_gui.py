@@ -81,6 +81,8 @@ class SkillPanels:
             self.apply_button.on_click(action(lambda _: self._apply(add=True)))
             self.remove_button = gui.add_button("Remove from keyframes")
             self.remove_button.on_click(action(lambda _: self._apply(add=False)))
+            self.fit_button = gui.add_button("Fit to labels", icon=viser.Icon.ADJUSTMENTS)
+            self.fit_button.on_click(action(lambda _: skill.fit_to_labels()))
             self.delete_button = gui.add_button("Delete constraint", color="red")
             self.delete_button.on_click(action(self._delete))
             self.send_button = gui.add_button("Send to Robot", color="green", icon=viser.Icon.ROBOT)
