@@ -9,13 +9,19 @@ interpolation in orientation (:class:`arc_editor.scripted_motion.KeyPoses`), and
 frame with mink IK (:class:`arc_editor.robot.ik.PoseIK`). Constraint annotations are applied as a
 demonstrator would toggle them: ``upright`` until the pour, ``clearance`` while carrying,
 ``over_receptacle`` from arrival over the receptacle to the end.
+
+**Grasp.** ``grasp="a"`` (the default, the built-in demos) holds the cup as the lab did: tool x
+up when upright. ``grasp="b"`` holds a cup turned 90° about the tool's approach axis z (thesis
+§2.3.3, the transfer case study): every scripted orientation R becomes R·Rz(−90°), so
+tool y is up when upright, and the start configuration turns wrist joint j6 by the same angle —
+j6's axis *is* the tool z axis, so the start position is unchanged.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,6 +51,45 @@ POURING_START_Q = np.array(
 )
 # Upright cup orientation: the cone constraint's reference of ipd_pouring (x, y, z, w there).
 UPRIGHT_XYZW = (0.724142324757704, -0.011632070356660449, 0.687893404040879, 0.047804321047140386)
+
+
+Grasp = Literal["a", "b"]
+"""How the tool holds the cup: ``"a"`` the lab's grasp, ``"b"`` turned 90° about tool z."""
+GRASP_ANGLES_DEG: dict[str, float] = {"a": 0.0, "b": -90.0}
+"""Rotation of each grasp about the tool's approach axis z, relative to grasp ``"a"``; −90° puts
+tool y where grasp ``"a"`` has tool x (up when upright)."""
+WRIST_JOINT = 6
+"""Index of j6, the joint whose axis is the tool's approach axis z."""
+
+
+def check_grasp(grasp: str) -> Grasp:
+    """``grasp`` if it is a known grasp, else a clear error naming the choices."""
+    if grasp not in get_args(Grasp):
+        raise ArcEditorError(
+            f"scripted demonstrator: grasp {grasp!r} is not one of {list(get_args(Grasp))} "
+            "('a' the lab's grasp, 'b' turned 90° about the tool's approach axis)"
+        )
+    return grasp  # type: ignore[return-value]
+
+
+def grasp_rotation(grasp: Grasp) -> Rotation:
+    """The tool-frame rotation of ``grasp`` about the approach axis z (identity for ``"a"``)."""
+    return Rotation.from_rotvec([0.0, 0.0, np.radians(GRASP_ANGLES_DEG[check_grasp(grasp)])])
+
+
+def grasp_start_q(grasp: Grasp) -> NDArray[np.float64]:
+    """The recording start configuration holding the cup with ``grasp``: j6 turned by its angle."""
+    q = POURING_START_Q.copy()
+    q[WRIST_JOINT] += np.radians(GRASP_ANGLES_DEG[check_grasp(grasp)])
+    return q
+
+
+def upright_quaternion_wxyz(grasp: Grasp = "a") -> NDArray[np.float64]:
+    """The upright tool orientation (w, x, y, z) under ``grasp``: the cup's reference pose."""
+    rotation = Rotation.from_quat(UPRIGHT_XYZW)
+    if GRASP_ANGLES_DEG[check_grasp(grasp)]:
+        rotation = rotation * grasp_rotation(grasp)
+    return rotation.as_quat(scalar_first=True)
 
 
 @dataclass(frozen=True)
@@ -113,8 +158,10 @@ def track_script(
     rate_hz: float = 20.0,
     gripper: float = 0.0313,
     position_tolerance: float = 0.005,
+    grasp: Grasp = "a",
 ) -> Demonstration:
-    """Turn task-space waypoints into a demonstration by tracking them with IK at ``rate_hz``.
+    """Turn task-space waypoints into a demonstration by tracking them with IK at ``rate_hz``,
+    the cup held with ``grasp`` (the scripted orientations turned about the tool's z axis).
 
     Raises:
         ArcEditorError: the IK could not follow the path within ``position_tolerance``.
@@ -127,6 +174,8 @@ def track_script(
     key_positions[0] = start[:3, 3]
     upright = Rotation.from_quat(UPRIGHT_XYZW)
     rotations = Rotation.from_rotvec([[w.pour_roll, 0.0, 0.0] for w in waypoints]) * upright
+    if GRASP_ANGLES_DEG[check_grasp(grasp)]:  # grasp "a" untouched: the built-in demos' bytes
+        rotations = rotations * grasp_rotation(grasp)
     rotations = Rotation.concatenate([Rotation.from_matrix(start[:3, :3]), rotations[1:]])
     motion = KeyPoses(times, key_positions, rotations)
     positions, orientations = motion.sample(frame_times)
@@ -166,12 +215,15 @@ def generate_pouring_demos(
     scene_name: str = "pouring",
     progress: Callable[[int], None] | None = None,
     max_attempts_per_demo: int = 5,
+    grasp: Grasp = "a",
 ) -> list[Demonstration]:
-    """``count`` collision-free scripted pouring demonstrations, deterministic given ``seed``.
+    """``count`` collision-free scripted pouring demonstrations, deterministic given ``seed``,
+    the cup held with ``grasp`` (the same seed draws the same script under either grasp).
 
     A draw whose path collides with the scene or leaves the IK's reach is redrawn (at most
     ``max_attempts_per_demo`` times) so the set never contains an infeasible demonstration.
     """
+    q_start = grasp_start_q(check_grasp(grasp))
     rng = np.random.default_rng(seed)
     world = CollisionWorld.for_scene(robot, scene)
     demos: list[Demonstration] = []
@@ -180,7 +232,7 @@ def generate_pouring_demos(
         for attempt in range(max_attempts_per_demo):
             script = pouring_script(receptacle_xy, rng)
             try:
-                demo = track_script(robot, script, q_start=POURING_START_Q)
+                demo = track_script(robot, script, q_start=q_start, grasp=grasp)
             except ArcEditorError as exc:
                 last_error = str(exc)
                 continue
@@ -188,13 +240,16 @@ def generate_pouring_demos(
             if np.any(hits):
                 last_error = f"{int(np.sum(hits))} frames in collision"
                 continue
+            generator: dict[str, object] = {"seed": seed, "index": index, "attempt": attempt}
+            if grasp != "a":  # the built-in (grasp "a") files keep their bytes
+                generator["grasp"] = grasp
             demo.metadata.update(
-                name=f"scripted_pour_{index + 1:02d}",
+                name=f"scripted_pour_{'' if grasp == 'a' else grasp + '_'}{index + 1:02d}",
                 source="arc-editor generate-demos",
                 robot="sawyer",
                 scene=scene_name,
                 format="arc-editor",
-                generator={"seed": seed, "index": index, "attempt": attempt},
+                generator=generator,
             )
             demos.append(demo)
             break

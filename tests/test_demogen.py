@@ -5,10 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
 
 from arc_editor.cli import main
-from arc_editor.demogen import POURING_START_Q, generate_pouring_demos
+from arc_editor.demogen import POURING_START_Q, generate_pouring_demos, grasp_start_q
 from arc_editor.demos import find_demo_files, load_demonstration
+from arc_editor.errors import ArcEditorError
 from arc_editor.robot import CollisionWorld, Sawyer
 from arc_editor.scene import load_scene
 from arc_editor.workspace import builtin_demo_dir
@@ -61,3 +64,37 @@ def test_cli_writes_demos(tmp_path: Path) -> None:
     demo = load_demonstration(written)
     assert demo.metadata["generator"]["seed"] == 3
     assert demo.metadata["scene"] == "pouring"
+
+
+def test_grasp_b_turns_the_tool_90_degrees_about_its_approach_axis(robot: Sawyer) -> None:
+    scene = load_scene("pouring")
+    receptacle = scene.points["receptacle"].position[:2]
+    (a,) = generate_pouring_demos(robot, scene, count=1, seed=4, receptacle_xy=receptacle)
+    (b,) = generate_pouring_demos(
+        robot, scene, count=1, seed=4, receptacle_xy=receptacle, grasp="b"
+    )
+    assert b.name == "scripted_pour_b_01" and b.metadata["generator"]["grasp"] == "b"
+    assert "grasp" not in a.metadata["generator"]  # grasp "a" files keep the built-in bytes
+    assert a.applied == b.applied and len(a.times) == len(b.times)  # the same script
+    np.testing.assert_allclose(b.q[0], grasp_start_q("b"), atol=1e-3)
+    assert np.degrees(b.q[0][6] - POURING_START_Q[6]) == pytest.approx(-90.0, abs=0.1)
+    np.testing.assert_allclose(b.positions, a.positions, atol=0.01)  # the cup goes the same way
+    # Tool y of grasp B is where tool x of grasp A points (up while upright), tool z is shared.
+    ra = Rotation.from_quat(a.quaternions_wxyz, scalar_first=True).as_matrix()
+    rb = Rotation.from_quat(b.quaternions_wxyz, scalar_first=True).as_matrix()
+    assert np.degrees(np.arccos(np.clip(np.sum(ra[:, :, 0] * rb[:, :, 1], 1), -1, 1))).max() < 3
+    assert np.degrees(np.arccos(np.clip(np.sum(ra[:, :, 2] * rb[:, :, 2], 1), -1, 1))).max() < 3
+    upright = np.array(["upright" in ids for ids in b.applied])
+    assert rb[upright][:, 2, 1].min() > np.cos(np.radians(15))  # tool y within 15° of world up
+    assert not np.any(CollisionWorld.for_scene(robot, scene).in_collision(b.q))
+    assert robot.joint_limits.contains(b.q).all()
+    with pytest.raises(ArcEditorError, match="grasp 'c'"):
+        grasp_start_q("c")  # type: ignore[arg-type]
+
+
+def test_cli_grasp_option(tmp_path: Path) -> None:
+    args = ["generate-demos", "--count", "1", "--seed", "3", "--grasp", "b", "--out", str(tmp_path)]
+    assert main(args) == 0
+    (written,) = find_demo_files(tmp_path)
+    assert written.name == "scripted_pour_b_01.json"
+    assert load_demonstration(written).metadata["generator"]["grasp"] == "b"

@@ -22,6 +22,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--count", type=positive_int, default=8, help="number of demonstrations")
     parser.add_argument("--seed", type=random_seed, default=0)
     parser.add_argument(
+        "--grasp",
+        choices=("a", "b"),
+        default="a",
+        help="how the tool holds the cup: 'a' the lab's grasp (tool x up when upright, the "
+        "built-in demos), 'b' turned 90° about the tool's approach axis z (tool y up; the "
+        "transfer case study, thesis §2.3.3); files are named scripted_pour_b_NN",
+    )
+    parser.add_argument(
         "--out",
         help="output directory (default: the scene's built-in scenes/<scene>_demos/ in a "
         "checkout, ./<scene>_demos/ when installed)",
@@ -53,6 +61,7 @@ def run(args: argparse.Namespace) -> int:
             seed=args.seed,
             receptacle_xy=(receptacle[0], receptacle[1]),
             scene_name=scene.name,
+            grasp=args.grasp,
             progress=lambda done: progress("demonstrations", done, args.count),
         )
     for demo in demos:
