@@ -20,13 +20,15 @@ j6's axis *is* the tool z axis, so the start position is unchanged.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from arc_editor.constraints._checks import AXIS_NAMES, axis_vector
+from arc_editor.constraints.orientation import OrientationConstraint
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError
 from arc_editor.robot import CollisionWorld, Sawyer
@@ -90,6 +92,31 @@ def upright_quaternion_wxyz(grasp: Grasp = "a") -> NDArray[np.float64]:
     if GRASP_ANGLES_DEG[check_grasp(grasp)]:
         rotation = rotation * grasp_rotation(grasp)
     return rotation.as_quat(scalar_first=True)
+
+
+def orientation_for_grasp(constraint: OrientationConstraint, grasp: Grasp) -> OrientationConstraint:
+    """``constraint`` (stated for grasp ``"a"``) restated for a tool holding the cup with ``grasp``.
+
+    The cup's requirement is unchanged; only the tool frame turns. With the grasp rotation
+    :math:`R_g`, a tool holding the cup the same way has :math:`R' = R R_g`, so the reference
+    becomes :math:`R_{ref} R_g` and the tool axis :math:`a' = R_g^T a` (then :math:`R' a' = R a`
+    and :math:`R'_{ref} a' = R_{ref} a`: the cone angle, and the twist about the axis, are those
+    of grasp ``"a"``). An axis that lands on a tool axis up to sign is named by it ("x" under
+    grasp ``"a"`` is "y" under ``"b"``): the test uses the same axis on both sides, so its sign
+    cancels.
+    """
+    g = grasp_rotation(grasp)
+    axis = g.inv().apply(axis_vector(constraint.axis))
+    named: str | tuple[float, float, float] = (float(axis[0]), float(axis[1]), float(axis[2]))
+    for name, unit in AXIS_NAMES.items():
+        if abs(abs(float(np.dot(axis, unit))) - 1.0) < 1e-9:
+            named = name
+    reference = Rotation.from_quat(constraint.reference_quaternion_wxyz, scalar_first=True) * g
+    return replace(
+        constraint,
+        axis=named,
+        reference_quaternion_wxyz=tuple(float(v) for v in reference.as_quat(scalar_first=True)),
+    )
 
 
 @dataclass(frozen=True)

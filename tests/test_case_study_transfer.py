@@ -10,13 +10,15 @@ status, feasibility, per-constraint rejections, the reconstruction's reason) is 
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
 from arc_editor.constraints import ConstraintSet
-from arc_editor.demogen import generate_pouring_demos, upright_quaternion_wxyz
+from arc_editor.demogen import (
+    generate_pouring_demos,
+    orientation_for_grasp,
+    upright_quaternion_wxyz,
+)
 from arc_editor.demos.model import Demonstration
 from arc_editor.lfd import build_skill
 from arc_editor.lfd.skill import Skill
@@ -51,9 +53,10 @@ def constraints() -> dict[str, ConstraintSet]:
     """The built-in pouring constraints as taught (grasp A) and as stated for the new cup."""
     taught = ConstraintSet.load(builtin_constraints("pouring"))
     upright = taught["upright"]
-    assert upright.axis == "x"
-    transferred = dataclasses.replace(
-        upright, axis="y", reference_quaternion_wxyz=tuple(upright_quaternion_wxyz("b"))
+    transferred = orientation_for_grasp(upright, "b")
+    assert (upright.axis, transferred.axis) == ("x", "y")
+    np.testing.assert_allclose(
+        transferred.reference_quaternion_wxyz, upright_quaternion_wxyz("b"), atol=1e-9
     )
     return {"a": taught, "b": taught.with_constraint(transferred)}
 
@@ -71,8 +74,25 @@ def upright_angles_deg(constraints: ConstraintSet, demo: Demonstration) -> np.nd
 
 
 def test_the_transferred_constraint_is_about_the_axis_vertical_under_grasp_b(
-    demos: dict[str, list[Demonstration]], constraints: dict[str, ConstraintSet]
+    robot: Sawyer,
+    scene: Scene,
+    demos: dict[str, list[Demonstration]],
+    constraints: dict[str, ConstraintSet],
 ) -> None:
+    # The same script under grasp B: the restated cone measures the cup as the taught one does.
+    (same_script,) = generate_pouring_demos(
+        robot,
+        scene,
+        count=1,
+        seed=SEED,
+        receptacle_xy=scene.points["receptacle"].position[:2],
+        grasp="b",
+    )
+    np.testing.assert_allclose(
+        upright_angles_deg(constraints["b"], same_script),
+        upright_angles_deg(constraints["a"], demos["a"][0]),
+        atol=1.0,
+    )
     # Grasp B holds the cup upright about tool y exactly where grasp A does about tool x ...
     assert upright_angles_deg(constraints["b"], demos["b"][0]).max() < 5.0
     assert upright_angles_deg(constraints["a"], demos["a"][0]).max() < 15.0
