@@ -23,6 +23,7 @@ COMMANDS: tuple[str, ...] = (
     "export",
     "data",
     "check_path",
+    "suggest",
 )
 """Modules of :mod:`arc_editor.commands`, each with ``add_parser(subparsers)`` and ``run(args)``."""
 
