@@ -15,6 +15,7 @@ sliders, hologram and cairo-lfd import; the modules import one another without a
     cairo → base, cairo_entry, constraint_set, registry
     annotation → constraint_set
     fit → _fit_checks, base, constraint_set, demos.model   (fitting to labels, issue #14)
+    suggest → _checks, _fit_checks, base, constraint_set, templates, demos.model   (#14 part 2)
 """
 
 from arc_editor.constraints.annotation import propagate_applied, toggle_applied
