@@ -24,6 +24,7 @@ from arc_editor.constraints.fit import fit_constraints
 from arc_editor.constraints.suggest import (
     Suggestion,
     SuggestOptions,
+    apply_suggestion,
     runs,
     score_against_labels,
     suggest_constraints,
@@ -154,6 +155,32 @@ def test_scene_table_and_support_thresholds(synthetic: list[Demonstration]) -> N
     height = of_template(loose, "height", "z")
     assert height.support == 0.8 and "demo9" not in height.frames
     assert height.constraint.params()["reference_height"] == pytest.approx(LIFT - 0.01, abs=0.006)
+
+
+def test_applied_suggestion_labels_its_spans_and_part_1_refits_it(
+    synthetic: list[Demonstration],
+) -> None:
+    suggestions = suggest_constraints(synthetic)
+    for suggestion in suggestions:
+        labelled = apply_suggestion(synthetic, suggestion)
+        for before, after in zip(synthetic, labelled, strict=True):
+            on = np.array([suggestion.constraint.id in ids for ids in after.applied])
+            start, end = suggestion.frames[before.name][0]
+            assert on[start : end + 1].all() and on.sum() == sum(
+                b - a + 1 for a, b in suggestion.frames[before.name]
+            )
+            assert all(
+                a - {suggestion.constraint.id} == b
+                for a, b in zip(after.applied, before.applied, strict=True)
+            )
+        assert not any(suggestion.constraint.id in ids for d in synthetic for ids in d.applied)
+        # one source of truth: part 1's fit on the applied labels gives the same parameters
+        config = ConstraintSet([suggestion.constraint])
+        refit = fit_constraints(config, labelled, refit_reference=True).constraints
+        got, want = refit[suggestion.constraint.id].params(), suggestion.constraint.params()
+        assert got.keys() == want.keys()
+        for key, value in want.items():
+            assert got[key] == pytest.approx(value, abs=1e-9), key
 
 
 @pytest.mark.parametrize(

@@ -371,6 +371,30 @@ def suggest_constraints(
     return tuple(result)
 
 
+def apply_suggestion(
+    demos: Sequence[Demonstration], suggestion: Suggestion, constraint_id: str | None = None
+) -> list[Demonstration]:
+    """Copies of ``demos`` labelled with the suggestion on its spans (nothing else changes).
+
+    ``constraint_id`` (default the suggestion's own id) joins each span frame's applied set, so
+    an editor applies a suggestion as one edit, and part 1's fit on these labels reproduces
+    the suggestion's parameters. Demos are named as :func:`suggest_constraints` named them.
+    """
+    cid = constraint_id or suggestion.constraint.id
+    kept = [d for d in demos if d.n_frames >= 2]
+    names = dict(zip((id(d) for d in kept), demo_names(kept), strict=True))
+    result = []
+    for demo in demos:
+        spans = suggestion.frames.get(names.get(id(demo), ""), ())
+        if not spans:
+            result.append(demo)
+            continue
+        mask = span_mask(spans, demo.n_frames)
+        applied = [ids | {cid} if on else ids for ids, on in zip(demo.applied, mask, strict=True)]
+        result.append(dataclasses.replace(demo, applied=applied))
+    return result
+
+
 # --------------------------------------------------------------------------- scoring and text
 
 
