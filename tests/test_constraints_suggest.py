@@ -33,6 +33,7 @@ from arc_editor.demos import find_demo_files, load_demonstrations
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ConstraintError
 from arc_editor.geometry import quat_from_axis_angle, quat_multiply, vector_angle
+from arc_editor.scene import load_scene
 
 UPRIGHT = np.array(quat_from_axis_angle(np.array([0.0, 1.0, 0.0]), -math.pi / 2))
 """Tool x axis along +z."""
@@ -257,6 +258,10 @@ def test_suggest_cli_json_and_text() -> None:
     code, out, _ = run_cli([*base, "--score-against-labels"])
     assert code == 0 and out.startswith("s1 orientation: ") and "matches 1" in out
     assert "score against labels (frame-level" in out
+    code, out, _ = run_cli([*base, "--scene", "pouring", "--json"])
+    table_z = load_scene("pouring").table.top_z
+    heights = [s for s in json.loads(out)["suggestions"] if s["template"] == "height"]
+    assert code == 0 and all(s["params"]["reference_height"] > table_z for s in heights)
     code, _, err = run_cli([*base, "--angle-deg", "0"])
     assert code == 2 and "--angle-deg" in err
     code, _, err = run_cli(["suggest", str(root / "no_such_dir")])

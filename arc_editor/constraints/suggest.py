@@ -100,10 +100,9 @@ class SuggestOptions:
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ConstraintError(None, f"suggest {name}", f"a number (got {value!r})")
             if not (low < float(value) <= high):
+                opening = "[0" if low < 0.0 else f"({low:g}"
                 raise ConstraintError(
-                    None,
-                    f"suggest {name}",
-                    f"a number in ({max(low, 0):g}, {high:g}] (got {value})",
+                    None, f"suggest {name}", f"a number in {opening}, {high:g}] (got {value})"
                 )
         if isinstance(self.gap_frames, bool) or not isinstance(self.gap_frames, int):
             raise ConstraintError(
