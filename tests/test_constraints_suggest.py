@@ -26,9 +26,9 @@ from arc_editor.constraints.suggest import (
     SuggestOptions,
     apply_suggestion,
     runs,
-    score_against_labels,
     suggest_constraints,
 )
+from arc_editor.constraints.suggest_report import score_against_labels
 from arc_editor.demos import find_demo_files, load_demonstrations
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ConstraintError

@@ -15,12 +15,11 @@ from arc_editor.commands._argtypes import bounded_float
 from arc_editor.commands._lfd_inputs import load_demos_or_fail
 from arc_editor.commands._output import print_json
 from arc_editor.constraints import load_cairo_config
-from arc_editor.constraints.suggest import (
-    SuggestOptions,
+from arc_editor.constraints.suggest import SuggestOptions, suggest_constraints
+from arc_editor.constraints.suggest_report import (
     format_scores,
     format_suggestions,
     score_against_labels,
-    suggest_constraints,
 )
 
 
