@@ -47,14 +47,17 @@ def test_height_constraint_through_the_gui_lifts_the_ghosts(app: EditorApp, tmp_
         page.get_by_role("option", name="6 intermediate").click()
         assert wait_until(lambda: skill.selected == 6, 15)
 
-        other_tab = page.context.browser.new_page()
+        other_tab = page.context.browser.new_page(viewport={"width": 1400, "height": 1000})
+        other_tab.set_default_timeout(60_000)  # two tabs of software WebGL on 2 busy cores
         other_tab.goto(app.url)
         wait_for_view(other_tab)
-        page.get_by_role("button", name="Add constraint").click()
-        assert wait_until(lambda: skill.editing == "height_1", 15)
-        # the other tab sees the same session: its constraint chooser shows the new constraint
         chooser = other_tab.get_by_role("combobox", name="Constraint")
-        assert wait_until(lambda: chooser.input_value() == "height_1", 15)
+        chooser.wait_for(state="attached")  # the second tab's panel is built before the edit
+        assert wait_until(lambda: len(app.server.get_clients()) == 2, 60)
+        page.get_by_role("button", name="Add constraint").click()
+        assert wait_until(lambda: skill.editing == "height_1", 30)
+        # the other tab sees the same session: its constraint chooser shows the new constraint
+        assert wait_until(lambda: chooser.input_value() == "height_1", 60)
         other_tab.close()
         assert wait_until(lambda: "/holograms/height_1/plane" in app.controller.state, 15)
 
