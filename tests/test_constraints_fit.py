@@ -3,16 +3,14 @@ synthetic frames, the orchestrator on the real cup_pour_repair labels, the CLI, 
 
 from __future__ import annotations
 
-import io
 import json
 import math
-from contextlib import redirect_stderr, redirect_stdout
 
 import numpy as np
 import pytest
+from cli_capture import run_cli
 from real_data import require_data
 
-from arc_editor.cli import main
 from arc_editor.constraints import (
     ConstraintSet,
     HeightConstraint,
@@ -199,16 +197,6 @@ def test_cup_pour_upright_fit_admits_the_quantile(
     assert height.labelled_frames == height.admitted_fitted == 298
     p, _ = labelled_poses(demos, "1")
     assert report.constraints["1"].reference_height == pytest.approx(p[:, 2].min() - 0.01)
-
-
-def run_cli(args: list[str]) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        try:
-            code = main(args)
-        except SystemExit as exc:
-            code = int(exc.code or 0)
-    return code, out.getvalue(), err.getvalue()
 
 
 def test_build_fit_constraints_cli() -> None:

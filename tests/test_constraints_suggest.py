@@ -3,16 +3,14 @@ whose truth is known, the real ipd_pouring labels and cup_pour_repair fit, the c
 
 from __future__ import annotations
 
-import io
 import json
 import math
-from contextlib import redirect_stderr, redirect_stdout
 
 import numpy as np
 import pytest
+from cli_capture import run_cli
 from real_data import require_data
 
-from arc_editor.cli import main
 from arc_editor.constraints import (
     ConstraintSet,
     HeightConstraint,
@@ -230,16 +228,6 @@ def test_cup_pour_good_suggestions_close_to_the_fit_on_the_constrained_demo() ->
 
 
 # ---------------------------------------------------------------------------- command line
-
-
-def run_cli(args: list[str]) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        try:
-            code = main(args)
-        except SystemExit as exc:
-            code = int(exc.code or 0)
-    return code, out.getvalue(), err.getvalue()
 
 
 def test_suggest_cli_json_and_text() -> None:

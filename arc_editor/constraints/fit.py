@@ -165,18 +165,21 @@ def fit_constraints(
     return FitReport(fitted_set, tuple(entries), level, margin_deg, margin_m, refit_reference)
 
 
-def _short(value: Any) -> str:
+def short_value(value: Any) -> str:
+    """A parameter value as a person reads it: floats to 4 significant digits, lists bracketed."""
     if isinstance(value, float):
         return f"{value:.4g}"
     if isinstance(value, list | tuple):
-        return "[" + ", ".join(_short(v) for v in value) + "]"
+        return "[" + ", ".join(short_value(v) for v in value) + "]"
     return str(value)
 
 
-def _changes(entry: FitEntry) -> str:
+def parameter_changes(entry: FitEntry) -> str:
+    """The changed parameters of ``entry`` as ``name old → new``, comma-separated."""
     changed = [k for k, v in entry.new_params.items() if entry.old_params.get(k) != v]
     return ", ".join(
-        f"{k} {_short(entry.old_params.get(k))} → {_short(entry.new_params[k])}" for k in changed
+        f"{k} {short_value(entry.old_params.get(k))} → {short_value(entry.new_params[k])}"
+        for k in changed
     )
 
 
@@ -190,7 +193,7 @@ def format_fit_report(report: FitReport) -> str:
         "  change",
     ]
     for e in report.entries:
-        change = (_changes(e) or "no change") if e.fitted else e.note
+        change = (parameter_changes(e) or "no change") if e.fitted else e.note
         lines.append(
             f"  {e.constraint_id:4} {(e.name or '-'):16} {e.template:12} {e.labelled_frames:>8} "
             f"{e.admitted_current:>8} {e.admitted_fitted:>8}  {change}"

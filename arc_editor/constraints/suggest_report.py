@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arc_editor.constraints.constraint_set import ConstraintSet
+from arc_editor.constraints.fit import short_value
 from arc_editor.constraints.suggest import Suggestion, demo_names, span_mask
 from arc_editor.demos.model import Demonstration
 
@@ -76,14 +77,6 @@ def score_against_labels(
     return tuple(scores)
 
 
-def _short(value: Any) -> str:
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    if isinstance(value, list | tuple):
-        return "[" + ", ".join(_short(v) for v in value) + "]"
-    return str(value)
-
-
 def format_suggestions(suggestions: Sequence[Suggestion], n_demos: int) -> str:
     """One block per suggestion: template, fitted parameters, support, match, spans per demo."""
     if not suggestions:
@@ -91,7 +84,7 @@ def format_suggestions(suggestions: Sequence[Suggestion], n_demos: int) -> str:
     lines = []
     for index, s in enumerate(suggestions, start=1):
         params = ", ".join(
-            f"{k} {_short(v)}" for k, v in s.constraint.params().items() if v is not None
+            f"{k} {short_value(v)}" for k, v in s.constraint.params().items() if v is not None
         )
         lines.append(
             f"s{index} {s.constraint.template}: {params}; support {s.support:.0%} "

@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from arc_editor.constraints.fit import FitEntry
+from arc_editor.constraints.fit import FitEntry, parameter_changes
 from arc_editor.lfd.draft import Draft
 from arc_editor.lfd.editing import SkillEditor
 from arc_editor.lfd.model_job import ModelOutcome
@@ -82,23 +82,9 @@ def verdict_notice(outcome: ModelOutcome, verdict: str, message: str) -> tuple[s
 
 def fit_summary(entries: Sequence[FitEntry]) -> str:
     """One line per fitted constraint: labelled frames admitted before → after, changed values."""
-    lines = []
-    for entry in entries:
-        changes = ", ".join(
-            f"{key} {_shown(entry.old_params.get(key))} → {_shown(value)}"
-            for key, value in entry.new_params.items()
-            if value != entry.old_params.get(key)
-        )
-        lines.append(
-            f"{entry.constraint_id}: admits {entry.admitted_current} → {entry.admitted_fitted} of "
-            f"{entry.labelled_frames} labelled frames ({changes})"
-        )
+    lines = [
+        f"{entry.constraint_id}: admits {entry.admitted_current} → {entry.admitted_fitted} of "
+        f"{entry.labelled_frames} labelled frames ({parameter_changes(entry)})"
+        for entry in entries
+    ]
     return "; ".join(lines) + " — Send to Robot to rebuild, Undo to take it back"
-
-
-def _shown(value: Any) -> str:
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    if isinstance(value, (list, tuple)):
-        return "(" + ", ".join(_shown(v) for v in value) + ")"
-    return str(value)
