@@ -107,8 +107,18 @@ class CollisionWorld:
     Thread-safe: each thread gets its own ``MjData`` and FCL objects.
     """
 
-    def __init__(self, robot: Sawyer, shapes: list[CollisionShape], margin: float = 0.0) -> None:
+    def __init__(
+        self,
+        robot: Sawyer,
+        shapes: list[CollisionShape],
+        margin: float = 0.0,
+        *,
+        exact: FclWorld | None = None,
+    ) -> None:
         self.robot = robot
+        self._exact = exact
+        """The FCL world of the same robot and shapes (given, e.g. the scene's, or built on
+        first use)."""
         spec = robot.build_spec()
         for geom in spec.geoms:
             geom.contype = ROBOT_BIT
@@ -134,9 +144,8 @@ class CollisionWorld:
         once per scene value and shared (see the module docstring for the cache key)."""
 
         def build() -> CollisionWorld:
-            world = cls(robot, scene.collision_shapes() if scene is not None else [])
-            world.__dict__["_exact"] = FclWorld.for_scene(robot, scene)  # one FCL world per scene
-            return world
+            shapes = scene.collision_shapes() if scene is not None else []
+            return cls(robot, shapes, exact=FclWorld.for_scene(robot, scene))  # one per scene
 
         return _worlds.get(robot, scene, build)
 
@@ -158,11 +167,9 @@ class CollisionWorld:
     @property
     def exact(self) -> FclWorld:
         """The FCL world of the same robot and shapes (built on first use)."""
-        world = self.__dict__.get("_exact")
-        if world is None:
-            world = FclWorld(self.robot, self.shapes)
-            self.__dict__["_exact"] = world  # a benign race: two equal worlds
-        return world
+        if self._exact is None:
+            self._exact = FclWorld(self.robot, self.shapes)  # a benign race: two equal worlds
+        return self._exact
 
     def in_collision(self, q: ArrayLike) -> bool | NDArray[np.bool_]:
         """Whether ``q`` (7,) or each row of ``q`` (N, 7) penetrates an obstacle or itself
