@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -11,6 +12,8 @@ from real_data import require_data
 from arc_editor.bench.repair import conditions, load_repair_data
 from arc_editor.cli import main
 from arc_editor.errors import LfdError
+from arc_editor.lfd import LearningParameters
+from arc_editor.lfd.parameters import THESIS_REPAIR_PARAMETERS
 from arc_editor.paths import CONSTRAINTS_DIR, data_dir
 
 DATA = data_dir() / "cairo_lfd" / "cup_pour_repair"
@@ -140,3 +143,16 @@ def test_same_layout_without_pouring_runs_unchanged(tmp_path: Path, capsys) -> N
     names = [row["name"] for row in report["conditions"]]
     assert names == ["Baseline", "+3 good", "Constrained"]
     assert all(row["trials"] == 2 for row in report["conditions"])
+
+
+def test_repair_starts_from_the_thesis_settings_and_flags_change_one_field(capsys) -> None:
+    require_data(DATA)
+    argv = ["bench", "repair", "--data", str(DATA), "--trials", "1", "--condition", "Baseline"]
+    assert main([*argv, "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["preset"] == "thesis"
+    assert report["learning_parameters"] == THESIS_REPAIR_PARAMETERS.to_json()
+    assert main([*argv, "--json", "--preset", "ours", "--keyframe-count", "30"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    expected = replace(LearningParameters(), keyframe_count=30)
+    assert report["learning_parameters"] == expected.to_json()

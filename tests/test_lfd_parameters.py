@@ -35,6 +35,10 @@ from arc_editor.lfd import LearningParameters
         ("culling_samples", 0, "integer from 1"),
         ("reconstruction_samples", "50", "integer from 1"),
         ("drop_repeats", 1, "true or false"),
+        ("relearn_unconstrained", "yes", "true or false"),
+        ("dtw_passes", 0, "integer from 1 to 100"),
+        ("keyframe_count", 0, "integer from 1"),
+        ("keyframe_count", 2.5, "integer from 1"),
         ("boundary_rule", "before", '"both" or "after"'),
         ("inherit", None, '"boundary" or "segment"'),
         ("reference", -1, "index ≥ 0"),
@@ -80,3 +84,11 @@ def test_long_values_are_cut_in_the_message() -> None:
     with pytest.raises(LfdError) as info:
         LearningParameters(reference="x" * 10_000)
     assert len(str(info.value)) < 200
+
+
+def test_keyframe_count_sets_the_interval_from_the_aligned_length() -> None:
+    assert LearningParameters(interval=20).interval_for(2000) == 20
+    counted = LearningParameters(keyframe_count=20)
+    assert counted.interval_for(2000) == 100
+    assert counted.interval_for(7) == 1  # never below one step
+    assert LearningParameters.from_json(counted.to_json()) == counted

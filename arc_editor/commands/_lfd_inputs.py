@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -14,7 +15,12 @@ from arc_editor.demos import find_demo_files, load_demonstrations
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError
 from arc_editor.lfd import LearningParameters
-from arc_editor.lfd.parameters import BANDWIDTH_RANGE, MAX_SAMPLES, MAX_STEPS
+from arc_editor.lfd.parameters import (
+    BANDWIDTH_RANGE,
+    MAX_SAMPLES,
+    MAX_STEPS,
+    THESIS_REPAIR_PARAMETERS,
+)
 
 
 def reference_argument(text: str) -> str | int:
@@ -29,69 +35,120 @@ def reference_argument(text: str) -> str | int:
         ) from None
 
 
-def add_learning_arguments(parser: argparse.ArgumentParser) -> None:
-    defaults = LearningParameters()
-    group = parser.add_argument_group("learning parameters")
+PRESETS: dict[str, LearningParameters] = {
+    "ours": LearningParameters(),
+    "thesis": THESIS_REPAIR_PARAMETERS,
+}
+"""Named starting points of ``--preset``; every flag given changes one field of it."""
+
+_FIELDS = {
+    "bandwidth": "bandwidth",
+    "boundary_rule": "boundary_rule",
+    "inherit": "inherit",
+    "reference": "reference",
+    "dtw_passes": "dtw_passes",
+    "window": "window",
+    "interval": "interval",
+    "keyframe_count": "keyframe_count",
+    "relearn_samples": "relearn_samples",
+    "relearn_unconstrained": "relearn_unconstrained",
+    "drop_repeats": "drop_repeats",
+    "samples": "reconstruction_samples",
+}
+"""argparse destination → :class:`LearningParameters` field."""
+
+
+def add_learning_arguments(parser: argparse.ArgumentParser, *, preset: str = "ours") -> None:
+    """The learning-parameter flags; unset ones keep the value of ``--preset`` (default
+    ``preset``), so ``bench repair`` can start from the thesis settings and ``build`` from ours."""
+    base = PRESETS[preset]
+    group = parser.add_argument_group("learning parameters (unset: the preset's value)")
+    group.add_argument(
+        "--preset",
+        choices=sorted(PRESETS),
+        default=preset,
+        help="starting settings: ours (the editor's) or thesis (one DTW pass, 20 keyframes, "
+        "every keyframe relearnt from 50 samples; bench repair's) (default %(default)s)",
+    )
     group.add_argument(
         "--bandwidth",
         type=bounded_float(*BANDWIDTH_RANGE, unit="rad"),
-        default=defaults.bandwidth,
-        help=f"KDE bandwidth in joint space, rad (default {defaults.bandwidth})",
+        help=f"KDE bandwidth in joint space, rad ({base.bandwidth})",
     )
     group.add_argument(
         "--boundary-rule",
         choices=("both", "after"),
-        default=defaults.boundary_rule,
         help="constraints of a boundary keyframe: both sides of the transition "
-        "(default) or only the set after it (the lab's rule)",
+        f"or only the set after it (the lab's rule) ({base.boundary_rule})",
     )
     group.add_argument(
         "--inherit",
         choices=("boundary", "segment"),
-        default=defaults.inherit,
         help="constraints of intermediate keyframes: the preceding boundary "
-        "keyframe's (default, as in the thesis) or the segment's",
+        f"keyframe's (as in the thesis) or the segment's ({base.inherit})",
     )
     group.add_argument(
         "--reference",
         type=reference_argument,
-        default=str(defaults.reference),
-        help="DTW reference: longest (default), shortest or a demo index",
+        help=f"DTW reference: longest, shortest or a demo index ({base.reference})",
+    )
+    group.add_argument(
+        "--dtw-passes",
+        type=bounded_int(1, 100),
+        help=f"most DTW passes; 1 aligns every demo to the reference once ({base.dtw_passes})",
     )
     group.add_argument(
         "--window",
         type=bounded_int(1, MAX_STEPS),
-        default=defaults.window,
-        help=f"aligned steps per keyframe window (default {defaults.window})",
+        help=f"aligned steps per keyframe window ({base.window})",
     )
     group.add_argument(
         "--interval",
         type=bounded_int(1, MAX_STEPS),
-        default=defaults.interval,
-        help=f"steps between intermediate keyframes (default {defaults.interval})",
+        help="steps between intermediate keyframes, unless --keyframe-count is given "
+        f"({base.interval})",
+    )
+    group.add_argument(
+        "--keyframe-count",
+        type=bounded_int(1, MAX_STEPS),
+        help="space intermediate keyframes at the aligned length divided by this "
+        f"({base.keyframe_count or 'off: --interval'})",
+    )
+    group.add_argument(
+        "--relearn-samples",
+        type=bounded_int(1, MAX_SAMPLES),
+        help=f"samples drawn per keyframe when relearning ({base.relearn_samples})",
+    )
+    group.add_argument(
+        "--relearn-unconstrained",
+        action=argparse.BooleanOptionalAction,
+        help="relearn keyframes without constraints too, from their own samples "
+        f"({'on' if base.relearn_unconstrained else 'off'})",
+    )
+    group.add_argument(
+        "--drop-repeats",
+        action=argparse.BooleanOptionalAction,
+        help="drop a keyframe's repeated consecutive frames (the arm at rest) "
+        f"({'on' if base.drop_repeats else 'off'})",
     )
     group.add_argument(
         "--samples",
         type=bounded_int(1, MAX_SAMPLES),
-        default=defaults.reconstruction_samples,
-        help="samples per keyframe when reconstructing (default "
-        f"{defaults.reconstruction_samples})",
+        help=f"samples per keyframe when reconstructing ({base.reconstruction_samples})",
     )
 
 
 def learning_parameters(args: argparse.Namespace) -> LearningParameters:
-    reference: str | int = args.reference
+    """The preset with every flag the user gave applied."""
+    changes: dict[str, Any] = {}
+    for dest, field in _FIELDS.items():
+        value = getattr(args, dest, None)
+        if value is not None:
+            changes[field] = value
+    reference = changes.get("reference")
     if isinstance(reference, str) and reference.isdigit():
-        reference = int(reference)
-    return LearningParameters(
-        reference=reference,
-        window=args.window,
-        interval=args.interval,
-        boundary_rule=args.boundary_rule,
-        inherit=args.inherit,
-        bandwidth=args.bandwidth,
-        reconstruction_samples=args.samples,
-    )
+        changes["reference"] = int(reference)
+    return replace(PRESETS[args.preset], **changes)
 
 
 def expand_demo_paths(items: Sequence[str]) -> list[Path]:

@@ -63,7 +63,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     repair.add_argument("--condition", action="append", help="run only this condition (repeat)")
     repair.add_argument("--json", action="store_true", help="print the results as JSON")
     repair.add_argument("--paths-out", metavar="FILE", help="write every reconstructed path")
-    add_learning_arguments(repair)
+    add_learning_arguments(repair, preset="thesis")
     add_fit_arguments(repair)
     repair.set_defaults(_bench=run_repair)
     add_sampling_parser(kinds)
@@ -325,11 +325,12 @@ def run_repair(args: argparse.Namespace) -> int:
         data = replace(data, constraints=fitted)
         if not args.json:
             print(format_fit_report(fit))
+    params = learning_parameters(args)
     with Progress("trials", quiet=args.json) as progress:
         oracle, results = repair.run_benchmark(
             data,
             trials=args.trials,
-            params=learning_parameters(args),
+            params=params,
             scene=scene,
             keep_paths=bool(args.paths_out),
             progress=progress,
@@ -349,12 +350,17 @@ def run_repair(args: argparse.Namespace) -> int:
                 "oracle": oracle.to_json(),
                 "label_consistency": labels,
                 "fit": None if fit is None else fit.to_json(),
+                "preset": args.preset,
+                "learning_parameters": params.to_json(),
                 "conditions": rows,
             },
             indent=1,
         )
         return 0
-    print(f"skill repair on {directory} ({args.trials} trials per condition)")
+    print(
+        f"skill repair on {directory} ({args.trials} trials per condition, "
+        f"--preset {args.preset} learning settings)"
+    )
     print(repair.format_repair_table(rows))
     print(repair.oracle_summary(oracle))
     if args.paths_out:

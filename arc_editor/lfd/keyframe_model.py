@@ -138,7 +138,7 @@ def relearn(
     )
     validity = check_configurations(robot, constraints, keyframe.constraint_ids, samples)
     kept = samples[validity.valid]
-    if not keyframe.constraint_ids:
+    if not keyframe.constraint_ids and not params.relearn_unconstrained:
         kept = keyframe.data
     status = "ok" if len(kept) else "infeasible"
     return replace(

@@ -51,6 +51,7 @@ checks of the path would mean nothing."""
 
 INTEGER_BOUNDS: dict[str, tuple[int, int, str]] = {
     "window": (1, MAX_STEPS, "aligned steps"),
+    "dtw_passes": (1, 100, "DTW passes"),
     "interval": (1, MAX_STEPS, "aligned steps"),
     "relearn_samples": (1, MAX_SAMPLES, "samples"),
     "culling_samples": (1, MAX_SAMPLES, "samples"),
@@ -116,14 +117,23 @@ class LearningParameters:
     """
 
     reference: str | int = "longest"
+    dtw_passes: int = 10
+    """Most DTW passes of the alignment; 1 is one path per demonstration against the reference,
+    each reference step taking the middle of its matched frames (no re-referencing)."""
     window: int = 10
     interval: int = 20
+    keyframe_count: int | None = None
+    """Intermediate keyframe spacing as a count: ``interval`` becomes the aligned length divided
+    by it (at least 1), so the skill has about this many keyframes whatever its length."""
     boundary_rule: str = "both"
     inherit: str = "boundary"
     """Intermediate keyframes inherit the preceding boundary's constraints, or the segment's."""
     drop_repeats: bool = True
     bandwidth: float = REFERENCE_BANDWIDTH
     relearn_samples: int = 500
+    relearn_unconstrained: bool = False
+    """Also relearn keyframes without constraints (their KDE refit on ``relearn_samples`` of its
+    own samples, which widens it by √2); off, they keep the demonstration points."""
     culling_samples: int = 50
     culling_threshold: float = -1000.0
     reconstruction_samples: int = 50
@@ -135,8 +145,15 @@ class LearningParameters:
             object.__setattr__(self, name, _integer(name, getattr(self, name), low, high, unit))
         for name, (low, high, unit) in REAL_BOUNDS.items():
             object.__setattr__(self, name, _real(name, getattr(self, name), low, high, unit))
-        if not isinstance(self.drop_repeats, bool):
-            _fail("drop_repeats", "true or false", self.drop_repeats)
+        for name in ("drop_repeats", "relearn_unconstrained"):
+            if not isinstance(getattr(self, name), bool):
+                _fail(name, "true or false", getattr(self, name))
+        if self.keyframe_count is not None:
+            object.__setattr__(
+                self,
+                "keyframe_count",
+                _integer("keyframe_count", self.keyframe_count, 1, MAX_STEPS, "keyframes"),
+            )
         if self.boundary_rule not in ("both", "after"):
             _fail("boundary_rule", '"both" or "after"', self.boundary_rule)
         if self.inherit not in ("boundary", "segment"):
@@ -148,6 +165,12 @@ class LearningParameters:
             object.__setattr__(self, "reference", int(reference))
         elif reference not in ("longest", "shortest"):
             _fail("reference", '"longest", "shortest" or a demo index', reference)
+
+    def interval_for(self, aligned_length: int) -> int:
+        """Steps between intermediate keyframes for an alignment of ``aligned_length`` steps."""
+        if self.keyframe_count is None:
+            return self.interval
+        return max(1, aligned_length // self.keyframe_count)
 
     @property
     def scaled_culling_threshold(self) -> float:
@@ -169,3 +192,16 @@ class LearningParameters:
                 unknown[0], f"unknown learning parameters {unknown}; known: {sorted(known)}"
             )
         return cls(**payload)
+
+
+THESIS_REPAIR_PARAMETERS = LearningParameters(
+    dtw_passes=1,
+    window=11,
+    keyframe_count=20,
+    relearn_samples=50,
+    relearn_unconstrained=True,
+    drop_repeats=False,
+)
+"""The settings of an independent implementation of the thesis's skill repair (Table 2.2):
+one DTW pass against the longest demonstration, about 20 keyframes with ±5-step windows, every
+keyframe relearnt from 50 samples. ``bench repair`` starts from them (``--preset thesis``)."""

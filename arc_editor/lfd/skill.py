@@ -160,14 +160,16 @@ def build_skill(
         raise LfdError(f"demonstrations come from different robots: {sorted(robots)}")
     timings: dict[str, float] = {}
     start = time.perf_counter()
-    alignment = align_demonstrations(demos, reference=params.reference)
+    alignment = align_demonstrations(
+        demos, reference=params.reference, max_iterations=params.dtw_passes
+    )
     timings["align_s"] = time.perf_counter() - start
     _check_known(frozenset().union(*alignment.applied), constraints, "the demonstrations")
     mark = time.perf_counter()
     specs = segment_keyframes(
         alignment.applied,
         window=params.window,
-        interval=params.interval,
+        interval=params.interval_for(alignment.length),
         boundary_rule=params.boundary_rule,
         inherit=params.inherit,
     )
