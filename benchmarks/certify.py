@@ -1,9 +1,10 @@
 """Certified motion checks vs the dense sampled check, on the same paths in the same run.
 
 Paths: the built-in skill's reconstruction (its waypoint lines, and the dense path at the
-skill's ``interpolation_step``) and Domain III plans — IPD (KF points, biased sampling) on every
-participant of the real ``cairo_lfd/ipd_pouring`` data, with and without the narrow-gap box,
-seeds 0…N-1 — saved as trajectory files (``--plans DIR``, reused when present) and read back.
+skill's ``interpolation_step``) and Domain III plans — IPD (KF+resample points, biased
+sampling) on every participant of the real ``cairo_lfd/ipd_pouring`` data, with and without the
+narrow-gap box, seeds 0…N-1 — saved as trajectory files (``--plans DIR``, reused when present)
+and read back.
 
 Per path, medians over ``--repeats``:
 
@@ -66,7 +67,7 @@ def domain3_plans(robot: Sawyer, seeds: int, directory: Path) -> list[tuple[str,
     root = data_dir() / "cairo_lfd" / "ipd_pouring"
     plans = []
     for case in domain3_cases(root, robot=robot):
-        condition = IpdCondition("biased", "kf", case.narrow_gap)
+        condition = IpdCondition("biased", "kf+resample", case.narrow_gap)
         for seed in range(seeds):
             gap = "gap" if case.narrow_gap else "no-gap"
             label = f"{case.participant} {gap} seed {seed}"
@@ -144,7 +145,7 @@ def main() -> None:
     )
     gap_scene = workspace.scene.with_obstacle_enabled("narrow_gap_box", True)
     rows.append(measure(robot, "built-in waypoints, gap box", waypoints, gap_scene, args.repeats))
-    print("Domain III plans (IPD, KF, biased)")
+    print("Domain III plans (IPD, KF+resample, biased)")
     plans = domain3_plans(robot, args.seeds, args.plans)
     for label, file, scene in plans:
         rows.append(measure(robot, label, load_trajectory(file).path.q, scene, args.repeats))

@@ -201,7 +201,8 @@ def test_certified_and_dense_agree_on_the_builtin_reconstruction(
 
 
 def test_certified_and_dense_agree_on_domain_iii_plans(robot: Sawyer) -> None:
-    """Plans of the real pouring data (IPD, KF points), with and without the narrow-gap box."""
+    """Plans of the real pouring data (IPD, KF+resample points: bridged off the manifolds, and
+    most succeed), with and without the narrow-gap box."""
     from arc_editor.bench.ipd import IpdCondition, domain3_cases, domain_settings
     from arc_editor.planning.ipd import plan_ipd
 
@@ -209,7 +210,7 @@ def test_certified_and_dense_agree_on_domain_iii_plans(robot: Sawyer) -> None:
     cases = [c for c in domain3_cases(root, robot=robot) if c.participant == "participant_1"]
     checked = 0
     for case in cases:
-        condition = IpdCondition("biased", "kf", case.narrow_gap)
+        condition = IpdCondition("biased", "kf+resample", case.narrow_gap)
         result = plan_ipd(case.problem, domain_settings(3, condition, 5.0), seed=0)
         if not result.success:
             continue

@@ -392,17 +392,18 @@ def test_plan_button_in_the_browser_previews_the_planned_path() -> None:
             wait_for_view(page)
             page.get_by_role("tab", name="Plan").click()  # the Plan mode
             page.get_by_role("combobox", name="Method").click()
-            page.get_by_role("option", name="KF", exact=True).click()
+            # KF+resample: the built-in skill's seed-0 KF sample lies beyond the relaxed tolerance
+            page.get_by_role("option", name="KF+resample", exact=True).click()
             page.wait_for_timeout(300)
             page.get_by_role("button", name="Plan", exact=True).click()
-            summary_text = page.get_by_text(re.compile(r"success — plan \(KF"))
+            summary_text = page.get_by_text(re.compile(r"success — plan \(KF\+resample"))
             summary_text.wait_for(timeout=60_000)
             assert wait_until(lambda: not skill.preview.summary.running, 15)
             summary_text.scroll_into_view_if_needed()  # the summary shows in the screenshot
             page.wait_for_timeout(2000)  # let the renderer draw the planned path
             page.screenshot(path="/tmp/plan.png")
         summary = controller.state.gui["skill"]["plan"]
-        assert summary["success"] and summary["method"] == "kf", summary
+        assert summary["success"] and summary["method"] == "kf+resample", summary
         q = preview_q(controller)
         assert q.shape != reconstruction_q.shape or not np.allclose(q, reconstruction_q)
         assert PLAN_NODE in controller.state and not controller.state[PATH_NODE].visible

@@ -1,11 +1,14 @@
 """Thesis Tables 4.2 and 4.3: IPD-Relaxation under every condition, on the real demonstrations.
 
-Domain II (2D agent): sampling (biased/uniform) × intersection points (KF/CO/OO); Domain III
-(Sawyer pouring): sampling × narrow-gap collision object (yes/no) × KF/CO/OO. Each participant
-directory gives one learnt model (built once); each trial is one seeded IPD-Relaxation run.
-Success is the fraction of trials whose joined path passed the independent re-check; PL, A2S,
-A2F and planning time are over successful trials only, as in the thesis. The thesis's own rows,
-printed beside ours, are in :mod:`arc_editor.bench.thesis`.
+Domain II (2D agent): sampling (biased/uniform) × intersection points (KF, KF+resample, CO,
+OO); Domain III (Sawyer pouring): sampling × narrow-gap collision object (yes/no) × the same
+four. KF is the thesis's keyframe-only condition (one sample, as it is); KF+resample, ours,
+redraws until a sample lies within the relaxed tolerance (:mod:`arc_editor.planning.omega`) and
+is printed beside the thesis's KF row. Each participant directory gives one learnt model (built
+once); each trial is one seeded IPD-Relaxation run. Success is the fraction of trials whose
+joined path passed the independent re-check; PL, A2S, A2F and planning time are over successful
+trials only, as in the thesis. The thesis's own rows, printed beside ours, are in
+:mod:`arc_editor.bench.thesis`.
 """
 
 from __future__ import annotations
@@ -28,11 +31,13 @@ from arc_editor.domains.agent2d import EPSILON_PX, load_domain2_problem, load_go
 from arc_editor.errors import PlanningError
 from arc_editor.planning.ipd import IpdSettings, plan_ipd
 from arc_editor.planning.metrics import path_metrics
+from arc_editor.planning.omega import METHOD_LABELS, METHODS
 from arc_editor.planning.skill_problem import load_pouring_problem
 from arc_editor.planning.space import PlanningProblem
 from arc_editor.robot import Sawyer
 
-METHOD_ORDER = ("kf", "co", "oo")
+THESIS_METHOD = {"kf+resample": "kf"}
+"""The thesis row printed beside a method that is not a thesis condition: the one it varies."""
 TASK_UNIT = {2: "px", 3: "m"}
 """Unit of path lengths per domain: the 2D agent's pixels, the Sawyer tool's metres."""
 TRIAL_SEED_STRIDE = 1000
@@ -47,8 +52,16 @@ class IpdCondition(NamedTuple):
 
     @property
     def label(self) -> str:
+        """``biased gap KF+resample``: the words ``--condition`` selects by."""
         gap = "" if self.narrow_gap is None else (" gap" if self.narrow_gap else " no-gap")
-        return f"{self.sampling}{gap} {self.method.upper()}"
+        return f"{self.sampling}{gap} {METHOD_LABELS[self.method]}"
+
+    def named_by(self, words: str) -> bool:
+        """Whether every whitespace-separated word of ``words`` is a word of :attr:`label`
+        (case-insensitive): whole words, so ``KF`` is not ``KF+resample``, nor ``gap``
+        ``no-gap``; ``"biased OO"`` names both scenes' biased OO rows."""
+        mine = set(self.label.lower().split())
+        return bool(words.split()) and set(words.lower().split()) <= mine
 
 
 class Trial(NamedTuple):
@@ -85,8 +98,26 @@ def conditions(domain: int) -> list[IpdCondition]:
         IpdCondition(sampling, method, gap)
         for sampling in ("biased", "uniform")
         for gap in gaps
-        for method in METHOD_ORDER
+        for method in METHODS
     ]
+
+
+def select_conditions(domain: int, only: Iterable[str] | None = None) -> list[IpdCondition]:
+    """The conditions some entry of ``only`` names (:meth:`IpdCondition.named_by`), in table
+    order; all of them without ``only``.
+
+    Raises:
+        PlanningError: ``only`` names none (the message lists the labels).
+    """
+    wanted = list(only or [])
+    every = conditions(domain)
+    chosen = [c for c in every if not wanted or any(c.named_by(w) for w in wanted)]
+    if not chosen:
+        raise PlanningError(
+            f"no Domain {domain} condition is named by {wanted} (conditions: "
+            f"{', '.join(c.label for c in every)})"
+        )
+    return chosen
 
 
 def participant_dirs(root: str | Path, *, marker: Callable[[Path], bool]) -> list[Path]:
@@ -136,15 +167,11 @@ def run_trials(
     progress: Callable[[int, int], None] | None = None,
     keep_paths: bool = False,
 ) -> list[Trial]:
-    """Every condition × case × trial; ``only`` keeps conditions whose label contains a word."""
+    """Every condition × case × trial; ``only`` as in :func:`select_conditions`."""
     if trials < 1:
         raise PlanningError("trials must be at least 1")
     cases = list(cases)
-    chosen = [
-        c
-        for c in conditions(domain)
-        if not only or any(word.lower() in c.label.lower() for word in only)
-    ]
+    chosen = select_conditions(domain, only)
     participants = sorted({case.participant for case in cases})
     runs = [
         (condition, case, t)
@@ -225,11 +252,12 @@ def summarise(domain: int, records: list[Trial]) -> list[dict[str, Any]]:
         if not mine:
             continue
         good = [r for r in mine if r.success]
+        thesis_method = THESIS_METHOD.get(condition.method, condition.method)
         thesis = (
-            TABLE_4_2_DOMAIN2.get((condition.sampling, condition.method))
+            TABLE_4_2_DOMAIN2.get((condition.sampling, thesis_method))
             if domain == 2
             else TABLE_4_3_DOMAIN3.get(
-                (condition.sampling, bool(condition.narrow_gap), condition.method)
+                (condition.sampling, bool(condition.narrow_gap), thesis_method)
             )
         )
         reasons: dict[str, int] = {}
@@ -242,6 +270,7 @@ def summarise(domain: int, records: list[Trial]) -> list[dict[str, Any]]:
                 "sampling": condition.sampling,
                 "narrow_gap": condition.narrow_gap,
                 "method": condition.method,
+                "label": condition.label,
                 "trials": len(mine),
                 "success": 100.0 * len(good) / len(mine),
                 "path_length": _stats([r.path_length for r in good if r.path_length is not None]),
@@ -255,6 +284,7 @@ def summarise(domain: int, records: list[Trial]) -> list[dict[str, Any]]:
                 "samples": _stats([float(r.samples) for r in mine]),
                 "failures": reasons,
                 "thesis": thesis,
+                "thesis_method": thesis_method,
             }
         )
     return rows

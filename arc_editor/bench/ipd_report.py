@@ -10,6 +10,10 @@ from typing import Any
 
 from arc_editor.bench.ipd import TASK_UNIT, TRIAL_SEED_STRIDE
 from arc_editor.bench.thesis import TABLES_4_2_4_3_SETUP
+from arc_editor.planning.omega import METHOD_LABELS
+
+PT_WIDTH = max(len(label) for label in METHOD_LABELS.values())
+"""Width of the intersection-point column (``KF+resample``)."""
 
 
 def _cell(stats: dict[str, float] | None, digits: int) -> str:
@@ -21,7 +25,7 @@ def _cell(stats: dict[str, float] | None, digits: int) -> str:
 def format_ipd_table(domain: int, rows: list[dict[str, Any]]) -> str:
     """The thesis's table layout, ours beside theirs (``ours | thesis``)."""
     unit = TASK_UNIT[domain]
-    head = "Sampling  " + ("Gap  " if domain == 3 else "") + "Pt  "
+    head = "Sampling  " + ("Gap  " if domain == 3 else "") + f"{'Pt':<{PT_WIDTH}} "
     head += f"{'Success %':>17}  {'PL (' + unit + ')':>24}  {'A2S (DTW)':>26}  "
     head += f"{'A2F %':>20}  {'PT s (median)':>26}"
     lines = [head, "-" * len(head)]
@@ -31,7 +35,7 @@ def format_ipd_table(domain: int, rows: list[dict[str, Any]]) -> str:
         pt = row["planning_time_s"]
         pt_text = f"{_cell(pt, 2)} ({pt['median']:.2f})" if pt else "—"
         lines.append(
-            f"{row['sampling']:<9} {gap}{row['method'].upper():<3} "
+            f"{row['sampling']:<9} {gap}{METHOD_LABELS[row['method']]:<{PT_WIDTH}} "
             f"{row['success']:>6.1f} | {thesis.get('success', float('nan')):>6.1f}  "
             f"{_cell(row['path_length'], 2):>14} | {thesis.get('pl', float('nan')):>7.2f}  "
             f"{_cell(row['a2s'], 2):>15} | {thesis.get('a2s', float('nan')):>8.0f}  "
@@ -52,21 +56,21 @@ def format_report(
         f"participant(s) {participants}; ours | thesis ({TABLES_4_2_4_3_SETUP}); participant p, "
         f"trial t: seed S + {TRIAL_SEED_STRIDE}p + t\n"
     )
-    drawn = ", ".join(
-        f"{r['sampling']}{'' if r['narrow_gap'] is None else (' gap' if r['narrow_gap'] else '')} "
-        f"{r['method'].upper()} {r['samples']['median']:.0f}"
-        for r in rows
-    )
+    drawn = ", ".join(f"{r['label']} {r['samples']['median']:.0f}" for r in rows)
     lines = [
         header,
         format_ipd_table(domain, rows),
         f"planner samples drawn per trial (median): {drawn}",
     ]
+    if any(r["thesis_method"] != r["method"] for r in rows):
+        lines.append(
+            "KF+resample is not a thesis condition: the thesis's KF row is beside it; KF takes "
+            "one keyframe sample as it is"
+        )
     for row in rows:
-        label = f"{row['sampling']} {row['method'].upper()}"
-        if row["narrow_gap"] is not None:
-            label += " gap" if row["narrow_gap"] else " no-gap"
-        lines += [f"  {label}: {count}× {reason}" for reason, count in row["failures"].items()]
+        lines += [
+            f"  {row['label']}: {count}× {reason}" for reason, count in row["failures"].items()
+        ]
     return "\n".join(lines)
 
 
@@ -94,8 +98,8 @@ def relative_to_co(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 def format_relative_to_co(ratios: list[dict[str, Any]]) -> str:
     """One line per row of :func:`relative_to_co` that has a CO baseline."""
     return "\n".join(
-        f"  {r['sampling']:<8} {r['method'].upper()} gap={r['narrow_gap']}: median time (all "
-        f"trials) {r['median_time_all_trials_s']:.2f} s = {r['median_time_vs_co']:.2f}× CO's; "
+        f"  {r['sampling']:<8} {METHOD_LABELS[r['method']]} gap={r['narrow_gap']}: median time "
+        f"(all trials) {r['median_time_all_trials_s']:.2f} s = {r['median_time_vs_co']:.2f}× CO's; "
         f"success {r['success_minus_co']:+.1f} points vs CO"
         for r in ratios
         if r["median_time_vs_co"] is not None

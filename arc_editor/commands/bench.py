@@ -77,9 +77,11 @@ def add_ipd_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser
         help="thesis Tables 4.2/4.3: IPD-Relaxation under every condition on the real demos",
         description="Learn each participant's model from --demos (a participant directory or a "
         "folder of participant_* directories), then run --trials seeded IPD-Relaxation plans per "
-        "condition: sampling (biased/uniform) × intersection points (KF/CO/OO), and for Domain "
-        "III with and without the narrow-gap box. Prints the thesis's table layout, ours | "
-        "thesis; PL, A2S, A2F and time over successful trials only.",
+        "condition: sampling (biased/uniform) × intersection points (KF, KF+resample, CO, OO), "
+        "and for Domain III with and without the narrow-gap box. KF takes one keyframe sample "
+        "as it is (the thesis's keyframe-only); KF+resample redraws it until it lies within the "
+        "relaxed tolerance (ours, beside the thesis's KF). Prints the thesis's table layout, "
+        "ours | thesis; PL, A2S, A2F and time over successful trials only.",
     )
     ipd.add_argument("--domain", type=int, choices=(2, 3), required=True)
     ipd.add_argument(
@@ -108,7 +110,9 @@ def add_ipd_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser
         "--condition",
         action="append",
         metavar="WORD",
-        help="run only conditions whose label contains WORD (e.g. OO, uniform, gap; repeat)",
+        help="run only the conditions WORD names: each of its words a whole word of the "
+        "label, e.g. KF (not KF+resample), KF+resample, 'uniform gap OO' (gap, not no-gap); "
+        "repeat for more",
     )
     ipd.add_argument("--json", action="store_true", help="print the rows as JSON")
     ipd.add_argument("-o", "--output", metavar="FILE", help="write rows and every trial (JSON)")
@@ -134,6 +138,7 @@ def run_ipd(args: argparse.Namespace) -> int:
         raise ArcEditorError("--plot draws Domain II (the 2D world); use it with --domain 2")
     if args.plot:
         plots.require_matplotlib()
+    ipd.select_conditions(args.domain, args.condition)  # a bad --condition fails before loading
     if args.demos and args.data:
         raise ArcEditorError("give --demos (participant folders) or --data (a data set), not both")
     source: Path | Task

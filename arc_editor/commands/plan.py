@@ -11,7 +11,7 @@ from arc_editor.commands._argtypes import positive_float, random_seed
 from arc_editor.commands._output import print_json, strict_json, warn_replaced
 from arc_editor.planning.constrained import PLANNERS
 from arc_editor.planning.ipd import SAMPLINGS
-from arc_editor.planning.omega import METHODS
+from arc_editor.planning.omega import METHOD_LABELS, METHODS
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -19,7 +19,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "plan",
         help="plan a constraint-compliant path through a skill (IPD-Relaxation)",
         description="Intersection points at every constraint transition (Omega Optimization, "
-        "keyframe samples or constraint-only optimisation), then a constrained plan per "
+        "a keyframe sample as it is (kf) or redrawn until near the constraints (kf+resample), "
+        "or constraint-only optimisation), then a constrained plan per "
         "segment, re-checked densely for collisions and constraints. Writes a trajectory the "
         "editor previews (`serve --trajectory FILE`). Without --skill, the default scene's "
         "built-in skill is learnt and planned.",
@@ -169,7 +170,8 @@ def run(args: argparse.Namespace) -> int:
         print_json(summary, indent=1)
     elif result.success:
         print(
-            f"planned {label} ({args.method.upper()}, {args.sampling}): {summary['states']} states "
+            f"planned {label} ({METHOD_LABELS[args.method]}, {args.sampling}): "
+            f"{summary['states']} states "
             f"in {result.planning_time_s:.2f} s (intersection points "
             f"{result.intersection_time_s:.2f} s), tool path {summary['path_length_m']:.3f} m, "
             f"A2F {100 * summary['a2f']:.2f} %"

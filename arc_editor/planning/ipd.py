@@ -8,8 +8,9 @@ both-sides rule; :mod:`arc_editor.lfd.keyframes`), which is the union ``set(upco
 that Alg. 4 assembles from one-sided keyframes. Consecutive points are then joined by a
 constrained plan on the constraints in force between them — the intersection of the two
 keyframes' sets — whose samples are drawn, with probability ``biased``, from the intermediate
-keyframes' distributions of that segment (the rest uniform, for completeness). KF points off
-the manifold are admitted with the relaxed tolerance and show in the adherence to function.
+keyframes' distributions of that segment (the rest uniform, for completeness). KF and
+KF+resample points off the manifold are admitted with the relaxed tolerance and show in the
+adherence to function; a KF point beyond it fails its segment (thesis §4.3.4).
 
 A cancelled plan (:mod:`arc_editor.planning.cancel`) raises
 :class:`~arc_editor.errors.PlanningCancelled` out of :func:`plan_ipd` — never a failed
@@ -49,7 +50,8 @@ class IpdSettings(NamedTuple):
     relaxed_distance: float = 0.15
     """How far (joint ∞-norm) an off-manifold end state may lie from its projection: the
     thesis's CBiRRT2 ε-tolerance (its relaxed tolerance is not given). With the CBiRRT2 q-step,
-    0.35, keyframe-only points succeeded in 67–100 % of Domain III plans instead of 56–67 %."""
+    0.35, resampled keyframe points (KF+resample) succeeded in 67–100 % of Domain III plans
+    instead of 56–67 %."""
     max_attempts: int = 20
     shortcut_attempts: int = 40
 
@@ -72,7 +74,8 @@ class IpdResult(NamedTuple):
     """The skill keyframe index of each node (as ``nodes``)."""
     node_kinds: tuple[str, ...] = ()
     """What each node is: ``"start"``, ``"intersection"`` (an intersection point of a
-    transition keyframe, on every constraint of ``node_ids``) or ``"end"``."""
+    transition keyframe, on every constraint of ``node_ids`` unless a KF or KF+resample point
+    off them) or ``"end"``."""
 
     @property
     def samples(self) -> int:

@@ -1,5 +1,5 @@
-"""Intersection points for IPD-Relaxation: Omega Optimization (OO), constraint-only (CO) and
-keyframe-only (KF).
+"""Intersection points for IPD-Relaxation: Omega Optimization (OO), constraint-only (CO),
+keyframe-only (KF) and keyframe samples resampled until near the constraints (KF+resample).
 
 Omega Optimization (thesis Alg. 5, Eq. 4.6) minimises, from a keyframe candidate
 :math:`q_{kf}`,
@@ -20,11 +20,31 @@ and the *groove loss* of RelaxedIK (Rakita et al.)
 
 steep near zero and quadratic far away, so several terms can be summed without one swamping
 the rest. L-BFGS-B (scipy) minimises it inside the configuration bounds with analytic
-gradients. CO is the same program with :math:`w_p = w_r = 0` from a uniform seed; KF uses the
-candidate itself. Every optimised point then passes the *omega test*
+gradients. CO is the same program with :math:`w_p = w_r = 0` from a uniform seed. Every
+optimised point then passes the *omega test*
 (:func:`~arc_editor.planning.projection.project_nearby`): it must project onto the combined
 constraints within ``omega_tolerance`` (thesis: 0.075) and be collision-free; the projection
-(strictly on the constraints) is the intersection point.
+(strictly on the constraints) is the intersection point. OO and CO draw again, up to
+``max_attempts`` times, while the test fails (Alg. 4's ``while !valid`` loop).
+
+KF is the thesis's *Keyframe-Only* condition (§4.3.4 (2): "utilize points directly sampled from
+the constraint transition keyframe distributions as the intersection points"; §4.2.5: "some
+evaluation conditions directly use this sampled point without optimization"): **one** draw of
+the keyframe's distribution (clipped into the joint limits) is the intersection point, whether
+or not it satisfies the combined constraints — nothing is resampled, optimised or projected.
+Off the constraints it is reported ``on_manifold=False``, and the segment planner must start and
+end at it: it admits such an end state only when its projection onto the segment's constraints
+lies within the relaxed tolerance (§4.3.4: "injected into the tree with a relaxed ε tolerance";
+:mod:`arc_editor.planning.constrained`) and bridges it there, counted off the manifold in A2F;
+a sample farther off fails that segment. That is why the thesis's KF fails in Domain III
+(0.8–11.2 % success, Table 4.3) where demonstrators' keyframes lie off the constraint
+intersections, yet succeeds in the simpler Domain II (100 %, Table 4.2). The only early verdict
+is a sample in collision, which no segment could use either.
+
+KF+resample (ours, not a thesis condition) keeps drawing, up to ``max_attempts`` times, until a
+sample is collision-free and within the relaxed tolerance of the combined constraints, and takes
+that sample as it is: it hides most of what makes keyframe-only points fail, so it succeeds far
+more often than the thesis's KF; ``bench ipd`` shows both rows.
 
 A cancel token is checked before every attempt and every objective evaluation: the
 :class:`~arc_editor.errors.PlanningCancelled` it raises inside L-BFGS-B leaves ``minimize``
@@ -45,7 +65,10 @@ from arc_editor.planning.cancel import CancelToken, token_or_never
 from arc_editor.planning.projection import project_nearby
 from arc_editor.planning.space import PlanningSpace
 
-METHODS = ("oo", "kf", "co")
+METHODS = ("kf", "kf+resample", "co", "oo")
+"""Every intersection-point method, in the order of the thesis's tables (KF, CO, OO)."""
+METHOD_LABELS = {"kf": "KF", "kf+resample": "KF+resample", "co": "CO", "oo": "OO"}
+"""How reports, ``bench ipd`` conditions and the editor's Method dropdown name each method."""
 GROOVE_WIDTH = 0.1
 GROOVE_SLOPE = 10.0
 
@@ -171,7 +194,8 @@ def intersection_point(
     """Alg. 4 lines 4–11 for one transition keyframe: draw, accept or optimise, test, repeat.
 
     ``draw_candidate(rng)`` samples the keyframe's distribution. A candidate that already
-    satisfies the combined constraints (and is free) is taken as it is, for every method.
+    satisfies the combined constraints (and is free) is taken as it is, for every method but
+    CO. KF draws once and never repeats (module doc).
 
     Raises:
         PlanningCancelled: ``cancel`` was cancelled (checked before every attempt, in the
@@ -186,9 +210,15 @@ def intersection_point(
         token.check()
         candidate = np.clip(np.asarray(draw_candidate(rng), dtype=float), space.lower, space.upper)
         free = not bool(space.collides(candidate[None])[0])
-        if free and bool(space.holds(ids, candidate)[0]) and method != "co":
+        holds = free and bool(space.holds(ids, candidate)[0])
+        if holds and method != "co":
             return IntersectionPoint(True, candidate, attempt, True, "")
-        if method == "kf":
+        if method == "kf":  # its one draw, as it is: never a second attempt (module doc)
+            if not free:
+                reason = "the keyframe sample is in collision (KF takes its one sample as it is)"
+                return IntersectionPoint(False, candidate, attempt, False, reason)
+            return IntersectionPoint(True, candidate, attempt, False, "")
+        if method == "kf+resample":
             near = project_nearby(
                 space,
                 ids,

@@ -24,7 +24,7 @@ from arc_editor.errors import ArcEditorError
 from arc_editor.lfd.skill import Skill
 from arc_editor.planning.cancel import CancelToken
 from arc_editor.planning.ipd import SAMPLINGS, IpdResult, IpdSettings, plan_ipd
-from arc_editor.planning.omega import METHODS
+from arc_editor.planning.omega import METHOD_LABELS, METHODS
 from arc_editor.planning.skill_problem import skill_problem
 from arc_editor.robot import Sawyer
 
@@ -46,7 +46,8 @@ class PlanRequest(NamedTuple):
 
     @property
     def label(self) -> str:
-        return f"{self.method.upper()}, {self.sampling}, seed {self.seed}"
+        method = METHOD_LABELS.get(self.method, self.method)
+        return f"{method}, {self.sampling}, seed {self.seed}"
 
 
 class PlanOutcome(NamedTuple):

@@ -16,6 +16,7 @@ import numpy as np
 import viser
 
 from arc_editor.constraints.registry import TEMPLATES
+from arc_editor.planning.omega import METHOD_LABELS, METHODS
 from arc_editor.ui.pending import PendingEvents
 from arc_editor.ui.skill_controller import SkillController
 from arc_editor.ui.skill_nodes import framing
@@ -26,9 +27,11 @@ NO_SELECTION = "(none)"
 STATE_TAGS = {"ok": "", "violating": " (violating)", "skipped": " (skipped)", "culled": " (culled)"}
 """How the Keyframe dropdown marks a ghost's state (see :attr:`Ghost.state`)."""
 HINT = "Click a ghost or choose a keyframe; shift-click a ghost to extend From–To."
-METHOD_LABELS = {"OO": "oo", "KF": "kf", "CO": "co"}
-"""Method dropdown label → IPD-Relaxation intersection-point method (thesis §4.2): Omega
-Optimisation, keyframe samples, constraint-only optimisation."""
+METHOD_CHOICES = {
+    METHOD_LABELS[method]: method for method in sorted(METHODS, key=lambda m: m != "oo")
+}
+"""Method dropdown label → IPD-Relaxation intersection-point method (thesis §4.2), the default
+Omega Optimisation first: OO, KF (one keyframe sample as it is), KF+resample, CO."""
 SAMPLINGS = ("biased", "uniform")
 NO_PLAN = "*No plan yet: **Plan** finds a constraint-compliant path through the skill.*"
 
@@ -99,7 +102,7 @@ class SkillPanels:
             )
             self.preview_info = gui.add_markdown("")
             self.method = gui.add_dropdown(
-                "Method", list(METHOD_LABELS), initial_value="OO", hint="intersection-point method"
+                "Method", list(METHOD_CHOICES), initial_value="OO", hint="intersection-point method"
             )
             self.sampling = gui.add_dropdown(
                 "Sampling", list(SAMPLINGS), initial_value="biased", hint="segment sampling"
@@ -186,7 +189,7 @@ class SkillPanels:
         target.add_notification(title="Loaded", body=str(path), auto_close_seconds=4.0)
 
     def _plan(self) -> None:
-        self.skill.preview.plan(METHOD_LABELS[self.method.value], self.sampling.value)
+        self.skill.preview.plan(METHOD_CHOICES[self.method.value], self.sampling.value)
 
     def _toggle_preview(self) -> None:
         if self.skill.preview.playback.playing:
