@@ -9,8 +9,9 @@ from pathlib import Path
 import pytest
 from real_data import require_data
 
-from arc_editor.bench import ipd
+from arc_editor.bench import ipd, ipd_report
 from arc_editor.cli import main
+from arc_editor.errors import PlanningError
 
 
 def bench_json(capsys: pytest.CaptureFixture[str], *args: str) -> dict:
@@ -18,16 +19,77 @@ def bench_json(capsys: pytest.CaptureFixture[str], *args: str) -> dict:
     return json.loads(capsys.readouterr().out)
 
 
+def failed_trials(conditions: list[ipd.IpdCondition]) -> list[ipd.Trial]:
+    return [ipd.Trial("p", c, 0, False, "x", 1.0, None, None, None, None) for c in conditions]
+
+
 def test_every_condition_has_the_thesis_row_beside_it() -> None:
     for domain in (2, 3):
         conditions = ipd.conditions(domain)
-        assert len(conditions) == (6 if domain == 2 else 12)
-        rows = ipd.summarise(
-            domain,
-            [ipd.Trial("p", c, 0, False, "x", 1.0, None, None, None, None) for c in conditions],
-        )
+        assert len(conditions) == (8 if domain == 2 else 16)
+        rows = ipd.summarise(domain, failed_trials(conditions))
         assert all(row["thesis"] for row in rows)
         assert all(row["success"] == 0 and row["planning_time_s"] is None for row in rows)
+        by_method = {(r["sampling"], r["narrow_gap"], r["method"]): r for r in rows}
+        for (sampling, gap, method), row in by_method.items():
+            if method == "kf+resample":  # not a thesis condition: the thesis's KF beside it
+                assert row["thesis_method"] == "kf"
+                assert row["thesis"] == by_method[(sampling, gap, "kf")]["thesis"]
+            else:
+                assert row["thesis_method"] == method
+
+
+def test_rows_are_in_table_order_and_labelled() -> None:
+    labels = [c.label for c in ipd.conditions(3)][:4]
+    assert labels == [
+        "biased gap KF",
+        "biased gap KF+resample",
+        "biased gap CO",
+        "biased gap OO",
+    ]
+    report = ipd_report.format_report(
+        2, ipd.summarise(2, failed_trials(ipd.conditions(2))), 1, ["p"]
+    )
+    table = report.splitlines()[4:12]  # after the header, a blank line, the head and a rule
+    assert [line.split()[:2] for line in table] == [
+        [s, m] for s in ("biased", "uniform") for m in ("KF", "KF+resample", "CO", "OO")
+    ]
+    assert len({line.index("|") for line in table}) == 1  # KF+resample keeps the columns
+    assert "KF+resample is not a thesis condition" in report
+    assert "biased KF+resample: 1× x" in report
+
+
+@pytest.mark.parametrize(
+    ("words", "expected"),
+    [
+        (["KF"], ["biased gap KF", "biased no-gap KF", "uniform gap KF", "uniform no-gap KF"]),
+        (
+            ["kf+resample"],
+            [
+                "biased gap KF+resample",
+                "biased no-gap KF+resample",
+                "uniform gap KF+resample",
+                "uniform no-gap KF+resample",
+            ],
+        ),
+        (["uniform gap OO"], ["uniform gap OO"]),
+        (["biased OO"], ["biased gap OO", "biased no-gap OO"]),
+        (
+            ["no-gap KF", "gap CO"],
+            ["biased gap CO", "biased no-gap KF", "uniform gap CO", "uniform no-gap KF"],
+        ),
+    ],
+)
+def test_condition_words_select_whole_words(words: list[str], expected: list[str]) -> None:
+    assert [c.label for c in ipd.select_conditions(3, words)] == expected
+
+
+def test_a_condition_naming_nothing_is_an_error_listing_the_labels() -> None:
+    assert len(ipd.select_conditions(2, None)) == 8
+    with pytest.raises(PlanningError, match=r"named by \['uni'\].*biased KF\+resample"):
+        ipd.select_conditions(2, ["uni"])
+    with pytest.raises(PlanningError, match="no Domain 3 condition"):
+        ipd.select_conditions(3, ["   "])
 
 
 def test_domain2_omega_optimization_beats_constraint_only(capsys) -> None:
@@ -37,11 +99,12 @@ def test_domain2_omega_optimization_beats_constraint_only(capsys) -> None:
     )
     assert payload["participants"] == ["participant_1", "participant_2", "participant_3"]
     rows = {row["method"]: row for row in payload["rows"]}
-    assert set(rows) == {"kf", "co", "oo"}
+    assert list(rows) == ["kf", "kf+resample", "co", "oo"]
     assert rows["oo"]["success"] == 100.0
     assert rows["oo"]["a2f"]["mean"] == 100.0  # OO points lie on the manifolds
     assert rows["co"]["success"] < rows["oo"]["success"]
-    assert rows["kf"]["a2f"]["mean"] < 100.0  # KF points are bridged off the manifolds
+    assert rows["kf+resample"]["a2f"]["mean"] < 100.0  # bridged off the manifolds
+    assert rows["kf"]["success"] <= rows["kf+resample"]["success"]
     assert rows["oo"]["a2s"]["mean"] > 0
 
 
@@ -70,6 +133,7 @@ def test_bad_arguments_are_named(tmp_path: Path, capsys) -> None:
         (["--domain", "3", "--demos", str(tmp_path)], "no participant directories"),
         (["--domain", "3", "--plot", str(tmp_path / "x.png")], "--plot draws Domain II"),
     ]
+    cases.append((["--domain", "2", "--condition", "KF+"], "no Domain 2 condition is named"))
     for args, message in cases:
         assert main(["bench", "ipd", *args]) != 0
         assert message in capsys.readouterr().err

@@ -29,7 +29,7 @@ from arc_editor.planning.cancel import NEVER, CancelToken, token_or_never
 from arc_editor.planning.cbirrt import shortcut
 from arc_editor.planning.constrained import plan_segment
 from arc_editor.planning.ipd import IpdSettings, plan_ipd, transition_keyframes
-from arc_editor.planning.omega import intersection_point, omega_optimize
+from arc_editor.planning.omega import METHODS, intersection_point, omega_optimize
 from arc_editor.planning.projection import project_onto
 from arc_editor.planning.skill_problem import skill_problem
 from arc_editor.planning.space import PlanningProblem, SawyerSpace
@@ -194,7 +194,7 @@ def test_ipd_and_its_steps_cancelled_before_the_call_do_no_work(problem: Plannin
         )
     assert counting.calls == 0 and steps == []
     keyframe = transition_keyframes(problem)[1]
-    for method in ("oo", "kf", "co"):
+    for method in METHODS:
         with pytest.raises(PlanningCancelled):
             intersection_point(
                 counting,

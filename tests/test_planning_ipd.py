@@ -92,15 +92,25 @@ def test_omega_optimization_plans_the_pouring_skill_and_every_state_is_rechecked
 
 
 @pytest.mark.slow
-def test_keyframe_only_points_are_bridged_and_counted_in_a2f(problem: PlanningProblem) -> None:
-    settings = IpdSettings(method="kf")
-    results = [plan_ipd(problem, settings, seed=s) for s in range(3)]
+@pytest.mark.parametrize("method", ["kf", "kf+resample"])
+def test_keyframe_points_are_bridged_and_counted_in_a2f(
+    problem: PlanningProblem, method: str
+) -> None:
+    settings = IpdSettings(method=method)
+    results = [plan_ipd(problem, settings, seed=s) for s in range(5)]
     relaxed = [r for r in results if r.success and any(s.relaxed_states for s in r.segments)]
     assert relaxed, [r.reason for r in results]
     for r in relaxed:
         assert r.adherence_to_function < 1.0
     for r in results:
         assert r.success or r.reason
+    if method == "kf":  # its one sample as it is: beyond the relaxed tolerance or colliding
+        failed = [r.reason for r in results if not r.success]
+        assert failed and all(
+            "beyond the relaxed tolerance" in why or "in collision" in why for why in failed
+        ), failed
+    else:  # redrawn until near enough: every plan of the built-in skill succeeds
+        assert all(r.success for r in results), [r.reason for r in results]
 
 
 def test_unsatisfiable_constraints_give_a_reason_not_a_path(
