@@ -36,10 +36,10 @@ Off the constraints it is reported ``on_manifold=False``, and the segment planne
 end at it: it admits such an end state only when its projection onto the segment's constraints
 lies within the relaxed tolerance (§4.3.4: "injected into the tree with a relaxed ε tolerance";
 :mod:`arc_editor.planning.constrained`) and bridges it there, counted off the manifold in A2F;
-a sample farther off fails that segment. That is why the thesis's KF fails in Domain III
-(0.8–11.2 % success, Table 4.3) where demonstrators' keyframes lie off the constraint
-intersections, yet succeeds in the simpler Domain II (100 %, Table 4.2). The only early verdict
-is a sample in collision, which no segment could use either.
+a sample farther off fails that segment. That is why KF mostly fails in Domain III (thesis
+0.8–11.2 %, Table 4.3: one sample too far off or in collision, of the pouring skill's six
+transitions, sinks the plan) yet succeeds in the simpler Domain II (thesis 100 %, Table 4.2).
+The only early verdict is a sample in collision, which no segment could start or end at either.
 
 KF+resample (ours, not a thesis condition) keeps drawing, up to ``max_attempts`` times, until a
 sample is collision-free and within the relaxed tolerance of the combined constraints, and takes
