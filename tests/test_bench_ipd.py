@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 import shutil
 from pathlib import Path
@@ -156,3 +157,49 @@ def test_domain3_omega_optimization_plans_through_the_narrow_gap(capsys) -> None
     rows = payload["rows"]
     assert [(r["narrow_gap"], r["method"]) for r in rows] == [(True, "oo")]
     assert rows[0]["success"] == 100.0 and rows[0]["a2f"]["mean"] == 100.0
+
+
+def test_remeasured_rows_replace_theirs_in_the_saved_results(monkeypatch) -> None:
+    benchmarks = Path(__file__).resolve().parents[1] / "benchmarks"
+    monkeypatch.syspath_prepend(str(benchmarks))
+    tables = importlib.import_module("ipd_tables")
+
+    def row(method: str, success: float) -> dict:
+        return {"sampling": "biased", "narrow_gap": True, "method": method, "success": success}
+
+    def trial(method: str, seed: int) -> dict:
+        return {"sampling": "biased", "narrow_gap": True, "method": method, "seed": seed}
+
+    previous = {
+        "command": "full run",
+        "rows": [row("kf", 66.7), row("co", 0.0), row("oo", 100.0)],
+        "relative_to_co": [row("kf", 66.7), row("co", 0.0), row("oo", 100.0)],
+        "trials": [trial("kf", 0), trial("co", 0), trial("oo", 0)],
+    }
+    fresh_rows = [
+        {**row(m, s), "label": f"biased gap {m}", "thesis_method": "kf"}
+        for m, s in (("kf", 0.0), ("kf+resample", 60.0))
+    ]
+    fresh = {
+        "command": "KF rows",
+        "run_seconds": 1.0,
+        "rows": fresh_rows,
+        "relative_to_co": [row("kf", 0.0), row("kf+resample", 60.0)],
+        "trials": [trial("kf", 0), trial("kf+resample", 0)],
+    }
+    merged = tables.merge(previous, fresh, conditions=["KF", "KF+resample"])
+    assert [(r["method"], r["success"]) for r in merged["rows"]] == [
+        ("kf", 0.0),
+        ("kf+resample", 60.0),
+        ("co", 0.0),
+        ("oo", 100.0),
+    ]
+    assert merged["rows"][2]["label"] == "biased gap CO"  # a kept row gets its label
+    assert [r["method"] for r in merged["relative_to_co"]] == ["kf", "kf+resample", "co", "oo"]
+    assert sorted(t["method"] for t in merged["trials"]) == ["co", "kf", "kf+resample", "oo"]
+    assert merged["command"] == "full run"
+    (note,) = merged["remeasured"]
+    assert note["command"] == "KF rows" and note["rows"] == [
+        "biased gap kf",
+        "biased gap kf+resample",
+    ]
