@@ -412,6 +412,28 @@ def test_plan_button_in_the_browser_previews_the_planned_path() -> None:
         app.stop()
 
 
+def test_the_method_dropdown_offers_every_method_with_oo_the_default(
+    controller: EditorController, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from arc_editor.ui.app import EditorApp
+
+    app = EditorApp(controller, port=free_port())
+    try:
+        assert app.panels is not None
+        dropdown = app.panels.method
+        assert tuple(dropdown.options) == ("OO", "KF", "KF+resample", "CO")
+        assert dropdown.value == "OO"
+        calls = stand_in(monkeypatch, lambda: fake_result(controller))
+        dropdown.value = "KF+resample"
+        app.panels._plan()
+        deadline = time.monotonic() + TIMEOUT_S
+        while not calls and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert calls and calls[0]["settings"].method == "kf+resample"
+    finally:
+        app.stop()
+
+
 def test_obstacle_toggles_reach_the_planner(
     controller: EditorController, monkeypatch: pytest.MonkeyPatch
 ) -> None:
