@@ -434,6 +434,15 @@ def test_the_method_dropdown_offers_every_method_with_oo_the_default(
         app.stop()
 
 
+def test_the_plan_summary_names_the_method_by_its_label(
+    controller: EditorController, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    stand_in(monkeypatch, lambda: fake_result(controller))
+    assert controller.skill.preview.plan("kf+resample").result(timeout=TIMEOUT_S)
+    summary = controller.state.gui["skill"]["plan"]
+    assert plan_text(summary).startswith("**success** — plan (KF+resample, biased, seed ")
+
+
 def test_obstacle_toggles_reach_the_planner(
     controller: EditorController, monkeypatch: pytest.MonkeyPatch
 ) -> None:

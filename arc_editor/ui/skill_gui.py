@@ -371,7 +371,7 @@ def plan_text(plan: dict[str, Any]) -> str:
     settings = ", ".join(
         part
         for part in (
-            plan["method"].upper(),
+            METHOD_LABELS.get(plan["method"], plan["method"].upper()),
             plan["sampling"],
             f"seed {plan['seed']}" if plan["seed"] is not None else "",
         )
