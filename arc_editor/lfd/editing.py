@@ -136,10 +136,7 @@ class SkillEditor:
             raise LfdError(f"unknown constraint template {template!r}; known: {sorted(TEMPLATES)}")
         existing = set(self.draft.constraints)
         if constraint_id is None:
-            number = 1
-            while f"{template}_{number}" in existing:
-                number += 1
-            constraint_id = f"{template}_{number}"
+            constraint_id = self.fresh_id(template)
         if constraint_id in existing:
             raise LfdError(f"a constraint called {constraint_id!r} already exists")
         position, quaternion = self.waypoint_pose(near)
@@ -148,6 +145,28 @@ class SkillEditor:
             Draft(self.draft.constraints.with_constraint(constraint), self.draft.assignments)
         )
         return constraint_id
+
+    def fresh_id(self, template: str) -> str:
+        """The first ``<template>_<n>`` no constraint of the draft uses."""
+        number = 1
+        while f"{template}_{number}" in self.draft.constraints:
+            number += 1
+        return f"{template}_{number}"
+
+    def put_constraint(self, constraint: Constraint, keyframes: Sequence[int]) -> bool:
+        """Add ``constraint`` (or replace the one with its id) and apply it to ``keyframes``, as
+        ONE undo step (a suggestion applied: Undo restores constraints and assignments at once);
+        ``False`` when the draft already says exactly this."""
+        indices = set(self.keyframe_indices())
+        unknown = sorted(set(keyframes) - indices)
+        if unknown:
+            raise LfdError(
+                f"no keyframe {unknown[0]} (keyframes are {min(indices)}–{max(indices)})"
+            )
+        assignments = dict(self.draft.assignments)
+        for index in keyframes:
+            assignments[index] = assignments.get(index, frozenset()) | {constraint.id}
+        return self._change(Draft(self.draft.constraints.with_constraint(constraint), assignments))
 
     def waypoint_pose(self, index: int | None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Tool pose of keyframe ``index``'s waypoint (or the first waypoint) on screen."""

@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from arc_editor.constraints.fit import FitReport, fit_constraints
+from arc_editor.constraints.suggest import SuggestOptions
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError, LfdError
 from arc_editor.lfd.editing import SkillEditor
@@ -49,8 +50,15 @@ from arc_editor.ui.skill_nodes import (
     ghosts,
     path_node,
 )
-from arc_editor.ui.skill_view import fit_summary, hologram_ids, skill_gui_state, verdict_notice
+from arc_editor.ui.skill_view import (
+    fit_summary,
+    hologram_ids,
+    skill_gui_state,
+    suggestion_notice,
+    verdict_notice,
+)
 from arc_editor.ui.state import SceneState
+from arc_editor.ui.suggestions import Applied, SuggestionRuns, apply_offered
 
 HOLOGRAM_ROOT = "/holograms"
 
@@ -93,6 +101,12 @@ class SkillController:
         )
         self.preview = PreviewController(
             lambda: self.editor, state, owner, notify=self.notify, publish=self._publish
+        )
+        self.suggestions = SuggestionRuns(
+            owner,
+            training=lambda: self.editor.demos.training(),
+            notify=self.notify,
+            publish=self._publish,
         )
         self.refresh()
 
@@ -178,6 +192,24 @@ class SkillController:
         self.notify("Fitted to labels", fit_summary(changed))
         self._draft_changed()
         return report
+
+    @owned
+    def suggest(self, options: SuggestOptions | None = None) -> Future[bool]:
+        """Suggest constraints from the demonstrations in training, off the GUI thread
+        (:mod:`arc_editor.ui.suggestions`); only the latest run's suggestions are offered."""
+        return self.suggestions.start(self.editor.draft.constraints, options)
+
+    @owned
+    def apply_suggestion(self, index: int) -> Applied:
+        """Put offered suggestion ``index`` into the draft — added, or updating the constraint
+        it matches — on the keyframes it covers, as one undoable edit."""
+        applied = apply_offered(self.editor, self.suggestions.chosen(index), self.suggestions.demos)
+        constraint = self.editor.draft.constraints[applied.constraint_id]
+        self.notify(*suggestion_notice(applied, constraint))
+        if applied.changed:
+            self.editing = applied.constraint_id
+            self._draft_changed()
+        return applied
 
     @owned
     def set_choice(self, constraint_id: str, param: str, value: str) -> None:
@@ -310,6 +342,7 @@ class SkillController:
                     *self.jobs.pending(),
                     *self.preview.pending(),
                     *self.certifier.pending(),
+                    *self.suggestions.pending(),
                 ]
             )
             futures = [f for f in futures if not f.done()]
@@ -410,6 +443,7 @@ class SkillController:
             ),
             **self.preview.gui_state(),
             "certification": self.certifier.gui_state(),
+            "suggestions": self.suggestions.gui_state(self.editor.draft.constraints),
         }
 
     def _publish(self) -> None:

@@ -10,11 +10,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from arc_editor.constraints.fit import FitEntry, parameter_changes
+from arc_editor.constraints.base import Constraint
+from arc_editor.constraints.fit import FitEntry, parameter_changes, short_value
 from arc_editor.lfd.draft import Draft
 from arc_editor.lfd.editing import SkillEditor
 from arc_editor.lfd.model_job import ModelOutcome
 from arc_editor.ui.skill_nodes import Ghost
+from arc_editor.ui.suggestions import HIDDEN_PARAMS as HIDDEN
+from arc_editor.ui.suggestions import Applied
 
 
 def hologram_ids(draft: Draft, selected: int | None, editing: str | None) -> list[str]:
@@ -88,3 +91,45 @@ def fit_summary(entries: Sequence[FitEntry]) -> str:
         for entry in entries
     ]
     return "; ".join(lines) + " — Send to Robot to rebuild, Undo to take it back"
+
+
+def keyframe_ranges(keyframes: Sequence[int]) -> str:
+    """``0–9, 12`` for keyframes 0…9 and 12."""
+    parts: list[str] = []
+    ordered = sorted(keyframes)
+    start = previous = ordered[0] if ordered else 0
+    for index in [*ordered[1:], None]:
+        if index is not None and index == previous + 1:
+            previous = index
+            continue
+        parts.append(str(start) if start == previous else f"{start}–{previous}")
+        if index is not None:
+            start = previous = index
+    return ", ".join(parts) if ordered else "none"
+
+
+def suggestion_notice(applied: Applied, constraint: Constraint) -> tuple[str, str]:
+    """The notification an applied suggestion earns: what was added or updated, where."""
+    where = f"on keyframes {keyframe_ranges(applied.keyframes)}"
+    if not applied.changed:
+        return "Already applied", f"{applied.constraint_id} already says this {where}"
+    new = constraint.params()
+    if applied.replaced is None:
+        values = ", ".join(
+            f"{k} {short_value(v)}" for k, v in new.items() if v is not None and k not in HIDDEN
+        )
+        what = f"added {applied.constraint_id} ({constraint.template}: {values})"
+    else:
+        old = applied.replaced.params()
+        changes = ", ".join(
+            f"{k} {short_value(old.get(k))} → {short_value(v)}"
+            for k, v in new.items()
+            if old.get(k) != v and k not in HIDDEN
+        )
+        if any(old.get(k) != new.get(k) for k in HIDDEN):
+            changes = ", ".join(part for part in (changes, "reference re-fitted") if part)
+        what = f"updated {applied.constraint_id} ({changes})"
+    return (
+        "Suggestion applied",
+        f"{what} {where} — Send to Robot to rebuild, Undo to take it back",
+    )
