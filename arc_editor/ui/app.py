@@ -277,7 +277,9 @@ class EditorApp:
 
         # The demonstration list and playback (see DemoPanels): a kept teleop recording appears
         # there, ticked into training when there is a skill.
-        self.demo_panels = DemoPanels(self.server, ctl, self._action, mirror=self.pending)
+        self.demo_panels = DemoPanels(
+            self.server, ctl, self._action, mirror=self.pending, workspace=self.workspace
+        )
 
     def _loop(self) -> None:
         """The frame clock: posts one tick at a time (never a backlog of them)."""

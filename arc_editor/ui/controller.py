@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from arc_editor.demos.demo_set import DemoEntry, DemoSet, trained_by
+from arc_editor.demos.io import load_demonstration
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError
 from arc_editor.robot import Sawyer
@@ -226,6 +227,47 @@ class EditorController:
         return future
 
     @owned
+    def add_demo_file(self, path: str | Path) -> Future[bool]:
+        """List the demonstration in ``path`` and, with a skill, tick it into training (a
+        relearn; both steps undoable, see :meth:`SkillController.keep_demo`). A file that does
+        not load, or is listed already, changes nothing: a notification names the file and
+        what is expected. The future resolves to ``True`` once it is listed (and learnt from)."""
+        file = Path(path)
+        listed = next(
+            (i for i, e in enumerate(self.demo_list()) if e.file and _same_file(e.file, file)),
+            None,
+        )
+        refused: Future[bool] = Future()
+        refused.set_result(False)
+        if listed is not None:
+            self.notify(
+                "Add file refused",
+                f"{file}: already listed as demonstration {listed + 1} "
+                f"({self.demo_list().entries[listed].name}); nothing changed",
+            )
+            return refused
+        try:
+            demo = load_demonstration(file, self.robot)
+        except ArcEditorError as exc:
+            self.notify(
+                "Add file failed",
+                f"{exc} — nothing changed; expected a Sawyer demonstration file: arc-editor "
+                "JSON (as generate-demos and Teleop write it) or a cairo-lfd recording",
+            )
+            return refused
+        self.notify("Added", f"{demo.name}: {demo.n_frames} frames from {file.resolve()}")
+        if self.skill is not None:
+            return self.skill.keep_demo(demo, file, origin="imported")
+        key = self._viewer_demos.next_key()
+        self._viewer_demos = self._viewer_demos.with_added(
+            DemoEntry(key, demo, demo.name, False, "imported", file)
+        )
+        self._sync_demos()
+        done: Future[bool] = Future()
+        done.set_result(True)
+        return done
+
+    @owned
     def rename_demo(self, index: int, name: str) -> None:
         self._skill_or_refuse("renaming a demonstration").rename_demo(self._key(index), name)
 
@@ -314,3 +356,10 @@ class EditorController:
                 else 0.0,
             }
         )
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve()
+    except OSError:
+        return False

@@ -5,18 +5,21 @@ the panel never needs a row of widgets per demonstration (whose labels wrapped m
 viser's narrow label column). A short table lists them all: number, name, frames, whether the
 skill learns from it, where it came from. Ticking *In training*, renaming and removing are
 commands on the controller; with a skill each is an undoable edit (a change to what trains
-relearns in the background with a before/after summary).
+relearns in the background with a before/after summary). **Add file** lists a demonstration
+file from the workspace and ticks it into training (the way a kept Teleop recording joins).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Coroutine
+from pathlib import Path
 from typing import Any
 
 import viser
 
 from arc_editor.ui.controller import EditorController
 from arc_editor.ui.pending import PendingEvents
+from arc_editor.workspace_paths import confine
 
 LABEL_CHARS = 22
 NO_DEMO = "(none)"
@@ -56,8 +59,11 @@ class DemoPanels:
         action: Action,
         *,
         mirror: PendingEvents,
+        workspace: Path | None = None,
     ) -> None:
         self.server = server
+        self.workspace = (workspace or Path.cwd()).resolve()
+        """Where typed demonstration files must lie (:func:`confine`)."""
         self.controller = controller
         self.pending = mirror
         gui = server.gui
@@ -100,6 +106,17 @@ class DemoPanels:
                 self._managed_widgets: list[Any] = [self.in_training, self.name, rename, remove]
             else:
                 self._managed_widgets = []
+            self.demo_file = gui.add_text(
+                "Demo file", "", hint="a demonstration file in the workspace (.json or .json.gz)"
+            )
+            add = gui.add_button(
+                "Add file",
+                icon=viser.Icon.FILE_PLUS,
+                hint="list it and learn from it too (relearns; Undo takes it back)"
+                if managed
+                else "list it",
+            )
+            add.on_click(action(lambda _: self._add_file()))
         with gui.add_folder("Playback"):
             self.play_button = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY)
             self.play_button.on_click(action(lambda _: self._toggle_play()))
@@ -119,6 +136,10 @@ class DemoPanels:
         value = str(event.target.value)
         if value != NO_DEMO and self._labels and value in self._labels:
             self.controller.select_demo(self._labels.index(value))
+
+    def _add_file(self) -> None:
+        """The typed file, confined to the workspace, joins the list (and training)."""
+        self.controller.add_demo_file(confine(str(self.demo_file.value), self.workspace))
 
     def _rename(self) -> None:
         if self.name is not None:

@@ -53,6 +53,7 @@ from arc_editor.ui.skill_nodes import (
 from arc_editor.ui.skill_view import (
     fit_summary,
     hologram_ids,
+    no_path_notice,
     skill_gui_state,
     suggestion_notice,
     verdict_notice,
@@ -297,10 +298,13 @@ class SkillController:
 
     # ------------------------------------------------------------------ demonstrations
     @owned
-    def keep_demo(self, demo: Demonstration, file: Path | None) -> Future[bool]:
-        """A kept recording: listed at once (one undo step), then ticked into training (a
-        relearn, another undo step) — a failed relearn leaves it listed, out of training."""
-        key = self.editor.add_demo(demo, origin="recorded", file=file)
+    def keep_demo(
+        self, demo: Demonstration, file: Path | None, *, origin: str = "recorded"
+    ) -> Future[bool]:
+        """A kept recording (or an added file, ``origin="imported"``): listed at once (one undo
+        step), then ticked into training (a relearn, another undo step) — a failed relearn
+        leaves it listed, out of training."""
+        key = self.editor.add_demo(demo, origin=origin, file=file)
         self._draft_changed()
         return self.jobs.start_or_done(self.editor.set_demo_training(key, True))
 
@@ -331,6 +335,9 @@ class SkillController:
         if verdict == "installed":
             self.selected = None if job.kind == "relearn" else self.selected
             self._model_changed()
+            no_path = no_path_notice(self.editor)
+            if no_path is not None:
+                self.notify(*no_path)
         elif verdict in ("failed", "edited"):
             self.refresh()
 

@@ -23,6 +23,7 @@ from arc_editor.workspace_paths import confine
 
 GIZMO_NODE = "/gizmo"
 NO_SELECTION = "(none)"
+NO_SUGGESTION = "(press Suggest)"
 STATE_TAGS = {"ok": "", "violating": " (violating)", "skipped": " (skipped)", "culled": " (culled)"}
 """How the Keyframe dropdown marks a ghost's state (see :attr:`Ghost.state`)."""
 HINT = "Click a ghost or choose a keyframe; shift-click a ghost to extend From–To."
@@ -83,6 +84,20 @@ class SkillPanels:
             self.remove_button.on_click(action(lambda _: self._apply(add=False)))
             self.fit_button = gui.add_button("Fit to labels", icon=viser.Icon.ADJUSTMENTS)
             self.fit_button.on_click(action(lambda _: skill.fit_to_labels()))
+            self.suggest_button = gui.add_button(
+                "Suggest",
+                icon=viser.Icon.BULB,
+                hint="find constraints that hold over the demonstrations in training",
+            )
+            self.suggest_button.on_click(action(lambda _: skill.suggest()))
+            self.suggestion = gui.add_dropdown("Suggestion", [NO_SUGGESTION])
+            self.apply_suggestion_button = gui.add_button(
+                "Apply suggestion",
+                icon=viser.Icon.CHECK,
+                disabled=True,
+                hint="add it (or update the constraint it matches) on the keyframes it covers",
+            )
+            self.apply_suggestion_button.on_click(action(lambda _: self._apply_suggestion()))
             self.delete_button = gui.add_button("Delete constraint", color="red")
             self.delete_button.on_click(action(self._delete))
             self.send_button = gui.add_button("Send to Robot", color="green", icon=viser.Icon.ROBOT)
@@ -147,6 +162,12 @@ class SkillPanels:
             self.skill.apply_constraint(constraint_id, first, last)
         else:
             self.skill.remove_constraint(constraint_id, first, last)
+
+    def _apply_suggestion(self) -> None:
+        labels = self.skill.gui_state()["suggestions"]["labels"]
+        if self.suggestion.value not in labels:
+            raise ValueError("choose a suggestion first (press Suggest)")
+        self.skill.apply_suggestion(labels.index(self.suggestion.value))
 
     def _delete(self, _: Any) -> None:
         if self.skill.editing is None:
@@ -294,6 +315,7 @@ class SkillPanels:
                 self._build_params()
             elif state["editing"] is not None:
                 self._update_params(state["editing"])
+            self._sync_suggestions(state["suggestions"])
             rebuild = state["rebuild"]
             self.progress.visible = rebuild["running"]
             self.progress.value = 100.0 * rebuild["progress"]
@@ -321,6 +343,8 @@ class SkillPanels:
             self.preview_info.content = (
                 f"{source} compliance {preview['compliance']:.0%}, {preview['frames']} steps"
                 f"{left_out}"
+                if state["path"]["success"] or source != "path"
+                else f"**no path** — {state['path']['reason']}"
             )
             plan = state["plan"]
             self.plan_progress.visible = plan["running"]
@@ -335,6 +359,18 @@ class SkillPanels:
                 f"{len(state['keyframes'])} keyframes, {red} violating, "
                 f"{len(state['skipped'])} skipped"
             )
+
+    def _sync_suggestions(self, suggestions: dict[str, Any]) -> None:
+        """The offered suggestions, labelled against the draft now; the choice is kept by its
+        number when a label changes (e.g. ``new`` → ``updates …`` once applied)."""
+        labels = suggestions["labels"] or [NO_SUGGESTION]
+        if tuple(self.suggestion.options) != tuple(labels):
+            number = str(self.suggestion.value).split(" ")[0]
+            self.suggestion.options = labels
+            same = (o for o in labels if o.split(" ")[0] == number)
+            self.suggestion.value = next(same, labels[0])
+        self.suggest_button.disabled = suggestions["running"]
+        self.apply_suggestion_button.disabled = not suggestions["labels"]
 
     def _update_params(self, constraint_id: str) -> None:
         constraint = self.skill.editor.draft.constraints.get(constraint_id)

@@ -43,7 +43,7 @@ def skill_gui_state(
     status = editor.status
     return {
         "selected": selected_index,
-        "selected_info": selected.describe() if selected is not None else "",
+        "selected_info": keyframe_sentence(editor, selected) if selected is not None else "",
         "editing": editing,
         "constraints": list(editor.draft.constraints),
         "keyframes": [g.keyframe for g in table],
@@ -53,6 +53,7 @@ def skill_gui_state(
         "can_undo": editor.can_undo,
         "can_redo": editor.can_redo,
         "session": str(session_path.resolve()) if session_path else None,
+        "path": path_state(editor),
         "rebuild": {
             "running": status.running,
             "progress": status.progress,
@@ -60,6 +61,97 @@ def skill_gui_state(
             "error": status.last_error,
         },
     }
+
+
+ADD_DEMO_HINT = "Scene tab → Demonstrations → Add file"
+
+
+def failing_boundary(editor: SkillEditor) -> int | None:
+    """The boundary keyframe the reconstruction stopped at (``None``: it did not fail there).
+
+    A reconstruction stops at the first boundary keyframe without a waypoint — one that cannot
+    be skipped — so that is the first such (culled ones are never part of the path)."""
+    reconstruction = editor.reconstruction
+    if reconstruction is None or reconstruction.success:
+        return None
+    reached = {w.keyframe for w in reconstruction.waypoints}
+    for keyframe in editor.model.keyframes:
+        if (
+            keyframe.kind == "boundary"
+            and keyframe.status != "culled"
+            and (keyframe.index not in reached)
+        ):
+            return keyframe.index
+    return None
+
+
+def path_state(editor: SkillEditor) -> dict[str, Any]:
+    """Whether the skill has a path and, if not, why and where it stops."""
+    reconstruction = editor.reconstruction
+    if reconstruction is None:
+        return {"success": False, "reason": "not reconstructed", "failing": None}
+    return {
+        "success": bool(reconstruction.success),
+        "reason": "" if reconstruction.success else reconstruction.reason,
+        "failing": failing_boundary(editor),
+    }
+
+
+def rejections(editor: SkillEditor, index: int) -> str:
+    """``0 of 200 relearning samples satisfy its constraints (upright rejects all 200)``."""
+    keyframe = editor.model.keyframe(index)
+    samples = editor.model.params.relearn_samples
+    valid = len(keyframe.points) if keyframe.points is not None else 0
+    counts = sorted(keyframe.violations.items(), key=lambda item: (-item[1], item[0]))
+    why = ", ".join(
+        f"{cid} rejects {'all ' if n == samples else ''}{n}" for cid, n in counts if n > 0
+    )
+    return f"{valid} of {samples} relearning samples satisfy its constraints" + (
+        f" ({why})" if why else ""
+    )
+
+
+def keyframe_sentence(editor: SkillEditor, ghost: Ghost) -> str:
+    """The keyframe panel's sentence (:meth:`Ghost.describe`), told as the whole skill sees it:
+    a boundary keyframe without samples is why there is no path (it cannot be skipped), and a
+    keyframe after it is not reached rather than skipped."""
+    failing = failing_boundary(editor)
+    if failing is None or ghost.state == "culled" or ghost.has_waypoint:
+        return ghost.describe()
+    head = (
+        f"keyframe **{ghost.keyframe}** ({ghost.kind}), constraints: "
+        f"{', '.join(ghost.constraints) or 'none'}"
+    )
+    if ghost.keyframe == failing:
+        keyframe = editor.model.keyframe(ghost.keyframe)
+        if keyframe.status == "infeasible":
+            cause = rejections(editor, ghost.keyframe)
+        else:
+            cause = editor.reconstruction.reason if editor.reconstruction else "no valid sample"
+        needs = "; ".join(ghost.advice) or "a looser constraint"
+        return (
+            f"{head} — **infeasible boundary**: {cause}, so the skill has **no path** (a "
+            f"boundary keyframe cannot be skipped). Add a demonstration that holds it "
+            f"({ADD_DEMO_HINT}), loosen the constraint ({needs}) or remove it from this "
+            "keyframe, then Send to Robot."
+        )
+    return (
+        f"{head} — **not reached**: the skill has no path, it stops at boundary keyframe "
+        f"**{failing}** (select it to see why)."
+    )
+
+
+def no_path_notice(editor: SkillEditor) -> tuple[str, str] | None:
+    """The notification a model without a path earns (after a rebuild or relearn)."""
+    failing = failing_boundary(editor)
+    if failing is None:
+        return None
+    keyframe = editor.model.keyframe(failing)
+    if keyframe.status == "infeasible":
+        cause = f"boundary keyframe {failing} is infeasible: {rejections(editor, failing)}"
+    else:
+        cause = editor.reconstruction.reason if editor.reconstruction else ""
+    return "No path", f"{cause} — add a demonstration that holds it ({ADD_DEMO_HINT}) and relearn"
 
 
 def verdict_notice(outcome: ModelOutcome, verdict: str, message: str) -> tuple[str, str] | None:
