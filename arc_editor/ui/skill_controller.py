@@ -117,9 +117,13 @@ class SkillController:
         self.autosave()
 
     def _model_changed(self) -> None:
-        """A new model is on screen: the preview follows it (see :class:`PreviewController`)."""
+        """A new model is on screen: the preview follows it (see :class:`PreviewController`);
+        one without a path (undone to, or loaded) says why."""
         self.preview.model_changed()
         self._draft_changed()
+        no_path = no_path_notice(self.editor)
+        if no_path is not None:
+            self.notify(*no_path)
 
     # ------------------------------------------------------------------ keyframes
     def ghost_table(self) -> list[Ghost]:
@@ -335,9 +339,6 @@ class SkillController:
         if verdict == "installed":
             self.selected = None if job.kind == "relearn" else self.selected
             self._model_changed()
-            no_path = no_path_notice(self.editor)
-            if no_path is not None:
-                self.notify(*no_path)
         elif verdict in ("failed", "edited"):
             self.refresh()
 

@@ -142,7 +142,8 @@ def keyframe_sentence(editor: SkillEditor, ghost: Ghost) -> str:
 
 
 def no_path_notice(editor: SkillEditor) -> tuple[str, str] | None:
-    """The notification a model without a path earns (after a rebuild or relearn)."""
+    """The notification a model without a path earns when it comes on screen (undone to, or
+    loaded: a rebuild or relearn without a path fails instead, with the reason)."""
     failing = failing_boundary(editor)
     if failing is None:
         return None
