@@ -72,7 +72,10 @@ def test_suggest_finds_upright_and_apply_updates_it_on_its_keyframes_in_one_undo
         float(vector_angle(suggestion.constraint.reference_axis, upright.reference_axis))
     )
     assert angle < 5.0 and suggestion.support == 1.0
-    assert labels[index].startswith(f"s{index + 1} orientation: max_angle_deg ")
+    angle_deg = suggestion.constraint.max_angle_deg
+    assert labels[index] == (
+        f"s{index + 1} orientation: tool x within {angle_deg:.1f}° · support 100% · updates upright"
+    )
 
     before, history = skill.editor.draft, skill.editor.can_undo
     applied = skill.apply_suggestion(index)

@@ -76,11 +76,26 @@ def suggestion_params(suggestion: Suggestion) -> str:
     )
 
 
+def key_params(suggestion: Suggestion) -> str:
+    """What a suggestion says in a few words (``tool x within 5.3°``); other templates list
+    their parameters."""
+    p = suggestion.constraint.params()
+    template = suggestion.constraint.template
+    if template == "orientation":
+        return f"tool {p['axis']} within {p['max_angle_deg']:.1f}°"
+    if template == "height":
+        return f"{p['direction']} {p['axis']} = {p['reference_height']:.3f} m"
+    if template == "over_under":
+        x, y, _ = p["center"]
+        return f"within {p['radius']:.3f} m of ({x:.2f}, {y:.2f}) across {p['axis']}"
+    return suggestion_params(suggestion)
+
+
 def suggestion_label(number: int, suggestion: Suggestion, match: str | None) -> str:
     """A dropdown entry: number, template, key parameters, support and its match in the draft."""
     matched = f"updates {match}" if match else "new"
     return (
-        f"s{number} {suggestion.constraint.template}: {suggestion_params(suggestion)} · "
+        f"s{number} {suggestion.constraint.template}: {key_params(suggestion)} · "
         f"support {suggestion.support:.0%} · {matched}"
     )
 
