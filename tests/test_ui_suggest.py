@@ -167,6 +167,8 @@ def test_apply_needs_a_current_suggestion(ctl: EditorController) -> None:
     key = skill.editor.demos.entries[0].key
     assert skill.set_demo_training(key, False).result(TIMEOUT_S)  # relearnt without it
     relearnt = skill.editor.draft
+    assert offered(skill) == []  # found in other demonstrations: no longer offered
     with pytest.raises(LfdError, match="changed since Suggest"):
         skill.apply_suggestion(0)
     assert skill.editor.draft is relearnt
+    assert skill.undo() and offered(skill)  # the list they were found in is back

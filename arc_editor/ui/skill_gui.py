@@ -164,10 +164,11 @@ class SkillPanels:
             self.skill.remove_constraint(constraint_id, first, last)
 
     def _apply_suggestion(self) -> None:
-        labels = self.skill.gui_state()["suggestions"]["labels"]
-        if self.suggestion.value not in labels:
+        """Apply the chosen suggestion, by its number (its label may have changed since)."""
+        number = str(self.suggestion.value).split(" ")[0]
+        if not (number.startswith("s") and number[1:].isdecimal()):
             raise ValueError("choose a suggestion first (press Suggest)")
-        self.skill.apply_suggestion(labels.index(self.suggestion.value))
+        self.skill.apply_suggestion(int(number[1:]) - 1)
 
     def _delete(self, _: Any) -> None:
         if self.skill.editing is None:

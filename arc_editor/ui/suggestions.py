@@ -237,11 +237,13 @@ class SuggestionRuns:
 
     def gui_state(self, config: ConstraintSet) -> dict[str, Any]:
         """What the Constraints folder shows: the offered suggestions, labelled against the
-        draft's constraints now (a match may appear once one is applied)."""
+        draft's constraints now (a match may appear once one is applied); none once the
+        demonstrations in training changed (they were found in others)."""
+        offered = self.offered if self.current() else ()
         return {
             "running": self.running,
             "labels": [
                 suggestion_label(n, s, closest_match(s.constraint, config))
-                for n, s in enumerate(self.offered, start=1)
+                for n, s in enumerate(offered, start=1)
             ],
         }
