@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
+from browser import free_port
 from editor_fixtures import make_controller
 
 from arc_editor.constraints.orientation import OrientationConstraint
@@ -18,8 +20,10 @@ from arc_editor.constraints.suggest import (
 )
 from arc_editor.errors import LfdError
 from arc_editor.geometry import vector_angle
+from arc_editor.ui.app import EditorApp
 from arc_editor.ui.controller import EditorController
 from arc_editor.ui.skill_controller import SkillController
+from arc_editor.ui.skill_gui import NO_SUGGESTION
 from arc_editor.ui.skill_view import keyframe_ranges
 
 TIMEOUT_S = 120.0
@@ -172,3 +176,33 @@ def test_apply_needs_a_current_suggestion(ctl: EditorController) -> None:
         skill.apply_suggestion(0)
     assert skill.editor.draft is relearnt
     assert skill.undo() and offered(skill)  # the list they were found in is back
+
+
+def test_the_constraints_folder_offers_the_suggestions_and_applies_the_chosen_one(
+    tmp_path: Path,
+) -> None:
+    """The widgets (a viser server, no browser): Suggest fills the dropdown, the chosen number
+    is applied, and a label turns from ``new`` to ``updates …``."""
+    app = EditorApp(make_controller(), port=free_port(), workspace=tmp_path)
+    try:
+        panels, skill = app.panels, app.controller.skill
+        assert panels is not None and skill is not None
+        app.sync()
+        assert tuple(panels.suggestion.options) == (NO_SUGGESTION,)
+        assert panels.apply_suggestion_button.disabled
+        assert skill.suggest().result(TIMEOUT_S)
+        app.sync()
+        labels = offered(skill)
+        assert tuple(panels.suggestion.options) == tuple(labels)
+        assert not panels.apply_suggestion_button.disabled
+        chosen = next(label for label in labels if label.endswith(" · new"))
+        panels.suggestion.value = chosen
+        app.owner.call(panels._apply_suggestion)
+        template = chosen.split(" ")[1].rstrip(":")
+        assert f"{template}_1" in skill.editor.draft.constraints
+        app.sync()
+        number = chosen.split(" ")[0]
+        assert panels.suggestion.value.startswith(f"{number} ")  # kept by its number
+        assert panels.suggestion.value.endswith(f"updates {template}_1")
+    finally:
+        app.stop()

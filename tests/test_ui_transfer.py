@@ -13,14 +13,17 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from browser import free_port
 
 from arc_editor.constraints import ConstraintSet
 from arc_editor.demogen import generate_pouring_demos, orientation_for_grasp
 from arc_editor.demos.io import save_demonstration
+from arc_editor.errors import PathOutsideWorkspaceError
 from arc_editor.lfd import build_skill
 from arc_editor.lfd.editing import SkillEditor
 from arc_editor.robot import Sawyer
 from arc_editor.scene import load_scene
+from arc_editor.ui.app import EditorApp
 from arc_editor.ui.controller import EditorController
 from arc_editor.workspace import builtin_constraints, builtin_learning_parameters
 
@@ -124,3 +127,29 @@ def test_the_infeasible_boundary_is_shown_and_one_added_file_repairs_it(
     rows = ctl.state.gui["demos"]["rows"]
     assert len(rows) == GRASP_A_DEMOS + 1 and not rows[-1]["in_training"]
     assert skill.undo() and len(ctl.demo_list()) == GRASP_A_DEMOS  # and the listing
+
+
+def test_add_file_in_the_scene_tab_takes_files_inside_the_workspace_only(
+    transfer: tuple[EditorController, Path], tmp_path: Path
+) -> None:
+    """The Demonstrations folder's Demo file box: a path outside the workspace is refused
+    before anything is read; the file's name inside it is added and learnt from."""
+    ctl, grasp_b_file = transfer
+    app = EditorApp(ctl, port=free_port(), workspace=tmp_path)
+    try:
+        panels = app.demo_panels
+        listed = ctl.demo_list()
+        panels.demo_file.value = "../outside.json"
+        with pytest.raises(PathOutsideWorkspaceError, match="outside the workspace"):
+            app.owner.call(panels._add_file)
+        assert ctl.demo_list() is listed
+        panels.demo_file.value = grasp_b_file.name  # relative to the workspace
+        app.owner.call(panels._add_file)
+        assert ctl.skill is not None
+        ctl.skill.wait_idle(TIMEOUT_S)
+        assert [e.name for e in ctl.demo_list().entries][-1] == "scripted_pour_b_01"
+        assert ctl.demo_list().entries[-1].in_training
+        app.sync()
+        assert "scripted_pour_b_01" in panels.table.content
+    finally:
+        app.stop()
