@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from arc_editor.constraints.fit import FitReport, fit_constraints
+from arc_editor.constraints.suggest import SuggestOptions
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError, LfdError
 from arc_editor.lfd.editing import SkillEditor
@@ -49,8 +50,16 @@ from arc_editor.ui.skill_nodes import (
     ghosts,
     path_node,
 )
-from arc_editor.ui.skill_view import fit_summary, hologram_ids, skill_gui_state, verdict_notice
+from arc_editor.ui.skill_view import (
+    fit_summary,
+    hologram_ids,
+    no_path_notice,
+    skill_gui_state,
+    suggestion_notice,
+    verdict_notice,
+)
 from arc_editor.ui.state import SceneState
+from arc_editor.ui.suggestions import Applied, SuggestionRuns, apply_offered
 
 HOLOGRAM_ROOT = "/holograms"
 
@@ -94,6 +103,12 @@ class SkillController:
         self.preview = PreviewController(
             lambda: self.editor, state, owner, notify=self.notify, publish=self._publish
         )
+        self.suggestions = SuggestionRuns(
+            owner,
+            training=lambda: self.editor.demos.training(),
+            notify=self.notify,
+            publish=self._publish,
+        )
         self.refresh()
 
     # ------------------------------------------------------------------ after every change
@@ -102,9 +117,13 @@ class SkillController:
         self.autosave()
 
     def _model_changed(self) -> None:
-        """A new model is on screen: the preview follows it (see :class:`PreviewController`)."""
+        """A new model is on screen: the preview follows it (see :class:`PreviewController`);
+        one without a path (undone to, or loaded) says why."""
         self.preview.model_changed()
         self._draft_changed()
+        no_path = no_path_notice(self.editor)
+        if no_path is not None:
+            self.notify(*no_path)
 
     # ------------------------------------------------------------------ keyframes
     def ghost_table(self) -> list[Ghost]:
@@ -178,6 +197,24 @@ class SkillController:
         self.notify("Fitted to labels", fit_summary(changed))
         self._draft_changed()
         return report
+
+    @owned
+    def suggest(self, options: SuggestOptions | None = None) -> Future[bool]:
+        """Suggest constraints from the demonstrations in training, off the GUI thread
+        (:mod:`arc_editor.ui.suggestions`); only the latest run's suggestions are offered."""
+        return self.suggestions.start(self.editor.draft.constraints, options)
+
+    @owned
+    def apply_suggestion(self, index: int) -> Applied:
+        """Put offered suggestion ``index`` into the draft — added, or updating the constraint
+        it matches — on the keyframes it covers, as one undoable edit."""
+        applied = apply_offered(self.editor, self.suggestions.chosen(index), self.suggestions.demos)
+        constraint = self.editor.draft.constraints[applied.constraint_id]
+        self.notify(*suggestion_notice(applied, constraint))
+        if applied.changed:
+            self.editing = applied.constraint_id
+            self._draft_changed()
+        return applied
 
     @owned
     def set_choice(self, constraint_id: str, param: str, value: str) -> None:
@@ -265,10 +302,13 @@ class SkillController:
 
     # ------------------------------------------------------------------ demonstrations
     @owned
-    def keep_demo(self, demo: Demonstration, file: Path | None) -> Future[bool]:
-        """A kept recording: listed at once (one undo step), then ticked into training (a
-        relearn, another undo step) — a failed relearn leaves it listed, out of training."""
-        key = self.editor.add_demo(demo, origin="recorded", file=file)
+    def keep_demo(
+        self, demo: Demonstration, file: Path | None, *, origin: str = "recorded"
+    ) -> Future[bool]:
+        """A kept recording (or an added file, ``origin="imported"``): listed at once (one undo
+        step), then ticked into training (a relearn, another undo step) — a failed relearn
+        leaves it listed, out of training."""
+        key = self.editor.add_demo(demo, origin=origin, file=file)
         self._draft_changed()
         return self.jobs.start_or_done(self.editor.set_demo_training(key, True))
 
@@ -310,6 +350,7 @@ class SkillController:
                     *self.jobs.pending(),
                     *self.preview.pending(),
                     *self.certifier.pending(),
+                    *self.suggestions.pending(),
                 ]
             )
             futures = [f for f in futures if not f.done()]
@@ -410,6 +451,7 @@ class SkillController:
             ),
             **self.preview.gui_state(),
             "certification": self.certifier.gui_state(),
+            "suggestions": self.suggestions.gui_state(self.editor.draft.constraints),
         }
 
     def _publish(self) -> None:
