@@ -21,12 +21,18 @@ Two IK forms come from the same object:
   driven to zero with a cost.
 
 :class:`ConstraintAssist` holds both forms of a set of constraints for the teleoperation IK,
-and the Gauss–Newton correction back onto them after a step.
+and the Gauss–Newton correction back onto them after a step. Its forms share one
+:class:`TermCache`: the tool pose, its Jacobian and every constraint's rows are evaluated once
+per configuration, not once per use. A step used to evaluate them four times at two
+configurations (the terms held before the step, the QP rows at the same ``q``, the correction
+at the next ``q``, where the next step starts again): with the pouring constraints ≈ 0.34 ms
+each time, most of the step.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from functools import partial
 from typing import NamedTuple
 
 import mink
@@ -99,9 +105,52 @@ def term_jacobians(
 ) -> TermJacobians:
     """Every term :math:`r_j` of ``constraint`` at the configuration and
     :math:`\\partial r_j / \\partial q` (see the module docstring)."""
+    return terms_at(configuration, [constraint], frame)[0]
+
+
+def terms_at(
+    configuration: mink.Configuration, constraints: Sequence[Constraint], frame: str = TOOL_FRAME
+) -> list[TermJacobians]:
+    """:func:`term_jacobians` of each constraint, from one tool pose and one Jacobian."""
     position, quat = site_pose(configuration, frame)
-    values, rows = constraint.ik_rows(position, quat, world_site_jacobian(configuration, frame))
-    return TermJacobians(values, rows)
+    jacobian = world_site_jacobian(configuration, frame)
+    return [TermJacobians(*c.ik_rows(position, quat, jacobian)) for c in constraints]
+
+
+class TermCache:
+    """The terms of a set of constraints at the configuration last asked about, recomputed
+    only when the configuration (its object or its ``q``) changed.
+
+    ``mink.Configuration.update`` is the only way the IK moves ``q``, and it refreshes the
+    kinematics the terms read, so ``q`` is a sufficient key.
+    """
+
+    def __init__(self, constraints: Sequence[Constraint], frame: str = TOOL_FRAME) -> None:
+        self.constraints = list(constraints)
+        self.frame = frame
+        self.evaluations = 0
+        """How many times the terms were computed (not served from the cache)."""
+        self._data: object | None = None
+        self._q = np.empty(0)
+        self._terms: list[TermJacobians] = []
+
+    def at(self, configuration: mink.Configuration) -> list[TermJacobians]:
+        """The terms of every constraint at ``configuration`` (treat as read-only)."""
+        q = configuration.data.qpos
+        if configuration.data is not self._data or not np.array_equal(q, self._q):
+            self._terms = terms_at(configuration, self.constraints, self.frame)
+            self._data, self._q = configuration.data, q.copy()
+            self.evaluations += 1
+        return self._terms
+
+    def term(self, index: int, configuration: mink.Configuration) -> TermJacobians:
+        """The terms of constraint ``index`` at ``configuration``."""
+        return self.at(configuration)[index]
+
+
+Evaluator = Callable[[mink.Configuration], TermJacobians]
+"""Where a limit or task gets its constraint's terms (:func:`term_jacobians` or a
+:class:`TermCache`)."""
 
 
 def residual_jacobian(
@@ -109,7 +158,10 @@ def residual_jacobian(
 ) -> tuple[float, NDArray[np.float64]]:
     """Residual :math:`r = \\max_j r_j` (≤ 0 satisfied) and its gradient
     :math:`\\partial r/\\partial q` (nv,), that of the active term."""
-    terms = term_jacobians(configuration, constraint, frame)
+    return _active(term_jacobians(configuration, constraint, frame))
+
+
+def _active(terms: TermJacobians) -> tuple[float, NDArray[np.float64]]:
     active = terms.active
     return float(terms.value[active]), terms.jacobian[active].copy()
 
@@ -139,6 +191,8 @@ class ConstraintLimit(mink.Limit):
         margin: :math:`m`, in the constraint's units (metres or radians); negative keeps the
             tool strictly inside.
         recovery_rate: :math:`\\rho`, the fastest required return into the set.
+        evaluate: where the terms come from (default :func:`term_jacobians`; the assist's
+            :class:`TermCache`).
     """
 
     def __init__(
@@ -149,6 +203,7 @@ class ConstraintLimit(mink.Limit):
         gain: float = 0.5,
         margin: float = 0.0,
         recovery_rate: float = 0.2,
+        evaluate: Evaluator | None = None,
     ) -> None:
         if not 0.0 < gain <= 1.0:
             raise mink.LimitDefinitionError(f"{type(self).__name__} gain must be in (0, 1]")
@@ -159,6 +214,9 @@ class ConstraintLimit(mink.Limit):
         self.gain = gain
         self.margin = margin
         self.recovery_rate = recovery_rate
+        self.evaluate: Evaluator = evaluate or partial(
+            term_jacobians, constraint=constraint, frame=frame
+        )
 
     def compute_qp_inequalities(
         self, configuration: mink.Configuration, dt: float
@@ -172,7 +230,7 @@ class ConstraintLimit(mink.Limit):
         Returns:
             Pair :math:`(G, h)`, G of shape (k, nv) and h of shape (k,).
         """
-        terms = term_jacobians(configuration, self.constraint, self.frame)
+        terms = self.evaluate(configuration)
         h = np.maximum(self.gain * (self.margin - terms.value), -self.recovery_rate * dt)
         return mink.Constraint(G=terms.jacobian, h=h)
 
@@ -198,20 +256,25 @@ class ConstraintTask(mink.Task):
         margin: float = 0.0,
         gain: float = 1.0,
         lm_damping: float = 0.0,
+        evaluate: Evaluator | None = None,
     ) -> None:
         super().__init__(cost=np.array([float(cost)]), gain=gain, lm_damping=lm_damping)
         self.constraint = constraint
         self.frame = frame
         self.margin = margin
+        self.evaluate: Evaluator = evaluate or partial(
+            term_jacobians, constraint=constraint, frame=frame
+        )
+        """Where the terms come from (as :attr:`ConstraintLimit.evaluate`)."""
 
     def compute_error(self, configuration: mink.Configuration) -> np.ndarray:
         """Violation :math:`e(q)` (1,)."""
-        residual, _ = residual_jacobian(configuration, self.constraint, self.frame)
+        residual, _ = _active(self.evaluate(configuration))
         return np.array([max(residual - self.margin, 0.0)])
 
     def compute_jacobian(self, configuration: mink.Configuration) -> np.ndarray:
         """Jacobian :math:`J(q)` (1, nv): the residual gradient while violated, else zero."""
-        residual, gradient = residual_jacobian(configuration, self.constraint, self.frame)
+        residual, gradient = _active(self.evaluate(configuration))
         if residual - self.margin <= 0.0:
             return np.zeros((1, configuration.model.nv))
         return gradient[None]
@@ -224,6 +287,7 @@ class ConstraintAssist:
 
     Attributes:
         constraints: the constraints held (any template).
+        cache: the terms of all of them at the last configuration, shared by the forms.
         limits: one ``ConstraintLimit`` per constraint (recovery :data:`ASSIST_RECOVERY_RATE`).
         tasks: one ``ConstraintTask`` per constraint (cost :data:`ASSIST_SOFT_COST`).
     """
@@ -234,12 +298,24 @@ class ConstraintAssist:
             if not isinstance(item, Constraint):
                 raise TypeError(f"constraints must be Constraint objects, got {item!r}")
         self.constraints = items
+        self.cache = TermCache(items)
         self.limits = [
-            ConstraintLimit(c, margin=-ASSIST_MARGIN, recovery_rate=ASSIST_RECOVERY_RATE)
-            for c in items
+            ConstraintLimit(
+                c,
+                margin=-ASSIST_MARGIN,
+                recovery_rate=ASSIST_RECOVERY_RATE,
+                evaluate=partial(self.cache.term, i),
+            )
+            for i, c in enumerate(items)
         ]
         self.tasks = [
-            ConstraintTask(c, cost=ASSIST_SOFT_COST, margin=-ASSIST_MARGIN) for c in items
+            ConstraintTask(
+                c,
+                cost=ASSIST_SOFT_COST,
+                margin=-ASSIST_MARGIN,
+                evaluate=partial(self.cache.term, i),
+            )
+            for i, c in enumerate(items)
         ]
 
     def __bool__(self) -> bool:
@@ -247,7 +323,7 @@ class ConstraintAssist:
 
     def held(self, configuration: mink.Configuration) -> list[NDArray[np.bool_]]:
         """Per constraint, which of its terms hold (:math:`r_j \\le 0`) at the configuration."""
-        return [term_jacobians(configuration, c).value <= 0.0 for c in self.constraints]
+        return [terms.value <= 0.0 for terms in self.cache.at(configuration)]
 
     def correct(
         self,
@@ -271,8 +347,7 @@ class ConstraintAssist:
         cap = joint_limits.velocity * dt
         for _ in range(CORRECTION_ITERATIONS):
             rows, values = [], []
-            for constraint, held in zip(self.constraints, held_before, strict=True):
-                terms = term_jacobians(configuration, constraint)
+            for terms, held in zip(self.cache.at(configuration), held_before, strict=True):
                 violated = (terms.value > -ASSIST_MARGIN / 2) & held
                 rows.append(terms.jacobian[violated, :dof])
                 values.append(terms.value[violated] + ASSIST_MARGIN)
