@@ -145,7 +145,7 @@ def build_collision_model(
             model,
             world.robot_geom_ids.tolist(),
             scene_geoms,
-            gain=COLLISION_STEP_GAIN * dt,
+            gain=collision_gain(dt),
             minimum_distance_from_collisions=collision_distance,
             collision_detection_distance=collision_distance + COLLISION_DETECTION_BAND,
         )
@@ -154,6 +154,12 @@ def build_collision_model(
     return CollisionModel(
         world, configuration, limits, collision_limit, time.perf_counter() - start
     )
+
+
+def collision_gain(dt: float) -> float:
+    """mink's collision ``gain`` that lets a pair close :data:`COLLISION_STEP_GAIN` of its
+    clearance per step of ``dt`` s (module docstring)."""
+    return COLLISION_STEP_GAIN * dt
 
 
 def obstacle_name(model: mujoco.MjModel, geom: int) -> str:

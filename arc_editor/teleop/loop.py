@@ -1,10 +1,12 @@
 """The teleoperation loop: :meth:`TeleopSolver.step` at a fixed rate in its own thread.
 
 The browser updates the tong whenever it likes (:meth:`TeleopLoop.set_target`); the loop always
-steps from the **last** target, on an absolute schedule :math:`t_k = t_0 + k/f`. A step whose end
-falls after its deadline :math:`t_k + 1/f` counts as a missed deadline; the schedule then restarts
-from now (no burst of catch-up steps). Nothing a step or a callback raises stops the loop: it is
-logged and the next tick runs.
+steps from the **last** target, on the absolute schedule of
+:class:`~arc_editor.teleop.schedule.FixedRateSchedule` (a step ending after its deadline is a
+missed deadline; no burst of catch-up steps). With a ``fallback`` policy the loop first probes
+the fast rate (1 kHz) and, when the machine does not hold it, continues at the fallback rate
+(200 Hz), logs why and tells its ``on_fallback`` callbacks; the solver's time step follows the
+rate. Nothing a step or a callback raises stops the loop: it is logged and the next tick runs.
 """
 
 from __future__ import annotations
@@ -18,29 +20,53 @@ from typing import NamedTuple
 from numpy.typing import ArrayLike
 
 from arc_editor.teleop.rates import check_rate
+from arc_editor.teleop.schedule import FixedRateSchedule, RateFallback
 from arc_editor.teleop.solver import StepResult, TeleopSolver, check_target
 
 logger = logging.getLogger(__name__)
 
 
 class LoopStats(NamedTuple):
-    """Counters of the loop since it was created (deadline = one period)."""
+    """Counters of the loop at its current rate (since it was created or fell back; deadline =
+    one period)."""
 
     steps: int
     missed_deadlines: int
     max_step_s: float
     mean_step_s: float
+    rate_hz: float = 200.0
+
+    @property
+    def miss_fraction(self) -> float:
+        """Missed deadlines per step (0 before the first step)."""
+        return self.missed_deadlines / self.steps if self.steps else 0.0
 
 
 class TeleopLoop:
     """Runs ``solver.step`` at a fixed rate (default 200 Hz) in its own thread, always from the
-    last target."""
+    last target; with ``fallback``, at ``fallback.rate_hz`` where the machine holds it and at
+    ``fallback.fallback_hz`` elsewhere (module docstring).
 
-    def __init__(self, solver: TeleopSolver, *, rate_hz: float = 200.0) -> None:
-        self.rate_hz = check_rate(rate_hz)
+    Attributes:
+        fallback_reason: why the loop fell back to the slower rate (``None`` if it did not).
+    """
+
+    def __init__(
+        self,
+        solver: TeleopSolver,
+        *,
+        rate_hz: float = 200.0,
+        fallback: RateFallback | None = None,
+    ) -> None:
+        self.rate_hz = check_rate(fallback.rate_hz if fallback is not None else rate_hz)
+        if fallback is not None:
+            check_rate(fallback.fallback_hz, "fallback_hz")
         self.solver = solver
         self.period = 1.0 / self.rate_hz
+        self.fallback = fallback
+        self.fallback_reason: str | None = None
         self.on_step: list[Callable[[StepResult], None]] = []
+        self.on_fallback: list[Callable[[str], None]] = []
         self._lock = threading.Lock()
         self._target: tuple[object, object] | None = None
         self._latest: StepResult | None = None
@@ -73,7 +99,7 @@ class TeleopLoop:
     def stats(self) -> LoopStats:
         with self._lock:
             mean = self._total_step / self._steps if self._steps else 0.0
-            return LoopStats(self._steps, self._missed, self._max_step, mean)
+            return LoopStats(self._steps, self._missed, self._max_step, mean, self.rate_hz)
 
     @property
     def running(self) -> bool:
@@ -103,20 +129,41 @@ class TeleopLoop:
         self._thread = None
 
     def _run(self) -> None:
-        next_tick = time.perf_counter()
-        while not self._stop.is_set():
+        schedule = FixedRateSchedule(self.rate_hz)
+        probing = self.fallback is not None and self.fallback_reason is None
+        while schedule.wait(self._stop):
             with self._lock:
                 target = self._target
-            if target is not None:
-                self._tick(target, deadline=next_tick + self.period)
-            next_tick += self.period
-            delay = next_tick - time.perf_counter()
-            if delay > 0.0:
-                self._stop.wait(delay)
-            elif delay < -self.period:  # fell behind: restart the schedule, no catch-up burst
-                next_tick = time.perf_counter()
+            if target is None:
+                schedule.finish(worked=False)
+            else:
+                self._tick(target, schedule)
+            if probing and schedule.ticks >= self.fallback.probe_ticks:  # type: ignore[union-attr]
+                probing = False
+                reason = self.fallback.verdict(schedule)  # type: ignore[union-attr]
+                if reason is not None:
+                    schedule = self._fall_back(reason)
 
-    def _tick(self, target: tuple[object, object], deadline: float) -> None:
+    def _fall_back(self, reason: str) -> FixedRateSchedule:
+        """Continue at the fallback rate: the solver's time step follows, the counters restart,
+        the reason is logged and handed to :attr:`on_fallback`."""
+        assert self.fallback is not None
+        logger.warning("%s", reason)
+        self.solver.set_time_step(1.0 / self.fallback.fallback_hz)
+        with self._lock:
+            self.rate_hz = self.fallback.fallback_hz
+            self.period = 1.0 / self.rate_hz
+            self.fallback_reason = reason
+            self._steps = self._missed = 0
+            self._max_step = self._total_step = 0.0
+        for callback in list(self.on_fallback):
+            try:
+                callback(reason)
+            except Exception:
+                logger.exception("teleop on_fallback callback failed")
+        return FixedRateSchedule(self.rate_hz)
+
+    def _tick(self, target: tuple[object, object], schedule: FixedRateSchedule) -> None:
         begin = time.perf_counter()
         try:
             result = self.solver.step(*target)  # type: ignore[arg-type]
@@ -124,9 +171,10 @@ class TeleopLoop:
             logger.exception("teleop step failed")
             result = None
         elapsed = time.perf_counter() - begin
+        missed = schedule.finish()  # the callbacks below are not part of the deadline
         with self._lock:
             self._steps += 1
-            self._missed += time.perf_counter() > deadline
+            self._missed += missed
             self._max_step = max(self._max_step, elapsed)
             self._total_step += elapsed
             if result is not None:

@@ -18,8 +18,10 @@ Each :meth:`TeleopSolver.step` solves one quadratic program in the joint displac
 
 with :math:`e_F` the ``FrameTask`` error of site ``right_hand`` toward the tong pose and
 :math:`q_P` the posture of the last :meth:`~TeleopSolver.reset`. It is **one** step, not
-iterated to convergence: the loop (:mod:`arc_editor.teleop.loop`) calls it at 200 Hz, so the
-arm converges over successive steps at most as fast as the joint velocity limits allow.
+iterated to convergence: the loop (:mod:`arc_editor.teleop.loop`) calls it at 1 kHz, or at
+200 Hz where the machine does not hold 1 kHz, so the arm converges over successive steps at most
+as fast as the joint velocity limits allow. The bounds are per step and follow the rate
+(:meth:`TeleopSolver.set_time_step`).
 
 Collisions, joint and velocity limits come from the model of the robot among the scene
 (:func:`~arc_editor.teleop.collision_limit.build_collision_model`, the model the collision checks
@@ -42,7 +44,7 @@ arm already penetrates it is *released* until the arm is out of it (why:
 Degradation: if the QP with assist is infeasible, the step is retried with the assist as soft
 :class:`~arc_editor.teleop.assist.ConstraintTask` terms (status ``"relaxed"``); if that fails too,
 the last command is kept (``"held"``). A NaN, infinite or non-unit target is ``"held"`` without
-touching the state. Both are logged (rate-limited, a teleoperation loop runs at 200 Hz).
+touching the state. Both are logged (rate-limited, a teleoperation loop runs at up to 1 kHz).
 """
 
 from __future__ import annotations
@@ -70,6 +72,7 @@ from arc_editor.teleop.assist import (
 from arc_editor.teleop.collision_limit import (
     CollisionModel,
     build_collision_model,
+    collision_gain,
     describe_contacts,
 )
 from arc_editor.teleop.rates import check_time_step
@@ -247,6 +250,17 @@ class TeleopSolver:
             describe_contacts(contacts),
         )
         return contacts
+
+    def set_time_step(self, dt: float) -> None:
+        """Step over ``dt`` (s) from the next step on: the loop changed its rate (1 kHz fell
+        back to 200 Hz). The velocity limits, the assist's recovery and the collision damper
+        are per step, so they follow; the configuration and the targets carry over."""
+        dt = check_time_step(dt)
+        with self._rebuild_lock, self._lock:
+            self.dt = dt
+            self.ik.dt = dt
+            if self.collision_limit is not None:
+                self.collision_limit.gain = collision_gain(dt)
 
     # ------------------------------------------------------------------ state
 

@@ -1,0 +1,113 @@
+"""The fixed-rate schedule of the teleoperation loop: ticks, deadlines, misses and the rate
+fallback.
+
+Ticks run on an absolute schedule :math:`t_k = t_0 + k/f`. A tick whose work ends after its
+deadline :math:`t_k + 1/f` is a *missed deadline*; when the loop falls more than a period
+behind, the schedule restarts from now (no burst of catch-up ticks). The same schedule paces the
+editor's loop thread (:class:`~arc_editor.teleop.loop.TeleopLoop`) and a real-time headless run
+(``arc-editor teleop --realtime``).
+
+:class:`RateFallback` is the policy for a rate the machine may not hold (1 kHz on a busy
+two-core machine): the first ``probe_s`` of ticks at the fast rate are a probe; if more than
+:data:`MAX_MISS_FRACTION` of them missed their deadline, the loop continues at the fallback
+rate, and says why (:meth:`RateFallback.verdict`).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import NamedTuple
+
+from arc_editor.teleop.rates import check_rate
+
+MAX_MISS_FRACTION = 1e-3
+"""Largest fraction of missed deadlines a rate may show in its probe and be kept (0.1 %)."""
+FAST_RATE_HZ = 1000.0
+"""The rate the loop tries first where the machine allows."""
+FALLBACK_RATE_HZ = 200.0
+"""The rate it falls back to (one IK step ≈ 1 ms leaves a 5 ms period ample margin)."""
+PROBE_S = 1.0
+"""Length of the probe at the fast rate (s): 1000 ticks at 1 kHz, so one miss is 0.1 %."""
+
+
+class FixedRateSchedule:
+    """Absolute tick times at ``rate_hz``, with the count of missed deadlines.
+
+    Use: :meth:`wait` until the tick is due, do the work, :meth:`finish` it.
+
+    Attributes:
+        ticks: ticks finished.
+        missed: ticks that ended after their deadline.
+    """
+
+    def __init__(self, rate_hz: float) -> None:
+        self.rate_hz = check_rate(rate_hz)
+        self.period = 1.0 / self.rate_hz
+        self.ticks = 0
+        self.missed = 0
+        self._next: float | None = None
+
+    @property
+    def miss_fraction(self) -> float:
+        """``missed / ticks`` (0 before the first tick)."""
+        return self.missed / self.ticks if self.ticks else 0.0
+
+    def deadline(self) -> float:
+        """When the current tick's work must be done (``perf_counter`` seconds)."""
+        if self._next is None:
+            self._next = time.perf_counter()
+        return self._next + self.period
+
+    def wait(self, stop: threading.Event | None = None) -> bool:
+        """Sleep until the current tick is due; ``False`` if ``stop`` was set meanwhile."""
+        if self._next is None:
+            self._next = time.perf_counter()
+            return stop is None or not stop.is_set()
+        delay = self._next - time.perf_counter()
+        if delay <= 0.0:
+            return stop is None or not stop.is_set()
+        if stop is None:
+            time.sleep(delay)
+            return True
+        return not stop.wait(delay)
+
+    def finish(self, *, worked: bool = True) -> bool:
+        """End the current tick (``worked``: it did a step that counts toward the misses);
+        returns whether it missed its deadline. Restarts the schedule when more than a period
+        behind."""
+        now = time.perf_counter()
+        missed = worked and now > self.deadline()
+        if worked:
+            self.ticks += 1
+            self.missed += missed
+        assert self._next is not None  # set by deadline()
+        self._next += self.period
+        if now - self._next > self.period:
+            self._next = now
+        return missed
+
+
+class RateFallback(NamedTuple):
+    """Try ``rate_hz`` for ``probe_s``; keep it if at most ``max_miss_fraction`` of the probe's
+    deadlines were missed, else continue at ``fallback_hz``."""
+
+    rate_hz: float = FAST_RATE_HZ
+    fallback_hz: float = FALLBACK_RATE_HZ
+    probe_s: float = PROBE_S
+    max_miss_fraction: float = MAX_MISS_FRACTION
+
+    @property
+    def probe_ticks(self) -> int:
+        return max(1, round(self.probe_s * self.rate_hz))
+
+    def verdict(self, schedule: FixedRateSchedule) -> str | None:
+        """Why to fall back after the probe ``schedule`` ran (``None``: keep the rate)."""
+        if schedule.miss_fraction <= self.max_miss_fraction:
+            return None
+        return (
+            f"the {self.rate_hz:g} Hz teleop loop missed {schedule.missed} of its first "
+            f"{schedule.ticks} deadlines ({100 * schedule.miss_fraction:.1f} %, more than "
+            f"{100 * self.max_miss_fraction:g} %) on this machine: running at "
+            f"{self.fallback_hz:g} Hz instead"
+        )

@@ -1,0 +1,156 @@
+"""The loop's fixed-rate schedule: missed deadlines, restart when behind, the 1 kHz fallback.
+
+No wall-clock asserts: the work of a tick that must miss sleeps several periods, so it misses
+on any machine; whether a fast loop *holds* its rate is measured by benchmarks/teleop_ik.py.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from arc_editor.demogen import POURING_START_Q
+from arc_editor.errors import ParameterError
+from arc_editor.robot import Sawyer
+from arc_editor.scene import load_scene
+from arc_editor.teleop.collision_limit import COLLISION_STEP_GAIN
+from arc_editor.teleop.loop import TeleopLoop
+from arc_editor.teleop.schedule import FixedRateSchedule, RateFallback
+from arc_editor.teleop.solver import StepResult, TeleopSolver
+
+POSE = (np.array([0.6, 0.0, 0.3]), np.array([1.0, 0.0, 0.0, 0.0]))
+
+
+class SlowSolver:
+    """Stands in for TeleopSolver: each step takes ``step_s`` (a sleep)."""
+
+    def __init__(self, step_s: float) -> None:
+        self.step_s = step_s
+        self.dts: list[float] = []
+        self.steps = 0
+        self.stepped = threading.Event()
+
+    def step(self, position: np.ndarray, quaternion_wxyz: np.ndarray) -> StepResult:
+        time.sleep(self.step_s)
+        self.steps += 1
+        self.stepped.set()
+        return StepResult(np.zeros(7), position, quaternion_wxyz, 0.0, 0.0, "ok", self.step_s)
+
+    def set_time_step(self, dt: float) -> None:
+        self.dts.append(dt)
+
+
+def test_work_longer_than_the_period_misses_and_the_schedule_restarts() -> None:
+    schedule = FixedRateSchedule(100.0)
+    assert schedule.wait()
+    deadline = schedule.deadline()
+    time.sleep(0.05)  # five periods
+    assert schedule.finish()
+    assert (schedule.ticks, schedule.missed, schedule.miss_fraction) == (1, 1, 1.0)
+    # more than a period behind: the next tick is due now, not four periods ago (no burst)
+    assert schedule.deadline() > deadline + 4 * schedule.period
+    assert not schedule.finish(worked=False)  # a tick without a step does not count
+    assert schedule.ticks == 1
+
+
+def test_wait_returns_false_once_stopped() -> None:
+    schedule = FixedRateSchedule(10.0)
+    stop = threading.Event()
+    assert schedule.wait(stop)
+    schedule.finish()
+    stop.set()
+    assert not schedule.wait(stop)
+
+
+def test_the_fallback_keeps_a_rate_within_its_miss_budget_and_says_why_otherwise() -> None:
+    policy = RateFallback(rate_hz=1000.0, fallback_hz=200.0, probe_s=1.0)
+    assert policy.probe_ticks == 1000
+    schedule = FixedRateSchedule(1000.0)
+    schedule.ticks, schedule.missed = 1000, 1
+    assert policy.verdict(schedule) is None  # 0.1 % is allowed
+    schedule.missed = 2
+    reason = policy.verdict(schedule)
+    assert reason is not None
+    assert "1000 Hz" in reason and "2 of its first 1000" in reason and "200 Hz" in reason
+
+
+def test_a_loop_that_cannot_hold_its_rate_falls_back_and_tells(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    solver = SlowSolver(step_s=0.004)  # four periods of 1 kHz: every deadline is missed
+    loop = TeleopLoop(
+        solver,  # type: ignore[arg-type]
+        fallback=RateFallback(rate_hz=1000.0, fallback_hz=100.0, probe_s=0.01),
+    )
+    assert loop.rate_hz == 1000.0
+    told: list[str] = []
+    loop.on_fallback.append(told.append)
+    loop.set_target(*POSE)
+    with caplog.at_level(logging.WARNING, logger="arc_editor.teleop"):
+        loop.start()
+        deadline = time.monotonic() + 30.0
+        while not told and time.monotonic() < deadline:
+            time.sleep(0.01)
+        steps_at_fallback = solver.steps
+        while solver.steps < steps_at_fallback + 3 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        loop.stop()
+    assert len(told) == 1 and loop.fallback_reason == told[0]
+    assert "missed 10 of its first 10 deadlines" in told[0]
+    assert told[0] in caplog.text
+    assert solver.dts == [0.01]  # the solver steps over the new period
+    stats = loop.stats
+    assert loop.rate_hz == stats.rate_hz == 100.0
+    assert 0 < stats.steps <= solver.steps - 10  # counters restarted at the new rate
+    loop.start()  # a restart keeps the fallen-back rate and does not probe again
+    solver.stepped.clear()
+    assert solver.stepped.wait(30.0)
+    loop.stop()
+    assert solver.dts == [0.01] and loop.rate_hz == 100.0
+
+
+def test_a_loop_within_its_budget_keeps_the_fast_rate() -> None:
+    solver = SlowSolver(step_s=0.0)
+    loop = TeleopLoop(
+        solver,  # type: ignore[arg-type]
+        fallback=RateFallback(rate_hz=1000.0, fallback_hz=100.0, probe_s=0.01, max_miss_fraction=1),
+    )
+    loop.set_target(*POSE)
+    loop.start()
+    deadline = time.monotonic() + 30.0
+    while solver.steps < 20 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    loop.stop()
+    assert solver.steps >= 20
+    assert loop.fallback_reason is None and solver.dts == [] and loop.rate_hz == 1000.0
+
+
+def test_a_bad_fallback_rate_is_a_parameter_error() -> None:
+    with pytest.raises(ParameterError, match="fallback_hz"):
+        TeleopLoop(object(), fallback=RateFallback(fallback_hz=0.0))  # type: ignore[arg-type]
+
+
+def test_the_solver_follows_a_rate_change_with_its_per_step_bounds(robot: Sawyer) -> None:
+    """At 1 kHz a far target moves each joint at most its speed limit over 1 ms, and the
+    collision damper closes the same fraction of the clearance per (shorter) step."""
+    solver = TeleopSolver(robot, load_scene("pouring"), q0=POURING_START_Q, dt=1 / 200)
+    far = robot.fk_pose(POURING_START_Q)[0] + np.array([0.0, 0.3, 0.1])
+    quat = robot.fk_pose(POURING_START_Q)[1]
+    solver.set_time_step(1e-3)
+    assert solver.dt == solver.ik.dt == 1e-3
+    assert solver.collision_limit.gain == pytest.approx(COLLISION_STEP_GAIN * 1e-3)
+    previous = solver.q
+    fastest = 0.0
+    for _ in range(50):
+        result = solver.step(far, quat)
+        speed = np.abs(result.q - previous) / 1e-3
+        assert np.all(speed <= robot.joint_limits.velocity + 1e-6)
+        fastest = max(fastest, float(np.max(speed / robot.joint_limits.velocity)))
+        previous = result.q
+    assert fastest > 0.99  # the velocity limit was active, over 1 ms steps
+    with pytest.raises(ParameterError, match="dt"):
+        solver.set_time_step(0.0)
