@@ -24,6 +24,7 @@ from arc_editor.robot import Sawyer
 from arc_editor.teleop.collision_limit import describe_contacts
 from arc_editor.teleop.loop import TeleopLoop
 from arc_editor.teleop.recorder import Recorder
+from arc_editor.teleop.schedule import RateFallback
 from arc_editor.teleop.solver import StepResult, TeleopSolver
 from arc_editor.ui.owner import Owner, owned
 from arc_editor.ui.playback import Playback
@@ -87,14 +88,17 @@ class TeleopController:
         self.demo_dir = Path(demo_dir)
         self.on_kept = on_kept
         self.notify = notify or (lambda title, body: None)
+        rates = RateFallback()  # 1 kHz where the machine holds it, else 200 Hz
         self.solver = TeleopSolver(
             robot,
             scene,
             constraints=[],  # the assist holds only what is toggled on (toggle_constraint)
             q0=np.asarray(q_start, dtype=float),
+            dt=1.0 / rates.rate_hz,
         )
-        self.loop = TeleopLoop(self.solver)
+        self.loop = TeleopLoop(self.solver, fallback=rates)
         self.loop.on_step.append(self._on_step)
+        self.loop.on_fallback.append(self._on_fallback)
         self.recorder = Recorder()
         self.active = False
         self.gripper_open = True
@@ -116,6 +120,10 @@ class TeleopController:
             result.quaternion_wxyz,
             gripper_open=self.gripper_open,
         )
+
+    def _on_fallback(self, reason: str) -> None:
+        """The loop could not hold 1 kHz and runs at 200 Hz: tell the user (owner thread)."""
+        self.owner.post(lambda: self.notify("IK rate lowered", reason))
 
     # ------------------------------------------------------------------ user intents
     @owned
