@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +17,7 @@ from arc_editor.robot import CollisionWorld, Sawyer
 from arc_editor.scene import load_scene
 from arc_editor.teleop.headless import run_tong_path
 from arc_editor.teleop.solver import TeleopSolver
-from arc_editor.teleop.tong_path import load_tong_path, tong_path_file
+from arc_editor.teleop.tong_path import load_tong_path, save_tong_path, tong_path_file
 
 
 def run(robot: Sawyer, task: str, assist: bool):
@@ -65,3 +67,35 @@ def test_teleop_command_writes_a_demo_that_loads_back(tmp_path: Path, capsys) ->
     assert summary["assist"] and summary["compliance_percent"]["horizontal"] > 90
     demo = load_demonstration(out)
     assert demo.n_frames == summary["frames"]
+
+
+def _first_half_second(tmp_path: Path) -> Path:
+    """The mailbox path cut to its first 0.5 s (a real-time run then takes 0.5 s)."""
+    path = load_tong_path(tong_path_file("mailbox"))
+    keep = path.time <= path.time[0] + 0.5
+    short = dataclasses.replace(
+        path,
+        time=path.time[keep],
+        position=path.position[keep],
+        quaternion_wxyz=path.quaternion_wxyz[keep],
+        gripper_open=path.gripper_open[keep],
+        toggles=[ids for ids, k in zip(path.toggles, keep, strict=True) if k],
+    )
+    return save_tong_path(short, tmp_path / "short.json")
+
+
+def test_teleop_at_1_khz_reports_its_missed_deadlines(tmp_path: Path, capsys) -> None:
+    tong = str(_first_half_second(tmp_path))
+    args = ["teleop", "--scene", "mailbox", "--tong", tong, "--assist", "--rate", "1000"]
+    assert main([*args, "--realtime"]) == 0
+    out = capsys.readouterr().out
+    line = next(x for x in out.splitlines() if x.startswith("deadlines at 1000 Hz:"))
+    missed, steps = (int(v) for v in re.findall(r"(\d+) of (\d+) missed", line)[0])
+    assert steps == 501 and 0 <= missed <= steps and "paced in real time" in line
+
+    assert main([*args, "--json"]) == 0  # simulated time: the same steps, misses by compute
+    summary = json.loads(capsys.readouterr().out)
+    deadlines = summary["deadlines"]
+    assert summary["steps"] == 501
+    assert deadlines["rate_hz"] == 1000.0 and not deadlines["realtime"]
+    assert deadlines["miss_fraction"] == deadlines["missed"] / 501

@@ -36,7 +36,15 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "--rate",
         type=bounded_float(0.0, MAX_RATE_HZ, low_open=True, unit="Hz"),
         default=200.0,
-        help="IK loop rate, Hz",
+        help="IK loop rate, Hz (the editor runs 1000 where the machine holds it, else 200); "
+        "the fraction of missed deadlines is printed at exit",
+    )
+    parser.add_argument(
+        "--realtime",
+        action="store_true",
+        help="pace the steps at the rate on the loop's fixed-rate schedule and count its missed "
+        "deadlines (default: simulated time, as fast as possible; a step longer than the "
+        "period counts as missed)",
     )
     parser.add_argument("-o", "--output", metavar="DEMO", help="save the recorded demonstration")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -80,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
             rate_hz=args.rate,
             scene_name=scene.name,
             progress=lambda fraction: progress("teleop", int(fraction * 100), 100),
+            realtime=args.realtime,
         )
         progress("teleop", 100, 100)
     summary = {
@@ -108,6 +117,16 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"steps: {summary['statuses']}, IK step p50 {summary['step_ms']['p50']:.2f} ms, "
         f"p99 {summary['step_ms']['p99']:.2f} ms"
+    )
+    deadlines = summary["deadlines"]
+    how = (
+        "paced in real time"
+        if args.realtime
+        else "simulated time: steps longer than the period; --realtime paces the loop"
+    )
+    print(
+        f"deadlines at {args.rate:g} Hz: {deadlines['missed']} of {summary['steps']} missed "
+        f"({100 * deadlines['miss_fraction']:.2f} %, {how})"
     )
     if args.output:
         print(f"wrote {args.output}")

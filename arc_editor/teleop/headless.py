@@ -5,7 +5,10 @@ interpolated at each instant; a :class:`~arc_editor.teleop.recorder.Recorder` sa
 as a demonstration, applying the path's constraint toggles. As in the editor, the assist (when
 on) holds exactly the constraints toggled on at that moment, and compliance is measured over the
 steps where each is on. Simulated time, so a run is deterministic and as fast as the solver
-allows.
+allows. Each step is also held against the loop's deadline (one period): in simulated time a
+step longer than the period is a miss (compute alone); ``realtime=True`` paces the steps on the
+loop's :class:`~arc_editor.teleop.schedule.FixedRateSchedule` and counts its misses (compute,
+sleep and scheduling), as the editor's loop would — the trajectory is the same either way.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from arc_editor.robot import Sawyer
 from arc_editor.robot.ik import PoseIK
 from arc_editor.teleop.rates import check_rate
 from arc_editor.teleop.recorder import Recorder
+from arc_editor.teleop.schedule import FixedRateSchedule
 from arc_editor.teleop.solver import TeleopSolver
 from arc_editor.teleop.tong_path import TongPath, interpolate, loop_steps
 
@@ -38,6 +42,16 @@ class TeleopRun(NamedTuple):
     statuses: dict[str, int]
     """How many steps ended ``ok``, ``relaxed`` or ``held``."""
     step_times: NDArray[np.float64]
+    rate_hz: float = 200.0
+    missed_deadlines: int = 0
+    """Steps that missed their deadline (module docstring)."""
+    realtime: bool = False
+    """Whether the steps were paced in real time (else simulated time)."""
+
+    @property
+    def miss_fraction(self) -> float:
+        steps = len(self.position_errors)
+        return self.missed_deadlines / steps if steps else 0.0
 
     def summary(self) -> dict[str, object]:
         errors = self.position_errors
@@ -54,6 +68,12 @@ class TeleopRun(NamedTuple):
             "step_ms": {
                 "p50": float(np.percentile(self.step_times, 50) * 1e3),
                 "p99": float(np.percentile(self.step_times, 99) * 1e3),
+            },
+            "deadlines": {
+                "rate_hz": self.rate_hz,
+                "missed": self.missed_deadlines,
+                "miss_fraction": self.miss_fraction,
+                "realtime": self.realtime,
             },
         }
 
@@ -95,6 +115,7 @@ def run_tong_path(
     scene_name: str | None = None,
     q_start: NDArray[np.float64] | None = None,
     progress: Callable[[float], None] | None = None,
+    realtime: bool = False,
 ) -> TeleopRun:
     """Follow ``path`` from its first pose; record a demonstration; measure compliance.
 
@@ -102,6 +123,7 @@ def run_tong_path(
     the lab's ready configuration (as a user would first grab the tong where the robot is).
     A rate that is not finite and positive raises :class:`~arc_editor.errors.ParameterError`, a
     path too long for the rate :class:`~arc_editor.teleop.tong_path.TongPathError`.
+    ``realtime`` paces the steps at the rate (module docstring).
     """
     rate_hz = check_rate(rate_hz)
     record_hz = check_rate(record_hz, "record_hz")
@@ -125,7 +147,11 @@ def run_tong_path(
     statuses: dict[str, int] = {}
     applied_steps = np.zeros((len(steps), len(constraints)), dtype=bool)
     ids = list(constraints)
+    schedule = FixedRateSchedule(rate_hz) if realtime else None
+    missed = 0
     for index, time in enumerate(steps):
+        if schedule is not None:
+            schedule.wait()
         frame = int(np.searchsorted(times, time, side="right") - 1)
         changed = False
         for pending in range(toggled_until + 1, frame + 1):
@@ -139,6 +165,10 @@ def run_tong_path(
         applied_steps[index] = [c in recorder.active for c in ids]
         position, quat, gripper_open = interpolate(path, float(time))
         result = solver.step(position, quat)
+        if schedule is not None:
+            missed += schedule.finish()
+        else:
+            missed += result.solve_time_s > 1.0 / rate_hz
         errors[index] = result.position_error
         step_times[index] = result.solve_time_s
         positions[index], quats[index] = result.position, result.quaternion_wxyz
@@ -159,4 +189,6 @@ def run_tong_path(
         if applied.any():
             ok = constraints[cid].test(positions[applied], quats[applied])
             compliance[cid] = float(np.mean(ok))
-    return TeleopRun(demo, errors, compliance, statuses, step_times)
+    return TeleopRun(
+        demo, errors, compliance, statuses, step_times, rate_hz, missed, schedule is not None
+    )
