@@ -1,22 +1,31 @@
-"""Teleoperation IK step time with every limit and assist term on, vs a bare mink step.
+"""Teleoperation IK step time with every limit and assist term on, vs a bare mink step, and the
+1 kHz loop's missed deadlines.
 
 The tong circles the pouring receptacle (radius 10 cm, wider than the 7.5 cm over-under
 cylinder, with a ±20° tilt) so that the assist constraints of ``constraints/pouring_builtin.json``
 (upright cone, clearance height, over the receptacle) are active part of the time; the solver has
 ConfigurationLimit, VelocityLimit, CollisionAvoidanceLimit (scene ``pouring``) and the three
-ConstraintLimits. Baseline in the same run: a FrameTask + ConfigurationLimit step on the same
-path (mink + daqp, nothing else). Aim: p99 ≤ 2 ms (the loop holds 200 Hz with margin). Also the
-collision-model rebuild when an obstacle is toggled (``TeleopSolver.set_scene``, the narrow-gap
-box on and off 20 times; ``tests/test_teleop_solver.py`` used to assert < 50 ms).
+ConstraintLimits, stepping at ``--rate`` (default 1 kHz). Baseline **in the same run, interleaved
+step by step** (so load hits both alike): a FrameTask + ConfigurationLimit step on the same path
+(mink + daqp, nothing else). Reported per repeat and as the median over ``--repeats``: p50/p99
+of both and their ratio. Aim (issue #15): p99 ≤ 1 ms and ≤ 5× the bare step's p99.
 
-python benchmarks/teleop_ik.py [--steps 5000]
+Then the loop: :class:`~arc_editor.teleop.TeleopLoop` at ``--rate`` (no fallback, to measure it)
+for ``--loop-seconds`` while this thread moves the tong along the circle at 60 Hz; reported: the
+fraction of missed deadlines (aim < 0.1 %). Also the collision-model rebuild when an obstacle is
+toggled (``TeleopSolver.set_scene``, the narrow-gap box on and off 20 times). ``/proc/loadavg`` is
+saved before and after: on a shared machine absolute times are noise, the ratios less so.
+
+python benchmarks/teleop_ik.py [--steps 3000] [--repeats 5] [--rate 1000] [--loop-seconds 10]
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import time
 from collections import Counter
+from pathlib import Path
 
 import mink
 import numpy as np
@@ -29,11 +38,14 @@ from arc_editor.paths import CONSTRAINTS_DIR
 from arc_editor.robot import Sawyer
 from arc_editor.robot.sawyer import TOOL_FRAME
 from arc_editor.scene import load_scene
-from arc_editor.teleop import TeleopSolver, solve_until
+from arc_editor.teleop import TeleopLoop, TeleopSolver, solve_until
 
 DT = 1 / 200
-SETTLE_STEPS = 200
-"""The path starts 2.5 cm outside the receptacle cylinder; residuals are reported after 1 s."""
+"""The soak's (and the warm-up's) time step; this benchmark steps at 1 / ``--rate``."""
+TONG_RATE_HZ = 60.0
+AIM_P99_MS = 1.0
+AIM_RATIO = 5.0
+AIM_MISS_FRACTION = 1e-3
 
 
 def tong_pose(centre: np.ndarray, quat_wxyz: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -46,9 +58,12 @@ def tong_pose(centre: np.ndarray, quat_wxyz: np.ndarray, t: float) -> tuple[np.n
     return position, (tilt * base).as_quat()[[3, 0, 1, 2]]
 
 
-def pouring_setup(robot: Sawyer) -> tuple[TeleopSolver, np.ndarray, np.ndarray, int]:
-    """The solver (scene ``pouring``, the built-in pouring constraints, assist on) warmed up at
-    the start of the tong circle: solver, circle centre, tong orientation, warm-up steps."""
+def pouring_setup(
+    robot: Sawyer, dt: float = DT
+) -> tuple[TeleopSolver, np.ndarray, np.ndarray, int]:
+    """The solver (scene ``pouring``, the built-in pouring constraints, assist on, time step
+    ``dt``) warmed up at the start of the tong circle: solver, circle centre, tong orientation,
+    warm-up steps."""
     scene = load_scene("pouring")
     constraints = list(ConstraintSet.load(CONSTRAINTS_DIR / "pouring_builtin.json").values())
     upright = next(c for c in constraints if c.id == "upright")
@@ -58,6 +73,7 @@ def pouring_setup(robot: Sawyer) -> tuple[TeleopSolver, np.ndarray, np.ndarray, 
     solver = TeleopSolver(robot, scene, constraints=constraints, q0=POURING_START_Q)
     warm, warm_steps = solve_until(solver, *tong_pose(centre, quat, 0.0), max_steps=4000)
     solver.reset(warm.q)  # assist off to get there, then on
+    solver.set_time_step(dt)
     solver.assist = True
     return solver, centre, quat, warm_steps
 
@@ -73,89 +89,193 @@ def percentiles(samples: list[float]) -> dict[str, float]:
     }
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--steps", type=int, default=5000)
-    args = parser.parse_args()
+def loadavg() -> str:
+    """``/proc/loadavg`` (1, 5, 15 min load, running/total tasks)."""
+    return Path("/proc/loadavg").read_text().strip()
 
-    robot = Sawyer()
-    solver, centre, quat, warm_steps = pouring_setup(robot)
-    constraint_objects = solver.constraints
-    path = [tong_pose(centre, quat, i * DT) for i in range(args.steps)]
-    start_q = solver.q
+
+def interleaved_steps(
+    robot: Sawyer, steps: int, dt: float
+) -> tuple[TeleopSolver, list[float], list[float], Counter[str], list[float], dict[str, float]]:
+    """One repeat: a fresh warmed-up solver and a bare mink step on the same path, alternating
+    step by step. Returns the solver (where the path left it), full-step and bare-step times
+    (s), statuses, tracking errors and the worst residual per constraint after the first
+    second (or half the run if shorter)."""
+    solver, centre, quat, _ = pouring_setup(robot, dt)
+    path = [tong_pose(centre, quat, i * dt) for i in range(steps)]
+    configuration = mink.Configuration(robot.model, solver.q)
+    task = mink.FrameTask(TOOL_FRAME, "site", position_cost=1.0, orientation_cost=0.5)
+    limits = [mink.ConfigurationLimit(robot.model)]
+    constraints = solver.constraints
+    settle = min(round(1.0 / dt), steps // 2)
+    full: list[float] = []
+    bare: list[float] = []
     statuses: Counter[str] = Counter()
-    wall: list[float] = []
     errors: list[float] = []
-    worst_residual = {c.id: -np.inf for c in constraint_objects}
-    solve_s: list[float] = []
+    worst = {c.id: -np.inf for c in constraints}
     for index, (position, quaternion) in enumerate(path):
         begin = time.perf_counter()
         result = solver.step(position, quaternion)
-        wall.append(time.perf_counter() - begin)
-        solve_s.append(result.solve_time_s)
-        statuses[result.status] += 1
-        errors.append(result.position_error)
-        for c in constraint_objects if index >= SETTLE_STEPS else ():
-            worst_residual[c.id] = max(c.residual_q(robot, result.q), worst_residual[c.id])
-
-    # Baseline: a bare FrameTask + ConfigurationLimit step on the robot model, same path.
-    configuration = mink.Configuration(robot.model, start_q)
-    task = mink.FrameTask(TOOL_FRAME, "site", position_cost=1.0, orientation_cost=0.5)
-    limits = [mink.ConfigurationLimit(robot.model)]
-    bare: list[float] = []
-    for position, quaternion in path:
+        full.append(time.perf_counter() - begin)
         begin = time.perf_counter()
         task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3(quaternion), position))
-        velocity = mink.solve_ik(configuration, [task], DT, "daqp", 1e-6, limits=limits)
-        configuration.integrate_inplace(velocity, DT)
+        velocity = mink.solve_ik(configuration, [task], dt, "daqp", 1e-6, limits=limits)
+        configuration.integrate_inplace(velocity, dt)
         bare.append(time.perf_counter() - begin)
+        statuses[result.status] += 1
+        errors.append(result.position_error)
+        for c in constraints if index >= settle else ():
+            worst[c.id] = max(c.residual_q(robot, result.q), worst[c.id])
+    return solver, full, bare, statuses, errors, worst
+
+
+def loop_run(robot: Sawyer, rate_hz: float, seconds: float) -> dict[str, float]:
+    """The loop at ``rate_hz`` (no fallback) for ``seconds`` with the tong moving at 60 Hz."""
+    solver, centre, quat, _ = pouring_setup(robot, 1.0 / rate_hz)
+    loop = TeleopLoop(solver, rate_hz=rate_hz)
+    loop.set_target(*tong_pose(centre, quat, 0.0))
+    load_before = loadavg()
+    loop.start()
+    begin = time.perf_counter()
+    try:
+        while (now := time.perf_counter()) - begin < seconds:
+            loop.set_target(*tong_pose(centre, quat, now - begin))
+            time.sleep(1 / TONG_RATE_HZ)
+    finally:
+        loop.stop()
+    stats = loop.stats
+    return {
+        "rate_hz": rate_hz,
+        "seconds": seconds,
+        "steps": stats.steps,
+        "missed_deadlines": stats.missed_deadlines,
+        "miss_fraction": stats.miss_fraction,
+        "mean_step_ms": stats.mean_step_s * 1e3,
+        "max_step_ms": stats.max_step_s * 1e3,
+        "loadavg_before": load_before,
+        "loadavg_after": loadavg(),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--steps", type=int, default=3000)
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--rate", type=float, default=1000.0)
+    parser.add_argument("--loop-seconds", type=float, default=10.0)
+    args = parser.parse_args()
+    dt = 1.0 / args.rate
+
+    robot = Sawyer()
+    load_before = loadavg()
+    repeats = []
+    solver = None
+    statuses: Counter[str] = Counter()
+    errors: list[float] = []
+    worst: dict[str, float] = {}
+    for _ in range(args.repeats):
+        solver, full, bare, run_statuses, run_errors, run_worst = interleaved_steps(
+            robot, args.steps, dt
+        )
+        ours, baseline = percentiles(full), percentiles(bare)
+        repeats.append(
+            {
+                "teleop_step": ours,
+                "baseline_frame_task_step": baseline,
+                "ratio_p50": ours["p50_ms"] / baseline["p50_ms"],
+                "ratio_p99": ours["p99_ms"] / baseline["p99_ms"],
+            }
+        )
+        statuses.update(run_statuses)
+        errors.extend(run_errors)
+        for key, value in run_worst.items():
+            worst[key] = max(value, worst.get(key, -np.inf))
+        print(
+            f"repeat: step p50 {ours['p50_ms']:.3f} p99 {ours['p99_ms']:.3f} ms | bare p50 "
+            f"{baseline['p50_ms']:.3f} p99 {baseline['p99_ms']:.3f} ms | ratio p50 "
+            f"{repeats[-1]['ratio_p50']:.1f}x p99 {repeats[-1]['ratio_p99']:.1f}x",
+            flush=True,
+        )
+    load_after_steps = loadavg()
+
+    def median(key: str, sub: str | None = None) -> float:
+        values = [r[key][sub] if sub else r[key] for r in repeats]
+        return float(statistics.median(values))
+
+    medians = {
+        "teleop_step_p50_ms": median("teleop_step", "p50_ms"),
+        "teleop_step_p99_ms": median("teleop_step", "p99_ms"),
+        "baseline_step_p50_ms": median("baseline_frame_task_step", "p50_ms"),
+        "baseline_step_p99_ms": median("baseline_frame_task_step", "p99_ms"),
+        "ratio_p50": median("ratio_p50"),
+        "ratio_p99": median("ratio_p99"),
+    }
+
+    loop = loop_run(robot, args.rate, args.loop_seconds) if args.loop_seconds > 0 else None
 
     # Obstacle toggles: the solver rebuilds its collision model on the running configuration.
+    assert solver is not None, "--repeats must be at least 1"
     plain = solver.scene
     gap = plain.with_obstacle_enabled("narrow_gap_box", True)
     rebuild_s: list[float] = []
     for i in range(20):
         solver.set_scene(gap if i % 2 == 0 else plain)
         rebuild_s.append(solver.rebuild_time_s)
-
-    ours = percentiles(wall)
-    baseline = percentiles(bare)
     rebuild = percentiles(rebuild_s)
+
     print(
-        f"teleop step, all limits + assist : p50 {ours['p50_ms']:.3f} ms, "
-        f"p99 {ours['p99_ms']:.3f} ms, max {ours['max_ms']:.3f} ms ({args.steps} steps)"
-    )
-    print(
-        f"baseline FrameTask + ConfigLimit : p50 {baseline['p50_ms']:.3f} ms, "
-        f"p99 {baseline['p99_ms']:.3f} ms, max {baseline['max_ms']:.3f} ms"
+        f"median of {args.repeats} repeats x {args.steps} steps at {args.rate:g} Hz: step p50 "
+        f"{medians['teleop_step_p50_ms']:.3f} ms, p99 {medians['teleop_step_p99_ms']:.3f} ms; "
+        f"bare p50 {medians['baseline_step_p50_ms']:.3f} ms, p99 "
+        f"{medians['baseline_step_p99_ms']:.3f} ms; ratio p50 {medians['ratio_p50']:.1f}x, "
+        f"p99 {medians['ratio_p99']:.1f}x"
     )
     print(
         f"statuses {dict(statuses)}; tracking error median {np.median(errors) * 1e3:.1f} mm, "
-        f"max {np.max(errors) * 1e3:.1f} mm; warm-up {warm_steps} steps"
+        f"max {np.max(errors) * 1e3:.1f} mm"
     )
+    print("worst residual after 1 s:", {k: round(v, 5) for k, v in worst.items()})
+    if loop is not None:
+        print(
+            f"loop at {args.rate:g} Hz for {args.loop_seconds:g} s: {loop['missed_deadlines']} "
+            f"of {loop['steps']} deadlines missed ({100 * loop['miss_fraction']:.2f} %)"
+        )
     print(
-        f"scene rebuild (obstacle toggle)  : p50 {rebuild['p50_ms']:.1f} ms, "
+        f"scene rebuild (obstacle toggle): p50 {rebuild['p50_ms']:.1f} ms, "
         f"max {rebuild['max_ms']:.1f} ms (20 toggles)"
     )
-    print("worst residual after 1 s:", {k: round(v, 5) for k, v in worst_residual.items()})
-    print("p99 ≤ 2 ms:", "yes" if ours["p99_ms"] <= 2.0 else "NO")
+    print(f"loadavg before {load_before}, after the steps {load_after_steps}")
+    meets = {
+        "p99_ms": medians["teleop_step_p99_ms"] <= AIM_P99_MS,
+        "ratio_p99": medians["ratio_p99"] <= AIM_RATIO,
+        "loop_miss_fraction": loop is not None and loop["miss_fraction"] < AIM_MISS_FRACTION,
+    }
+    print("aims met:", meets)
     path_out = save(
         "teleop_ik",
         {
             "steps": args.steps,
-            "dt_s": DT,
+            "repeats": args.repeats,
+            "rate_hz": args.rate,
+            "dt_s": dt,
             "scene": "pouring",
-            "constraints": [c.id for c in constraint_objects],
-            "teleop_step": ours,
-            "teleop_step_inside_solver": percentiles(solve_s),
-            "baseline_frame_task_step": baseline,
+            "constraints": sorted(worst),
+            "medians": medians,
+            "repeat_results": repeats,
+            "loop": loop,
             "scene_rebuild": rebuild,
             "statuses": dict(statuses),
-            "worst_residual_after_settling": worst_residual,
+            "worst_residual_after_settling": worst,
             "tracking_error_median_m": float(np.median(errors)),
             "tracking_error_max_m": float(np.max(errors)),
-            "aim_p99_ms": 2.0,
-            "meets_aim": ours["p99_ms"] <= 2.0,
+            "loadavg_before": load_before,
+            "loadavg_after_steps": load_after_steps,
+            "aims": {
+                "p99_ms": AIM_P99_MS,
+                "ratio_p99": AIM_RATIO,
+                "miss_fraction": AIM_MISS_FRACTION,
+            },
+            "meets_aims": meets,
         },
     )
     print(f"saved {path_out}")
