@@ -15,9 +15,9 @@ The QP is mink's (``mink.build_ik``) but for its joint and velocity limits: on a
 and slide joints (``nq == nv``) ``ConfigurationLimit`` and ``VelocityLimit`` are the box
 :math:`\max(\gamma (q_{min} - q), -\dot q_{max} \Delta t) \le \Delta q \le
 \min(\gamma (q_{max} - q), \dot q_{max} \Delta t)`, handed to the solver as bounds rather than
-as 28 general rows — the same feasible set and solution (measured: 5e-20 apart on the pouring
-step), 0.07 ms less per teleoperation step (273 → 203 µs for the QP of the pouring step
-with every limit and the three assist rows, under load 4 on 2 cores). Every other limit gives
+as 28 general rows — the same feasible set and solution (3e-17 apart on the pouring
+step). For the pouring teleoperation QP (every limit, three assist rows; medians, same run,
+load 8 on 2 cores) ``mink.solve_ik`` took 275 µs, this 233 µs. Every other limit gives
 its rows as in mink. mink's out-of-limits warning (``check_limits``) is not repeated: both users
 clip into the joint limits. Two users:
 
