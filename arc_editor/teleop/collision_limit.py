@@ -67,17 +67,27 @@ class SceneCollisionLimit(mink.CollisionAvoidanceLimit):
         self.pair_obstacle = np.array(
             [a if a in scene else b for a, b in self.geom_id_pairs], dtype=int
         )
+        pairs = np.array(self.geom_id_pairs, dtype=int).reshape(-1, 2)
+        self._first, self._second = pairs[:, 0], pairs[:, 1]
+        radius = model.geom_rbound
+        self._reach = radius[self._first] + radius[self._second]
+        self._unbounded = (radius[self._first] == 0.0) | (radius[self._second] == 0.0)  # planes
         self.released: set[int] = set()
         self._check_fromto = np.empty(6)
 
     def penetrated(self, data: mujoco.MjData, obstacles: set[int]) -> set[int]:
         """Which of the scene geoms ``obstacles`` some robot geom penetrates (kinematics of
-        ``data`` current)."""
+        ``data`` current). Only pairs whose bounding spheres overlap reach the exact distance
+        (a broadphase: most of the robot is far from a released obstacle)."""
+        centres = data.geom_xpos
+        apart = np.linalg.norm(centres[self._first] - centres[self._second], axis=1)
+        near = (apart < self._reach) | self._unbounded
         hits: set[int] = set()
-        for (a, b), obstacle in zip(self.geom_id_pairs, self.pair_obstacle.tolist(), strict=True):
+        for pair in np.flatnonzero(near & np.isin(self.pair_obstacle, list(obstacles))).tolist():
+            obstacle = int(self.pair_obstacle[pair])
+            a, b = self.geom_id_pairs[pair]
             if (
-                obstacle in obstacles
-                and obstacle not in hits
+                obstacle not in hits
                 and mujoco.mj_geomDistance(self.model, data, a, b, 0.0, self._check_fromto) < 0.0
             ):
                 hits.add(obstacle)
