@@ -1,6 +1,7 @@
 """The teleop step's shortcuts give what the long way gives: the QP with box bounds is mink's,
 the broadphase finds every penetration, the term cache serves only the configuration it was
-computed at and a step evaluates the assist terms once."""
+computed at, a step evaluates the assist terms once and its orientation error is the geodesic
+angle."""
 
 from __future__ import annotations
 
@@ -11,11 +12,12 @@ import pytest
 
 from arc_editor.constraints import ConstraintSet, HeightConstraint
 from arc_editor.demogen import POURING_START_Q
+from arc_editor.geometry import normalize, quaternion_angle
 from arc_editor.paths import CONSTRAINTS_DIR
 from arc_editor.robot import Sawyer
 from arc_editor.scene import load_scene
 from arc_editor.teleop.assist import ConstraintAssist, term_jacobians
-from arc_editor.teleop.solver import TeleopSolver
+from arc_editor.teleop.solver import TeleopSolver, orientation_angle
 
 
 @pytest.fixture(scope="module")
@@ -114,3 +116,14 @@ def test_a_step_evaluates_the_assist_terms_once(robot: Sawyer) -> None:
         result = solver.step(p0 + np.array([0.0, 0.02 * np.sin((i + 1) / 20), 0.0]), quat)
         assert result.status == "ok"
     assert cache.evaluations - before == steps
+
+
+def test_the_step_orientation_error_is_the_geodesic_angle() -> None:
+    rng = np.random.default_rng(11)
+    a = normalize(rng.normal(size=(200, 4)))
+    b = normalize(a + rng.normal(scale=rng.uniform(1e-9, 2.0, size=(200, 1)), size=(200, 4)))
+    b[::3] *= -1.0  # the same rotations in the other hemisphere
+    for qa, qb in zip(a, b, strict=True):
+        assert orientation_angle(qa, qb) == pytest.approx(
+            float(quaternion_angle(qa, qb)), rel=1e-9, abs=1e-12
+        )

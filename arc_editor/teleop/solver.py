@@ -50,17 +50,19 @@ touching the state. Both are logged (rate-limited, a teleoperation loop runs at 
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
 import mink
+import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.constraints.base import Constraint
-from arc_editor.geometry import is_unit_norm, quaternion_angle
+from arc_editor.geometry import is_unit_norm
 from arc_editor.robot.collision import Contact
 from arc_editor.robot.ik import ToolIK
 from arc_editor.robot.sawyer import TOOL_FRAME, Sawyer
@@ -359,8 +361,8 @@ class TeleopSolver:
         if self._target is None:
             position_error = orientation_error = 0.0
         else:
-            position_error = float(np.linalg.norm(self._target[0] - position))
-            orientation_error = float(quaternion_angle(self._target[1], quat))
+            position_error = math.dist(self._target[0], position)
+            orientation_error = orientation_angle(self._target[1], quat)
         elapsed = time.perf_counter() - start
         return StepResult(q, position, quat, position_error, orientation_error, status, elapsed)
 
@@ -371,6 +373,16 @@ class TeleopSolver:
             logger.warning(message)
         else:
             logger.debug(message)
+
+
+def orientation_angle(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
+    """Geodesic angle (rad) between unit quaternions ``a`` and ``b``: what
+    :func:`~arc_editor.geometry.quaternion_angle` gives, by MuJoCo's ``mju_subQuat`` (the
+    rotation vector of :math:`\\bar b \\otimes a`, shortest way round) in 1.8 µs instead of 30-70 µs
+    of small-array numpy, once per step."""
+    rotation = np.empty(3)
+    mujoco.mju_subQuat(rotation, np.ascontiguousarray(a), np.ascontiguousarray(b))
+    return math.hypot(*rotation.tolist())
 
 
 def solve_until(
