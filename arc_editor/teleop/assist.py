@@ -131,15 +131,15 @@ class TermCache:
         self.evaluations = 0
         """How many times the terms were computed (not served from the cache)."""
         self._data: object | None = None
-        self._q = np.empty(0)
+        self._q = b""
         self._terms: list[TermJacobians] = []
 
     def at(self, configuration: mink.Configuration) -> list[TermJacobians]:
         """The terms of every constraint at ``configuration`` (treat as read-only)."""
-        q = configuration.data.qpos
-        if configuration.data is not self._data or not np.array_equal(q, self._q):
+        q = configuration.data.qpos.tobytes()  # bit-exact key, cheaper than array_equal
+        if configuration.data is not self._data or q != self._q:
             self._terms = terms_at(configuration, self.constraints, self.frame)
-            self._data, self._q = configuration.data, q.copy()
+            self._data, self._q = configuration.data, q
             self.evaluations += 1
         return self._terms
 

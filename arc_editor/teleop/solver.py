@@ -128,9 +128,10 @@ def check_target(
         quat = np.asarray(quaternion_wxyz, dtype=float).reshape(4)
     except (TypeError, ValueError):
         return None
-    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(quat))):
+    values = quat.tolist()  # scalar maths: this runs twice per tick of a 1 kHz loop
+    if not all(map(math.isfinite, p.tolist() + values)):
         return None
-    norm = float(np.linalg.norm(quat))
+    norm = math.hypot(*values)
     if not is_unit_norm(norm):
         return None
     return p, quat / norm
