@@ -26,16 +26,19 @@ POSE = (np.array([0.6, 0.0, 0.3]), np.array([1.0, 0.0, 0.0, 0.0]))
 
 
 class SlowSolver:
-    """Stands in for TeleopSolver: each step takes ``step_s`` (a sleep)."""
+    """Stands in for TeleopSolver: each step takes ``step_s`` (a sleep), from step
+    ``slow_from`` on (before it, no time)."""
 
-    def __init__(self, step_s: float) -> None:
+    def __init__(self, step_s: float, slow_from: int = 0) -> None:
         self.step_s = step_s
+        self.slow_from = slow_from
         self.dts: list[float] = []
         self.steps = 0
         self.stepped = threading.Event()
 
     def step(self, position: np.ndarray, quaternion_wxyz: np.ndarray) -> StepResult:
-        time.sleep(self.step_s)
+        if self.steps >= self.slow_from:
+            time.sleep(self.step_s)
         self.steps += 1
         self.stepped.set()
         return StepResult(np.zeros(7), position, quaternion_wxyz, 0.0, 0.0, "ok", self.step_s)
@@ -69,13 +72,12 @@ def test_wait_returns_false_once_stopped() -> None:
 def test_the_fallback_keeps_a_rate_within_its_miss_budget_and_says_why_otherwise() -> None:
     policy = RateFallback(rate_hz=1000.0, fallback_hz=200.0, probe_s=1.0)
     assert policy.probe_ticks == 1000
-    schedule = FixedRateSchedule(1000.0)
-    schedule.ticks, schedule.missed = 1000, 1
-    assert policy.verdict(schedule) is None  # 0.1 % is allowed
-    schedule.missed = 2
-    reason = policy.verdict(schedule)
+    assert policy.verdict(1, 1000) is None  # 0.1 % is allowed
+    assert policy.verdict(0, 0) is None
+    reason = policy.verdict(2, 1000)
     assert reason is not None
     assert "1000 Hz" in reason and "2 of its first 1000" in reason and "200 Hz" in reason
+    assert "2 of a later window of 1000" in str(policy.verdict(2, 1000, first=False))
 
 
 def test_a_loop_that_cannot_hold_its_rate_falls_back_and_tells(
@@ -111,6 +113,24 @@ def test_a_loop_that_cannot_hold_its_rate_falls_back_and_tells(
     assert solver.stepped.wait(30.0)
     loop.stop()
     assert solver.dts == [0.01] and loop.rate_hz == 100.0
+
+
+def test_a_loop_that_slows_down_later_falls_back_then() -> None:
+    """The assist switched on after the first window makes the steps slower: the next window
+    catches it."""
+    solver = SlowSolver(step_s=0.04, slow_from=25)  # then four periods of 100 Hz
+    policy = RateFallback(rate_hz=100.0, fallback_hz=50.0, probe_s=0.1, max_miss_fraction=0.5)
+    loop = TeleopLoop(solver, fallback=policy)  # type: ignore[arg-type]
+    told: list[str] = []
+    loop.on_fallback.append(told.append)
+    loop.set_target(*POSE)
+    loop.start()
+    deadline = time.monotonic() + 30.0
+    while not told and time.monotonic() < deadline:
+        time.sleep(0.01)
+    loop.stop()
+    assert len(told) == 1 and "of a later window of 10 deadlines" in told[0]
+    assert solver.steps >= 30 and solver.dts == [0.02]
 
 
 def test_a_loop_within_its_budget_keeps_the_fast_rate() -> None:

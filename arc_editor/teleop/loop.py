@@ -3,10 +3,11 @@
 The browser updates the tong whenever it likes (:meth:`TeleopLoop.set_target`); the loop always
 steps from the **last** target, on the absolute schedule of
 :class:`~arc_editor.teleop.schedule.FixedRateSchedule` (a step ending after its deadline is a
-missed deadline; no burst of catch-up steps). With a ``fallback`` policy the loop first probes
-the fast rate (1 kHz) and, when the machine does not hold it, continues at the fallback rate
-(200 Hz), logs why and tells its ``on_fallback`` callbacks; the solver's time step follows the
-rate. Nothing a step or a callback raises stops the loop: it is logged and the next tick runs.
+missed deadline; no burst of catch-up steps). With a ``fallback`` policy the loop runs at the
+fast rate (1 kHz) while each 1 s window of it misses at most 0.1 % of its deadlines, and else
+continues at the fallback rate (200 Hz) for good, logs why and tells its ``on_fallback``
+callbacks; the solver's time step follows the rate. Nothing a step or a callback raises stops
+the loop: it is logged and the next tick runs.
 """
 
 from __future__ import annotations
@@ -130,7 +131,8 @@ class TeleopLoop:
 
     def _run(self) -> None:
         schedule = FixedRateSchedule(self.rate_hz)
-        probing = self.fallback is not None and self.fallback_reason is None
+        window = (0, 0)  # ticks and misses at the start of the current window
+        first = True
         while schedule.wait(self._stop):
             with self._lock:
                 target = self._target
@@ -138,9 +140,16 @@ class TeleopLoop:
                 schedule.finish(worked=False)
             else:
                 self._tick(target, schedule)
-            if probing and schedule.ticks >= self.fallback.probe_ticks:  # type: ignore[union-attr]
-                probing = False
-                reason = self.fallback.verdict(schedule)  # type: ignore[union-attr]
+            policy = self.fallback
+            if (
+                policy is not None
+                and self.fallback_reason is None
+                and schedule.ticks - window[0] >= policy.probe_ticks
+            ):
+                reason = policy.verdict(
+                    schedule.missed - window[1], schedule.ticks - window[0], first=first
+                )
+                window, first = (schedule.ticks, schedule.missed), False
                 if reason is not None:
                     schedule = self._fall_back(reason)
 

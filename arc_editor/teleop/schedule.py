@@ -8,9 +8,11 @@ editor's loop thread (:class:`~arc_editor.teleop.loop.TeleopLoop`) and a real-ti
 (``arc-editor teleop --realtime``).
 
 :class:`RateFallback` is the policy for a rate the machine may not hold (1 kHz on a busy
-two-core machine): the first ``probe_s`` of ticks at the fast rate are a probe; if more than
-:data:`MAX_MISS_FRACTION` of them missed their deadline, the loop continues at the fallback
-rate, and says why (:meth:`RateFallback.verdict`).
+two-core machine): ticks at the fast rate are judged in windows of ``probe_s`` (the first one
+right at the start); when more than :data:`MAX_MISS_FRACTION` of a window's deadlines were missed,
+the loop continues at the fallback rate for good, and says why (:meth:`RateFallback.verdict`).
+Every window and not only the first, because what a step costs changes while the loop runs: the
+assist's constraints are toggled on later, an obstacle is switched on, another program starts.
 """
 
 from __future__ import annotations
@@ -89,8 +91,8 @@ class FixedRateSchedule:
 
 
 class RateFallback(NamedTuple):
-    """Try ``rate_hz`` for ``probe_s``; keep it if at most ``max_miss_fraction`` of the probe's
-    deadlines were missed, else continue at ``fallback_hz``."""
+    """Run at ``rate_hz`` while every window of ``probe_s`` misses at most
+    ``max_miss_fraction`` of its deadlines, else continue at ``fallback_hz``."""
 
     rate_hz: float = FAST_RATE_HZ
     fallback_hz: float = FALLBACK_RATE_HZ
@@ -99,15 +101,17 @@ class RateFallback(NamedTuple):
 
     @property
     def probe_ticks(self) -> int:
+        """Ticks in a window."""
         return max(1, round(self.probe_s * self.rate_hz))
 
-    def verdict(self, schedule: FixedRateSchedule) -> str | None:
-        """Why to fall back after the probe ``schedule`` ran (``None``: keep the rate)."""
-        if schedule.miss_fraction <= self.max_miss_fraction:
+    def verdict(self, missed: int, ticks: int, *, first: bool = True) -> str | None:
+        """Why to fall back after a window of ``ticks`` with ``missed`` deadlines (the loop's
+        ``first`` or a later one); ``None``: keep the rate."""
+        if ticks == 0 or missed / ticks <= self.max_miss_fraction:
             return None
+        which = "its first" if first else "a later window of"
         return (
-            f"the {self.rate_hz:g} Hz teleop loop missed {schedule.missed} of its first "
-            f"{schedule.ticks} deadlines ({100 * schedule.miss_fraction:.1f} %, more than "
-            f"{100 * self.max_miss_fraction:g} %) on this machine: running at "
-            f"{self.fallback_hz:g} Hz instead"
+            f"the {self.rate_hz:g} Hz teleop loop missed {missed} of {which} {ticks} "
+            f"deadlines ({100 * missed / ticks:.1f} %, more than {100 * self.max_miss_fraction:g} "
+            f"%) on this machine: running at {self.fallback_hz:g} Hz instead"
         )
