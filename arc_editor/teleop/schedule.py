@@ -30,7 +30,7 @@ FAST_RATE_HZ = 1000.0
 FALLBACK_RATE_HZ = 200.0
 """The rate it falls back to (one IK step ≈ 1 ms leaves a 5 ms period ample margin)."""
 PROBE_S = 1.0
-"""Length of the probe at the fast rate (s): 1000 ticks at 1 kHz, so one miss is 0.1 %."""
+"""Length of a judged window at the fast rate (s): 1000 ticks at 1 kHz, so one miss is 0.1 %."""
 
 
 class FixedRateSchedule:
