@@ -23,7 +23,7 @@ Two IK forms come from the same object:
 :class:`ConstraintAssist` holds both forms of a set of constraints for the teleoperation IK,
 and the Gauss–Newton correction back onto them after a step. Its forms share one
 :class:`TermCache`: the tool pose, its Jacobian and every constraint's rows are evaluated once
-per configuration, not once per use. A step used to evaluate them four times at two
+per configuration, not once per use. A step used to evaluate them three or four times at two
 configurations (the terms held before the step, the QP rows at the same ``q``, the correction
 at the next ``q``, where the next step starts again): with the pouring constraints ≈ 0.34 ms
 each time, most of the step.
