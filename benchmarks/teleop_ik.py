@@ -12,9 +12,11 @@ of both and their ratio. Aim (issue #15): p99 ≤ 1 ms and ≤ 5× the bare step
 
 Then the loop: :class:`~arc_editor.teleop.TeleopLoop` at ``--rate`` (no fallback, to measure it)
 for ``--loop-seconds`` while this thread moves the tong along the circle at 60 Hz; reported: the
-fraction of missed deadlines (aim < 0.1 %). Also the collision-model rebuild when an obstacle is
-toggled (``TeleopSolver.set_scene``, the narrow-gap box on and off 20 times). ``/proc/loadavg`` is
-saved before and after: on a shared machine absolute times are noise, the ratios less so.
+fraction of missed deadlines (aim < 0.1 %), beside two floors measured right after on the same
+schedule for as long: no work at all (the machine's wake-up jitter) and the bare step. Also the
+collision-model rebuild when an obstacle is toggled (``TeleopSolver.set_scene``, the narrow-gap
+box on and off 20 times). ``/proc/loadavg`` is saved before and after: on a shared machine
+absolute times are noise, the ratios less so.
 
 python benchmarks/teleop_ik.py [--steps 3000] [--repeats 5] [--rate 1000] [--loop-seconds 10]
 """
@@ -38,7 +40,7 @@ from arc_editor.paths import CONSTRAINTS_DIR
 from arc_editor.robot import Sawyer
 from arc_editor.robot.sawyer import TOOL_FRAME
 from arc_editor.scene import load_scene
-from arc_editor.teleop import TeleopLoop, TeleopSolver, solve_until
+from arc_editor.teleop import FixedRateSchedule, TeleopLoop, TeleopSolver, solve_until
 
 DT = 1 / 200
 """The soak's (and the warm-up's) time step; this benchmark steps at 1 / ``--rate``."""
@@ -157,6 +159,35 @@ def loop_run(robot: Sawyer, rate_hz: float, seconds: float) -> dict[str, float]:
     }
 
 
+def schedule_floor(robot: Sawyer, rate_hz: float, seconds: float) -> dict[str, dict[str, float]]:
+    """Baselines of the loop run on the same schedule for the same time: no work at all (the
+    machine's wake-up jitter alone) and the bare mink FrameTask step as the work."""
+    configuration = mink.Configuration(robot.model, POURING_START_Q)
+    task = mink.FrameTask(TOOL_FRAME, "site", position_cost=1.0, orientation_cost=0.5)
+    task.set_target(configuration.get_transform_frame_to_world(TOOL_FRAME, "site"))
+    limits = [mink.ConfigurationLimit(robot.model)]
+    dt = 1.0 / rate_hz
+
+    def bare() -> None:
+        velocity = mink.solve_ik(configuration, [task], dt, "daqp", 1e-6, limits=limits)
+        configuration.integrate_inplace(velocity, dt)
+
+    floors = {}
+    for name, work in (("no_work", None), ("bare_step", bare)):
+        schedule = FixedRateSchedule(rate_hz)
+        begin = time.perf_counter()
+        while time.perf_counter() - begin < seconds and schedule.wait():
+            if work is not None:
+                work()
+            schedule.finish()
+        floors[name] = {
+            "ticks": schedule.ticks,
+            "missed_deadlines": schedule.missed,
+            "miss_fraction": schedule.miss_fraction,
+        }
+    return floors
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=3000)
@@ -211,7 +242,10 @@ def main() -> None:
         "ratio_p99": median("ratio_p99"),
     }
 
-    loop = loop_run(robot, args.rate, args.loop_seconds) if args.loop_seconds > 0 else None
+    loop = None
+    if args.loop_seconds > 0:
+        loop = loop_run(robot, args.rate, args.loop_seconds)
+        loop["floors"] = schedule_floor(robot, args.rate, args.loop_seconds)
 
     # Obstacle toggles: the solver rebuilds its collision model on the running configuration.
     assert solver is not None, "--repeats must be at least 1"
@@ -236,9 +270,12 @@ def main() -> None:
     )
     print("worst residual after 1 s:", {k: round(v, 5) for k, v in worst.items()})
     if loop is not None:
+        floors = loop["floors"]
         print(
             f"loop at {args.rate:g} Hz for {args.loop_seconds:g} s: {loop['missed_deadlines']} "
-            f"of {loop['steps']} deadlines missed ({100 * loop['miss_fraction']:.2f} %)"
+            f"of {loop['steps']} deadlines missed ({100 * loop['miss_fraction']:.2f} %); same "
+            f"schedule with no work {100 * floors['no_work']['miss_fraction']:.2f} %, with the "
+            f"bare step {100 * floors['bare_step']['miss_fraction']:.2f} %"
         )
     print(
         f"scene rebuild (obstacle toggle): p50 {rebuild['p50_ms']:.1f} ms, "
