@@ -18,8 +18,10 @@ Each :meth:`TeleopSolver.step` solves one quadratic program in the joint displac
 
 with :math:`e_F` the ``FrameTask`` error of site ``right_hand`` toward the tong pose and
 :math:`q_P` the posture of the last :meth:`~TeleopSolver.reset`. It is **one** step, not
-iterated to convergence: the loop (:mod:`arc_editor.teleop.loop`) calls it at 200 Hz, so the
-arm converges over successive steps at most as fast as the joint velocity limits allow.
+iterated to convergence: the loop (:mod:`arc_editor.teleop.loop`) calls it at 1 kHz, or at
+200 Hz where the machine does not hold 1 kHz, so the arm converges over successive steps at most
+as fast as the joint velocity limits allow. The bounds are per step and follow the rate
+(:meth:`TeleopSolver.set_time_step`).
 
 Collisions, joint and velocity limits come from the model of the robot among the scene
 (:func:`~arc_editor.teleop.collision_limit.build_collision_model`, the model the collision checks
@@ -42,23 +44,25 @@ arm already penetrates it is *released* until the arm is out of it (why:
 Degradation: if the QP with assist is infeasible, the step is retried with the assist as soft
 :class:`~arc_editor.teleop.assist.ConstraintTask` terms (status ``"relaxed"``); if that fails too,
 the last command is kept (``"held"``). A NaN, infinite or non-unit target is ``"held"`` without
-touching the state. Both are logged (rate-limited, a teleoperation loop runs at 200 Hz).
+touching the state. Both are logged (rate-limited, a teleoperation loop runs at up to 1 kHz).
 """
 
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
 import mink
+import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from arc_editor.constraints.base import Constraint
-from arc_editor.geometry import is_unit_norm, quaternion_angle
+from arc_editor.geometry import is_unit_norm
 from arc_editor.robot.collision import Contact
 from arc_editor.robot.ik import ToolIK
 from arc_editor.robot.sawyer import TOOL_FRAME, Sawyer
@@ -70,6 +74,7 @@ from arc_editor.teleop.assist import (
 from arc_editor.teleop.collision_limit import (
     CollisionModel,
     build_collision_model,
+    collision_gain,
     describe_contacts,
 )
 from arc_editor.teleop.rates import check_time_step
@@ -123,9 +128,10 @@ def check_target(
         quat = np.asarray(quaternion_wxyz, dtype=float).reshape(4)
     except (TypeError, ValueError):
         return None
-    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(quat))):
+    values = quat.tolist()  # scalar maths: this runs twice per tick of a 1 kHz loop
+    if not all(map(math.isfinite, p.tolist() + values)):
         return None
-    norm = float(np.linalg.norm(quat))
+    norm = math.hypot(*values)
     if not is_unit_norm(norm):
         return None
     return p, quat / norm
@@ -248,6 +254,17 @@ class TeleopSolver:
         )
         return contacts
 
+    def set_time_step(self, dt: float) -> None:
+        """Step over ``dt`` (s) from the next step on: the loop changed its rate (1 kHz fell
+        back to 200 Hz). The velocity limits, the assist's recovery and the collision damper
+        are per step, so they follow; the configuration and the targets carry over."""
+        dt = check_time_step(dt)
+        with self._rebuild_lock, self._lock:
+            self.dt = dt
+            self.ik.dt = dt
+            if self.collision_limit is not None:
+                self.collision_limit.gain = collision_gain(dt)
+
     # ------------------------------------------------------------------ state
 
     @property
@@ -345,8 +362,8 @@ class TeleopSolver:
         if self._target is None:
             position_error = orientation_error = 0.0
         else:
-            position_error = float(np.linalg.norm(self._target[0] - position))
-            orientation_error = float(quaternion_angle(self._target[1], quat))
+            position_error = math.dist(self._target[0], position)
+            orientation_error = orientation_angle(self._target[1], quat)
         elapsed = time.perf_counter() - start
         return StepResult(q, position, quat, position_error, orientation_error, status, elapsed)
 
@@ -357,6 +374,16 @@ class TeleopSolver:
             logger.warning(message)
         else:
             logger.debug(message)
+
+
+def orientation_angle(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
+    """Geodesic angle (rad) between unit quaternions ``a`` and ``b``: what
+    :func:`~arc_editor.geometry.quaternion_angle` gives, by MuJoCo's ``mju_subQuat`` (the
+    rotation vector of :math:`\\bar b \\otimes a`, shortest way round) in 1.8 µs instead of 30-70 µs
+    of small-array numpy, once per step."""
+    rotation = np.empty(3)
+    mujoco.mju_subQuat(rotation, np.ascontiguousarray(a), np.ascontiguousarray(b))
+    return math.hypot(*rotation.tolist())
 
 
 def solve_until(
