@@ -1,10 +1,12 @@
 """Teleoperate the Sawyer along a scripted tong path, headless, and record a demonstration.
 
-In the editor's *Teleop* folder a person drags a virtual tong and a 200 Hz IK loop makes the
-arm follow (ARPOC-LfD). Here a timed, noisy tong path from ``scenes/tong/`` plays that person:
-the same solver steps in simulated time with the constraint assist on (the IK holds the
-mailbox task's "keep the letter horizontal" constraint while it is toggled on), and a recorder
-samples a 20 Hz demonstration. This is what `arc-editor teleop --assist` does.
+In the editor's *Teleop* folder a person drags a virtual tong and a 1 kHz IK loop (200 Hz where
+the machine cannot hold 1 kHz) makes the arm follow (ARPOC-LfD). Here a timed, noisy tong path
+from ``scenes/tong/`` plays that person: the same solver steps in simulated time with the
+constraint assist on (the IK holds the mailbox task's "keep the letter horizontal" constraint
+while it is toggled on), and a recorder samples a 20 Hz demonstration; the loop runs at 200 Hz
+here, the editor's fallback rate, so the example is quick. This is what `arc-editor teleop
+--assist` does.
 
     .venv/bin/python examples/04_teleop_headless.py
 """
