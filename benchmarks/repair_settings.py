@@ -34,8 +34,15 @@ CHANGES: dict[str, dict[str, Any]] = {
     "relearn every keyframe from 50": {"relearn_samples": 50, "relearn_unconstrained": True},
     "keep repeated frames": {"drop_repeats": False},
     "fresh model per trial": {"fresh_model": True},
+    "most likely of 50 valid samples": {"reconstruction_max_draws": 1000},
 }
 """Each of our choices that differs from the independent implementation, as the change to it."""
+
+VARIANTS: dict[str, dict[str, Any]] = {
+    "faithful, repeats dropped": {"drop_repeats": True},
+    "faithful, repeats dropped, relearn from 500": {"drop_repeats": True, "relearn_samples": 500},
+}
+"""Changes to the faithful setting that keep Constrained at 100 % (measured with 100 trials)."""
 
 OURS: dict[str, Any] = {"fresh_model": False}
 FAITHFUL: dict[str, Any] = {key: v for change in CHANGES.values() for key, v in change.items()}
@@ -48,6 +55,7 @@ def settings() -> dict[str, dict[str, Any]]:
     for name, change in CHANGES.items():
         back = {key: getattr(LearningParameters(), key, False) for key in change}
         result[f"faithful − {name}"] = {**FAITHFUL, **back}
+    result |= {name: {**FAITHFUL, **change} for name, change in VARIANTS.items()}
     return result
 
 
@@ -93,6 +101,7 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=20)
     parser.add_argument("--data", default=str(data_dir() / "cairo_lfd" / "cup_pour_repair"))
     parser.add_argument("--only", action="append", help="run only this setting (repeat)")
+    parser.add_argument("--name", default="repair_settings", help="results file name")
     args = parser.parse_args()
     data = repair.load_repair_data(args.data)
     data = replace(
@@ -110,7 +119,7 @@ def main() -> None:
         cells = "  ".join(f"{r['condition']} {r['success_percent']:3.0f}%" for r in rows)
         print(f"{label:40} {cells}  ({seconds:.0f} s)", flush=True)
         results[label] = {"setting": setting, "seconds": seconds, "conditions": rows}
-    print(f"saved {save('repair_settings', {'trials': args.trials, 'runs': results})}")
+    print(f"saved {save(args.name, {'trials': args.trials, 'runs': results})}")
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from arc_editor.constraints import ConstraintSet
 from arc_editor.demos import find_demo_files, load_demonstrations
 from arc_editor.lfd import LearningParameters, build_skill
 from arc_editor.lfd.alignment import align_demonstrations
+from arc_editor.lfd.reconstruction import choose_waypoint
 from arc_editor.robot import Sawyer
 from arc_editor.workspace import builtin_constraints, builtin_demo_dir
 
@@ -70,3 +72,26 @@ def test_relearning_every_keyframe_refits_unconstrained_ones_on_samples(
         assert before.points is before.data or np.array_equal(before.points, before.data)
         assert len(after.points) <= 50 and not np.array_equal(after.points, after.data)
         assert robot.joint_limits.contains(after.points).all()
+
+
+def test_reconstruction_can_draw_until_enough_samples_are_valid(
+    demos: list, constraints: ConstraintSet, robot: Sawyer
+) -> None:
+    skill = build_skill(demos, constraints, robot=robot, params=LearningParameters(dtw_passes=1))
+    # a constrained keyframe whose KDE also puts mass outside its constraints
+    keyframe = min(
+        (k for k in skill.active_keyframes if k.constraint_ids),
+        key=lambda k: k.feasibility,
+    )
+    assert keyframe.feasibility < 1.0
+    once, _ = choose_waypoint(keyframe, robot, constraints, skill.params, 0, None)
+    until = replace(skill.params, reconstruction_max_draws=5000)
+    enough, _ = choose_waypoint(keyframe, robot, constraints, until, 0, None)
+    assert once is not None and enough is not None
+    assert once.total_samples == 50 and once.valid_samples < 50
+    assert enough.valid_samples == 50 and enough.total_samples > 50
+    # the first batch is the same stream: its best valid sample is still a candidate
+    assert enough.log_likelihood >= once.log_likelihood
+    capped = replace(skill.params, reconstruction_max_draws=60)
+    few, _ = choose_waypoint(keyframe, robot, constraints, capped, 0, None)
+    assert few is not None and few.total_samples == 60

@@ -54,6 +54,7 @@ _FIELDS = {
     "relearn_unconstrained": "relearn_unconstrained",
     "drop_repeats": "drop_repeats",
     "samples": "reconstruction_samples",
+    "max_draws": "reconstruction_max_draws",
 }
 """argparse destination → :class:`LearningParameters` field."""
 
@@ -68,7 +69,8 @@ def add_learning_arguments(parser: argparse.ArgumentParser, *, preset: str = "ou
         choices=sorted(PRESETS),
         default=preset,
         help="starting settings: ours (the editor's) or thesis (one DTW pass, 20 keyframes, "
-        "every keyframe relearnt from 50 samples; bench repair's) (default %(default)s)",
+        "every keyframe relearnt from 50 samples, the most likely of 50 valid samples; bench "
+        "repair's) (default %(default)s)",
     )
     group.add_argument(
         "--bandwidth",
@@ -135,6 +137,12 @@ def add_learning_arguments(parser: argparse.ArgumentParser, *, preset: str = "ou
         "--samples",
         type=bounded_int(1, MAX_SAMPLES),
         help=f"samples per keyframe when reconstructing ({base.reconstruction_samples})",
+    )
+    group.add_argument(
+        "--max-draws",
+        type=bounded_int(1, MAX_SAMPLES),
+        help="draw until --samples are valid, at most this many per keyframe "
+        f"({base.reconstruction_max_draws or 'off: --samples once'})",
     )
 
 

@@ -137,6 +137,9 @@ class LearningParameters:
     culling_samples: int = 50
     culling_threshold: float = -1000.0
     reconstruction_samples: int = 50
+    reconstruction_max_draws: int | None = None
+    """Draw until ``reconstruction_samples`` are valid, at most this many in all; ``None``: draw
+    ``reconstruction_samples`` once and keep the valid ones."""
     interpolation_step: float = 0.01
     """Largest joint change (rad) between two checked configurations of an interpolated path."""
 
@@ -148,6 +151,18 @@ class LearningParameters:
         for name in ("drop_repeats", "relearn_unconstrained"):
             if not isinstance(getattr(self, name), bool):
                 _fail(name, "true or false", getattr(self, name))
+        if self.reconstruction_max_draws is not None:
+            object.__setattr__(
+                self,
+                "reconstruction_max_draws",
+                _integer(
+                    "reconstruction_max_draws",
+                    self.reconstruction_max_draws,
+                    1,
+                    MAX_SAMPLES,
+                    "samples",
+                ),
+            )
         if self.keyframe_count is not None:
             object.__setattr__(
                 self,
@@ -201,7 +216,9 @@ THESIS_REPAIR_PARAMETERS = LearningParameters(
     relearn_samples=50,
     relearn_unconstrained=True,
     drop_repeats=False,
+    reconstruction_max_draws=1000,
 )
 """The settings of an independent implementation of the thesis's skill repair (Table 2.2):
 one DTW pass against the longest demonstration, about 20 keyframes with ±5-step windows, every
-keyframe relearnt from 50 samples. ``bench repair`` starts from them (``--preset thesis``)."""
+keyframe relearnt from 50 samples, the most likely of 50 *valid* samples per keyframe (at
+most 1,000 drawn). ``bench repair`` starts from them (``--preset thesis``)."""

@@ -1,10 +1,11 @@
 """Reconstruct a skill from its keyframes (thesis Alg. 3) and check the path between them.
 
-For each active keyframe: draw ``reconstruction_samples`` configurations from its KDE, discard
-those that violate its constraints, leave the joint limits or collide with the scene, and keep
-the most likely survivor (highest KDE log-density — deterministic, no "random one of the top 6").
-An intermediate keyframe with no survivor is skipped; a boundary keyframe with none fails the
-reconstruction with the keyframe and the constraint that rejected most samples.
+For each active keyframe: draw ``reconstruction_samples`` configurations from its KDE (with
+``reconstruction_max_draws``, more until that many are valid), discard those that violate its
+constraints, leave the joint limits or collide with the scene, and keep the most likely survivor
+(highest KDE log-density — deterministic, no "random one of the top 6"). An intermediate
+keyframe with no survivor is skipped; a boundary keyframe with none fails the reconstruction
+with the keyframe and the constraint that rejected most samples.
 
 Between consecutive waypoints the path is interpolated linearly in joint space so that no joint
 moves more than ``interpolation_step`` between two checked configurations. Each interpolated
@@ -83,23 +84,30 @@ def choose_waypoint(
     scene: Scene | None,
     trial: int = 0,
 ) -> tuple[Waypoint | None, dict[str, int]]:
-    """The most likely valid sample of ``keyframe``, or ``None`` with the rejection counts."""
+    """The most likely valid sample of ``keyframe``, or ``None`` with the rejection counts.
+
+    ``reconstruction_samples`` are drawn; with ``reconstruction_max_draws`` more batches follow
+    until that many are valid or the draws reach the cap (the most likely of N *valid* samples).
+    The first batch is the same either way, so a keyframe whose first batch is all valid gets the
+    same waypoint with and without the cap.
+    """
     kde = keyframe.kde(params.bandwidth)
-    samples = kde.sample(
-        params.reconstruction_samples,
-        random_state=keyframe_seed(seed, keyframe.index, RECONSTRUCT, trial),
-    )
-    validity = check_configurations(robot, constraints, keyframe.constraint_ids, samples)
-    valid = validity.valid.copy()
-    violations = dict(validity.violations)
-    if scene is not None and np.any(valid):
-        hits = np.zeros(len(samples), dtype=bool)
-        hits[valid] = CollisionWorld.for_scene(robot, scene).in_collision(samples[valid])
-        violations["collision"] = int(np.sum(hits))
-        valid &= ~hits
-    if not np.any(valid):
+    stream = np.random.RandomState(keyframe_seed(seed, keyframe.index, RECONSTRUCT, trial))
+    wanted = params.reconstruction_samples
+    limit = max(wanted, params.reconstruction_max_draws or wanted)
+    violations: dict[str, int] = {}
+    found: list[NDArray[np.float64]] = []
+    drawn = valid_count = 0
+    while drawn < limit and valid_count < wanted:
+        batch = min(wanted, limit - drawn)
+        samples = kde.sample(batch, random_state=stream)
+        drawn += batch
+        valid = _valid(samples, robot, constraints, keyframe, scene, violations)
+        found.append(samples[valid])
+        valid_count += int(np.sum(valid))
+    if not valid_count:
         return None, violations
-    candidates = samples[valid]
+    candidates = np.concatenate(found)[:wanted]
     scores = kde.score_samples(candidates)
     best = int(np.argmax(scores))
     q = candidates[best]
@@ -112,11 +120,33 @@ def choose_waypoint(
             position,
             quat,
             float(scores[best]),
-            int(np.sum(valid)),
-            len(samples),
+            len(candidates),
+            drawn,
         ),
         violations,
     )
+
+
+def _valid(
+    samples: NDArray[np.float64],
+    robot: Sawyer,
+    constraints: ConstraintSet,
+    keyframe: LearnedKeyframe,
+    scene: Scene | None,
+    violations: dict[str, int],
+) -> NDArray[np.bool_]:
+    """Which samples satisfy the keyframe's constraints and miss the scene; adds the rejection
+    counts to ``violations``."""
+    validity = check_configurations(robot, constraints, keyframe.constraint_ids, samples)
+    valid = validity.valid.copy()
+    for name, count in validity.violations.items():
+        violations[name] = violations.get(name, 0) + count
+    if scene is not None and np.any(valid):
+        hits = np.zeros(len(samples), dtype=bool)
+        hits[valid] = CollisionWorld.for_scene(robot, scene).in_collision(samples[valid])
+        violations["collision"] = violations.get("collision", 0) + int(np.sum(hits))
+        valid &= ~hits
+    return valid
 
 
 def interpolate(
@@ -168,7 +198,7 @@ def reconstruct(
                     waypoints,
                     skipped,
                     f"boundary keyframe {keyframe.index}: none of "
-                    f"{params.reconstruction_samples} samples is valid (most rejected by "
+                    f"{_draws(params)} samples is valid (most rejected by "
                     f"{worst}: {violations.get(worst, 0)})",
                 )
             skipped.append(keyframe.index)
@@ -187,6 +217,11 @@ def reconstruct(
         float(np.mean(path.compliant)),
         int(np.sum(path.collision)),
     )
+
+
+def _draws(params: LearningParameters) -> int:
+    """How many samples a keyframe with no valid one had drawn."""
+    return max(params.reconstruction_samples, params.reconstruction_max_draws or 0)
 
 
 def _collisions(
