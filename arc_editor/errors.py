@@ -55,6 +55,11 @@ class ConstraintError(InputFileError):
     """A constraint, a constraint set file or a constraint expression is malformed."""
 
 
+class SweepResultsError(InputFileError):
+    """A benchmark sweep's results file cannot be started or resumed (it exists, or it holds
+    the results of other settings, or a line is not a trial row)."""
+
+
 class LfdError(ArcEditorError):
     """Learning or reconstructing a skill failed (the message says which keyframe and why)."""
 

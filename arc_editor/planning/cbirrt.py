@@ -11,6 +11,10 @@ in steps of ``step``, projecting each new state onto the constraints
 projection or when it stops making progress. A path is found when the two ends meet. Every
 loop (iterations, extension steps, shortcuts) first checks a cancel token
 (:mod:`arc_editor.planning.cancel`), so a cancelled plan stops within one projected step.
+
+Two budgets bound a search: the clock (``time_limit``, the interactive default: a plan answers in
+bounded time) and an iteration count (``max_iterations``, the benchmarks': a trial's result then
+depends on its seed alone, not on the machine's speed, its load or the number of workers).
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from arc_editor.errors import PlanningError
 from arc_editor.planning.cancel import CancelToken, token_or_never
 from arc_editor.planning.metrics import path_length
 from arc_editor.planning.projection import project_onto
@@ -151,29 +156,40 @@ def plan_tree(
     *,
     sampler: Sampler,
     rng: np.random.Generator,
-    time_limit: float,
+    time_limit: float | None,
     step: float,
     margin: float,
+    max_iterations: int | None = None,
     cancel: CancelToken | None = None,
 ) -> TreePath:
     """CBiRRT2 between two states already on the constraints and collision-free.
 
+    The search stops after ``time_limit`` seconds or ``max_iterations`` sampler draws, whichever
+    comes first; ``None`` drops that bound (one of them is needed).
+
     Raises:
+        PlanningError: neither bound given, or a bound that is not positive.
         PlanningCancelled: ``cancel`` was cancelled (checked every iteration and step).
     """
     token = token_or_never(cancel)
     token.check()
+    if time_limit is None and max_iterations is None:
+        raise PlanningError("plan_tree needs a time_limit, a max_iterations or both")
+    if max_iterations is not None and max_iterations < 1:
+        raise PlanningError(f"max_iterations must be at least 1, got {max_iterations}")
     extender = ConstrainedExtender(space, ids, step=step, margin=margin, cancel=token)
     trees = (_Tree(np.asarray(start, float)), _Tree(np.asarray(goal, float)))
     a, b = 0, 1
-    deadline = time.perf_counter() + time_limit
+    deadline = None if time_limit is None else time.perf_counter() + time_limit
     # try the direct connection first: segments on wide manifolds are often one straight walk
     reached = extender.extend(trees[0], 0, trees[1].nodes[0])
     if extender.reaches(trees[0].nodes[reached], goal):
         path = np.vstack([trees[0].branch(reached)[::-1], goal[None]])
         return TreePath(True, path, len(trees[0]) + 1, "")
     samples = 0
-    while time.perf_counter() < deadline:
+    while (max_iterations is None or samples < max_iterations) and (
+        deadline is None or time.perf_counter() < deadline
+    ):
         token.check()
         target = sampler(rng)
         samples += 1
@@ -193,11 +209,16 @@ def plan_tree(
             )
             return TreePath(True, path, len(trees[0]) + len(trees[1]), "", samples)
         a, b = b, a
+    within = (
+        f"{samples} iterations"
+        if max_iterations is not None and samples >= max_iterations
+        else f"{time_limit:.1f} s"
+    )
     return TreePath(
         False,
         np.zeros((0, space.dof)),
         len(trees[0]) + len(trees[1]),
-        f"no path found within {time_limit:.1f} s ({len(trees[0]) + len(trees[1])} tree nodes)",
+        f"no path found within {within} ({len(trees[0]) + len(trees[1])} tree nodes)",
         samples,
     )
 
@@ -248,11 +269,13 @@ def shortcut(
     step: float,
     margin: float,
     attempts: int = 40,
-    time_limit: float = 1.0,
+    time_limit: float | None = 1.0,
     cancel: CancelToken | None = None,
 ) -> NDArray[np.float64]:
     """Random shortcuts: replace the part between two waypoints by a projected walk if the walk
     reaches the later one and is shorter (the thesis smooths for 5 s; we bound the effort).
+    ``time_limit`` caps the clock too; ``None`` leaves only ``attempts`` (the result then depends
+    on ``rng`` alone).
 
     Raises:
         PlanningCancelled: ``cancel`` was cancelled (a cancelled plan keeps no half-smoothed path).
@@ -260,10 +283,10 @@ def shortcut(
     token = token_or_never(cancel)
     extender = ConstrainedExtender(space, ids, step=step, margin=margin, cancel=token)
     path = string_pull(space, ids, np.asarray(waypoints, dtype=float), cancel=token)
-    deadline = time.perf_counter() + time_limit
+    deadline = None if time_limit is None else time.perf_counter() + time_limit
     for _ in range(attempts):
         token.check()
-        if len(path) < 3 or time.perf_counter() > deadline:
+        if len(path) < 3 or (deadline is not None and time.perf_counter() > deadline):
             break
         i, j = sorted(rng.choice(len(path), size=2, replace=False))
         if j - i < 2:

@@ -253,16 +253,21 @@ def plan_segment(
     step: float | None = None,
     shortcut_attempts: int = 40,
     shortcut_time: float = 5.0,
+    max_iterations: int | None = None,
     cancel: CancelToken | None = None,
 ) -> PlanResult:
     """Plan from ``q_start`` to ``q_goal`` while the constraints ``ids`` hold.
 
     Deterministic given ``seed`` with the CBiRRT planner unless a clock runs out: the planning
     ``time_limit`` (then it is a failure) or the ``shortcut_time`` safety cap on the
-    ``shortcut_attempts`` random shortcuts.
+    ``shortcut_attempts`` random shortcuts. ``max_iterations`` replaces both clocks by an
+    iteration budget (CBiRRT: that many sampler draws, then every shortcut attempt), so the
+    result depends on ``seed`` alone (the benchmarks' mode); OMPL, whose random generator is
+    process-wide and cannot be re-seeded, still stops on ``time_limit``.
 
     Raises:
-        PlanningError: an unknown planner or constraint id, or states of the wrong size.
+        PlanningError: an unknown planner or constraint id, states of the wrong size, or a
+            ``max_iterations`` below 1.
         PlanningCancelled: ``cancel`` was cancelled before or during the plan (no result then).
     """
     token = token_or_never(cancel)
@@ -271,6 +276,8 @@ def plan_segment(
     ids = frozenset(ids)
     if planner not in PLANNERS:
         raise PlanningError(f"planner must be one of {PLANNERS}, got {planner!r}")
+    if max_iterations is not None and max_iterations < 1:
+        raise PlanningError(f"max_iterations must be at least 1, got {max_iterations}")
     if planner.startswith("ompl") and sampler is not None:
         raise PlanningError(
             "OMPL's Python bindings cannot take a biased state sampler; use planner 'cbirrt'"
@@ -309,6 +316,7 @@ def plan_segment(
     rng = np.random.default_rng(seed)
     step = 2.0 * space.resolution if step is None else float(step)
     remaining = max(time_limit - (time.perf_counter() - began), 1e-3)
+    budgeted = max_iterations is not None and not planner.startswith("ompl")
     if planner.startswith("ompl"):
         tree = ompl_tree(
             space,
@@ -329,9 +337,10 @@ def plan_segment(
             anchors[1],
             sampler=sampler or uniform_sampler(space),
             rng=rng,
-            time_limit=remaining,
+            time_limit=None if budgeted else remaining,
             step=step,
             margin=margin,
+            max_iterations=max_iterations,
             cancel=token,
         )
     if not tree.found:
@@ -346,7 +355,7 @@ def plan_segment(
             step=step,
             margin=margin,
             attempts=shortcut_attempts,
-            time_limit=shortcut_time,
+            time_limit=None if budgeted else shortcut_time,
             cancel=token,
         )
     core = _settle(space, ids, waypoints, margin, token)

@@ -52,6 +52,10 @@ class IpdSettings(NamedTuple):
     0.35, keyframe-only points succeeded in 67–100 % of Domain III plans instead of 56–67 %."""
     max_attempts: int = 20
     shortcut_attempts: int = 40
+    segment_iterations: int | None = None
+    """An iteration budget per segment instead of the clock (CBiRRT sampler draws, then every
+    shortcut attempt): the plan then depends on the seed alone, whatever the machine or the
+    number of workers (the benchmarks' mode). ``None``: ``segment_time_limit`` (interactive)."""
 
 
 class IpdResult(NamedTuple):
@@ -98,6 +102,8 @@ def _check(settings: IpdSettings) -> None:
         raise PlanningError(f"biased_fraction must be in [0, 1], got {settings.biased_fraction}")
     if settings.segment_time_limit <= 0:
         raise PlanningError("segment_time_limit must be positive")
+    if settings.segment_iterations is not None and settings.segment_iterations < 1:
+        raise PlanningError("segment_iterations must be at least 1 (or None: the clock)")
 
 
 def _draw_from(keyframe: PlanningKeyframe) -> Callable[[np.random.Generator], NDArray[np.float64]]:
@@ -141,7 +147,8 @@ def plan_ipd(
     progress: Callable[[str, int, int], None] | None = None,
     cancel: CancelToken | None = None,
 ) -> IpdResult:
-    """Run IPD-Relaxation on ``problem``; deterministic given ``seed`` (CBiRRT planner).
+    """Run IPD-Relaxation on ``problem``; deterministic given ``seed`` (CBiRRT planner) when
+    no clock runs out, always with ``settings.segment_iterations``.
 
     ``progress(stage, done, total)`` is called before each intersection point and segment (and
     once when each stage is done); a ``cancel`` cancelled there stops the plan before that step.
@@ -265,6 +272,7 @@ def plan_ipd(
             seed=int(rng.integers(2**31)),
             relaxed_distance=settings.relaxed_distance,
             shortcut_attempts=settings.shortcut_attempts,
+            max_iterations=settings.segment_iterations,
             cancel=token,
         )
         segments.append(result)
