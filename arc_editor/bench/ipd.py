@@ -37,6 +37,10 @@ TASK_UNIT = {2: "px", 3: "m"}
 """Unit of path lengths per domain: the 2D agent's pixels, the Sawyer tool's metres."""
 TRIAL_SEED_STRIDE = 1000
 """Trial ``t`` of the ``p``-th participant (sorted by name) uses seed ``seed + 1000 p + t``."""
+SEGMENT_ITERATIONS = {2: 300, 3: 300}
+"""The benchmark's CBiRRT budget per segment (sampler draws), instead of a clock, so a trial's
+row depends on its seed alone: about what the interactive clock (2 s in Domain II, 10 s in III)
+allows on a 2-core machine; successful Domain III segments drew at most ~140."""
 
 
 class IpdCondition(NamedTuple):
@@ -106,10 +110,14 @@ def participant_dirs(root: str | Path, *, marker: Callable[[Path], bool]) -> lis
 
 
 def domain_settings(
-    domain: int, condition: IpdCondition, segment_time: float | None
+    domain: int,
+    condition: IpdCondition,
+    segment_time: float | None,
+    segment_iterations: int | None = None,
 ) -> IpdSettings:
     """Thesis §4.3.4.1 tolerances: Domain II ε = 50 px; Domain III OO tolerance 0.075, and the
-    relaxed tolerance of KF points the CBiRRT2 ε-tolerance 0.15 rad (:class:`IpdSettings`)."""
+    relaxed tolerance of KF points the CBiRRT2 ε-tolerance 0.15 rad (:class:`IpdSettings`).
+    ``segment_iterations`` bounds segments by iterations instead of the clock."""
     if domain == 2:
         return IpdSettings(
             method=condition.method,
@@ -117,11 +125,74 @@ def domain_settings(
             omega_tolerance=EPSILON_PX,
             relaxed_distance=EPSILON_PX,
             segment_time_limit=segment_time or 2.0,
+            segment_iterations=segment_iterations,
         )
     return IpdSettings(
         method=condition.method,
         sampling=condition.sampling,
         segment_time_limit=segment_time or 10.0,
+        segment_iterations=segment_iterations,
+    )
+
+
+def segment_budget(
+    domain: int, segment_time: float | None, segment_iterations: int | None
+) -> int | None:
+    """The benchmark's iteration budget: the one given, the domain's (:data:`SEGMENT_ITERATIONS`)
+    when no ``segment_time`` asks for the clock, else ``None`` (the clock)."""
+    if segment_time is not None and segment_iterations is not None:
+        raise PlanningError("bound segments by time or by iterations, not both")
+    if segment_iterations is not None:
+        if segment_iterations < 1:
+            raise PlanningError("segment_iterations must be at least 1")
+        return segment_iterations
+    return None if segment_time is not None else SEGMENT_ITERATIONS[domain]
+
+
+def chosen_conditions(domain: int, only: Iterable[str] | None = None) -> list[IpdCondition]:
+    """The domain's conditions whose label contains one of the words ``only`` (all if none)."""
+    words = list(only or [])
+    return [
+        c
+        for c in conditions(domain)
+        if not words or any(w.lower() in c.label.lower() for w in words)
+    ]
+
+
+def trial_seed(seed: int, participant_index: int, t: int) -> int:
+    """A participant's own seeds: with shared seeds, CO (which ignores the model) would draw
+    the very same intersection points for every participant."""
+    return seed + TRIAL_SEED_STRIDE * participant_index + t
+
+
+def run_trial(
+    case: Case,
+    condition: IpdCondition,
+    seed: int,
+    settings: IpdSettings,
+    *,
+    keep_paths: bool = False,
+) -> Trial:
+    """One seeded IPD-Relaxation plan of ``case`` under ``condition``, measured."""
+    result = plan_ipd(case.problem, settings, seed=seed)
+    space = case.problem.space
+    nodes = space.task_points(np.asarray(result.nodes)) if keep_paths and result.nodes else None
+    measured: tuple[float | None, ...] = (None, None, None, None)
+    task = None
+    if result.success:
+        task = space.task_points(result.path.q)
+        measured = tuple(path_metrics(result.path.q, task, result.path.compliant, case.gold))
+    return Trial(
+        case.participant,
+        condition,
+        seed,
+        result.success,
+        result.reason,
+        result.planning_time_s,
+        *measured,
+        result.samples,
+        task if keep_paths else None,
+        nodes,
     )
 
 
@@ -135,16 +206,16 @@ def run_trials(
     only: Iterable[str] | None = None,
     progress: Callable[[int, int], None] | None = None,
     keep_paths: bool = False,
+    segment_iterations: int | None = None,
 ) -> list[Trial]:
-    """Every condition × case × trial; ``only`` keeps conditions whose label contains a word."""
+    """Every condition × case × trial, serially; ``only`` keeps conditions whose label contains
+    a word. Segments are bounded by :func:`segment_budget` (iterations unless ``segment_time``).
+    (``bench ipd`` runs the same trials by key, in parallel: :mod:`arc_editor.bench.sweep`.)"""
     if trials < 1:
         raise PlanningError("trials must be at least 1")
+    budget = segment_budget(domain, segment_time, segment_iterations)
     cases = list(cases)
-    chosen = [
-        c
-        for c in conditions(domain)
-        if not only or any(word.lower() in c.label.lower() for word in only)
-    ]
+    chosen = chosen_conditions(domain, only)
     participants = sorted({case.participant for case in cases})
     runs = [
         (condition, case, t)
@@ -157,40 +228,17 @@ def run_trials(
     for done, (condition, case, t) in enumerate(runs):
         if progress:
             progress(done, len(runs))
-        # a participant's own seeds: with shared seeds, CO (which ignores the model) would draw
-        # the very same intersection points for every participant
-        trial_seed = seed + TRIAL_SEED_STRIDE * participants.index(case.participant) + t
-        result = plan_ipd(
-            case.problem, domain_settings(domain, condition, segment_time), seed=trial_seed
-        )
-        space = case.problem.space
-        nodes = space.task_points(np.asarray(result.nodes)) if keep_paths and result.nodes else None
-        measured: tuple[float | None, ...] = (None, None, None, None)
-        task = None
-        if result.success:
-            task = space.task_points(result.path.q)
-            measured = tuple(path_metrics(result.path.q, task, result.path.compliant, case.gold))
-        records.append(
-            Trial(
-                case.participant,
-                condition,
-                trial_seed,
-                result.success,
-                result.reason,
-                result.planning_time_s,
-                *measured,
-                result.samples,
-                task if keep_paths else None,
-                nodes,
-            )
-        )
+        seed_t = trial_seed(seed, participants.index(case.participant), t)
+        settings = domain_settings(domain, condition, segment_time, budget)
+        records.append(run_trial(case, condition, seed_t, settings, keep_paths=keep_paths))
     if progress:
         progress(len(runs), len(runs))
     return records
 
 
 def trial_json(trial: Trial) -> dict[str, Any]:
-    return {
+    """A trial as a JSON row (with its task path and nodes when it kept them)."""
+    row = {
         "participant": trial.participant,
         "sampling": trial.condition.sampling,
         "method": trial.condition.method,
@@ -205,6 +253,11 @@ def trial_json(trial: Trial) -> dict[str, Any]:
         "a2f": trial.a2f,
         "samples": trial.samples,
     }
+    if trial.task_path is not None:
+        row["task_path"] = trial.task_path.tolist()
+    if trial.nodes is not None:
+        row["nodes"] = trial.nodes.tolist()
+    return row
 
 
 def _stats(values: list[float]) -> dict[str, float] | None:
@@ -264,6 +317,22 @@ def _has_demos(path: Path) -> bool:
     return bool(find_demo_files(path))
 
 
+def _has_2d_input(path: Path) -> bool:
+    return (path / "input").is_dir()
+
+
+def participant_names(domain: int, root: str | Path | Task) -> list[str]:
+    """The participants :func:`domain2_cases` / :func:`domain3_cases` would build, in order,
+    without building them."""
+    if isinstance(root, Task):
+        if domain == 2:
+            return [d.name for d in root.participant_dirs()]
+        return list(root.participants)
+    return [
+        d.name for d in participant_dirs(root, marker=_has_demos if domain == 3 else _has_2d_input)
+    ]
+
+
 def _cairo_config(directory: Path) -> ConstraintSet | None:
     """The constraint set of a cairo-lfd ``config.json[.gz]`` beside or above the demos."""
     for folder in (directory, directory.parent):
@@ -274,7 +343,13 @@ def _cairo_config(directory: Path) -> ConstraintSet | None:
 
 
 def domain3_cases(
-    root: str | Path | Task, *, robot: Sawyer, gold: str | Path | None = None, seed: int = 0
+    root: str | Path | Task,
+    *,
+    robot: Sawyer,
+    gold: str | Path | None = None,
+    seed: int = 0,
+    participants: Iterable[str] | None = None,
+    narrow_gaps: Iterable[bool] = (True, False),
 ) -> list[Case]:
     """Each participant's pouring model, with and without the narrow-gap box.
 
@@ -284,24 +359,31 @@ def domain3_cases(
     pouring demonstration, against each participant's first demonstration (natural order).
     The constraints come from the task's config, else a cairo-lfd ``config.json[.gz]`` in the
     participant directory or its parent, else from ``constraints/pouring.json`` (the same three).
+    ``participants`` and ``narrow_gaps`` keep only those cases (what one worker needs).
     """
     cases = []
     gold_points = load_demonstration(gold).positions if gold else None
+    wanted = None if participants is None else set(participants)
     if isinstance(root, Task):
         config = load_cairo_config(root.config) if root.config else None
-        participants = [(name, root.files(participant=name), config) for name in root.participants]
-        if not participants:
+        found = [
+            (name, root.files(participant=name), config)
+            for name in root.participants
+            if wanted is None or name in wanted
+        ]
+        if not root.participants:
             raise PlanningError(f"{root.directory}: no participant_* demonstrations found")
     else:
-        participants = [
+        found = [
             (d.name, find_demo_files(d), _cairo_config(d))
             for d in participant_dirs(root, marker=_has_demos)
+            if wanted is None or d.name in wanted
         ]
-    for name, files, constraints in participants:
+    for name, files, constraints in found:
         reference = gold_points
         if reference is None:
             reference = load_demonstration(files[0]).positions
-        for gap in (True, False):
+        for gap in narrow_gaps:
             problem = load_pouring_problem(
                 files[0].parent,
                 robot=robot,
@@ -315,24 +397,32 @@ def domain3_cases(
     return cases
 
 
-def domain2_cases(root: str | Path | Task, *, gold: str | Path | None = None) -> list[Case]:
+def domain2_cases(
+    root: str | Path | Task,
+    *,
+    gold: str | Path | None = None,
+    participants: Iterable[str] | None = None,
+) -> list[Case]:
     """Each participant's 2D model; A2S against ``gold`` or the participant's ``gold/`` demo.
 
     ``root`` is the ``cairo_2d_sim`` :class:`~arc_editor.demos.datasets.Task` (our layout or a
     clone's ``data/experiments``), or a participant directory or a folder of them.
+    ``participants`` keeps only those (what one worker needs).
     """
+    wanted = None if participants is None else set(participants)
     if isinstance(root, Task):
-        participants = [
+        if not root.participant_dirs():
+            raise PlanningError(f"{root.directory}: no participant_*/input/ demonstrations found")
+        found = [
             (d, root.files("demos", d.name), root.files("gold", d.name))
             for d in root.participant_dirs()
+            if wanted is None or d.name in wanted
         ]
-        if not participants:
-            raise PlanningError(f"{root.directory}: no participant_*/input/ demonstrations found")
     else:
-        directories = participant_dirs(root, marker=lambda p: (p / "input").is_dir())
-        participants = [(d, None, None) for d in directories]
+        directories = participant_dirs(root, marker=_has_2d_input)
+        found = [(d, None, None) for d in directories if wanted is None or d.name in wanted]
     cases = []
-    for directory, files, gold_files in participants:
+    for directory, files, gold_files in found:
         if gold:
             reference = load_2d_demonstration(gold).xy
         else:

@@ -5,13 +5,17 @@ has poor (low-quality) demonstrations, constrained (the annotated repair demonst
 (unannotated high-quality demonstrations) and a ``config.json[.gz]`` (the constraints).
 Conditions: *Baseline* (the poor demos), *+k good* for k = 7, 14, 21, 28 (as many as the data
 has, in natural file order), and *Constrained* (poor + constrained). Each condition is learnt
-once (seed 0) and reconstructed ``trials`` times with seeds 0…trials−1. A trial succeeds when the
-reconstruction succeeds *and* the task oracle, derived from the good demonstrations alone,
-accepts its interpolated path (:func:`arc_editor.bench.oracle.oracle_from_good_demos`).
+once (seed 0) and reconstructed ``trials`` times with seeds 0…trials−1 — or, with
+``model_per_trial``, learnt afresh for every trial with that trial's seed. A trial succeeds when
+the reconstruction succeeds *and* the task oracle, derived from the good demonstrations alone,
+accepts its interpolated path (:func:`arc_editor.bench.oracle.oracle_from_good_demos`). Trials
+are keyed (condition, seed): ``bench repair`` runs them in parallel by key
+(:mod:`arc_editor.bench.sweep`), with the same rows as :func:`run_benchmark`.
 """
 
 from __future__ import annotations
 
+import statistics
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -26,7 +30,7 @@ from arc_editor.demos.datasets import Task, find_task
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import LfdError
 from arc_editor.lfd.parameters import LearningParameters
-from arc_editor.lfd.skill import build_skill
+from arc_editor.lfd.skill import Skill, build_skill
 from arc_editor.robot import Sawyer
 from arc_editor.scene import Scene
 
@@ -113,6 +117,71 @@ class ConditionResult:
         return self.successes / len(self.trials) if self.trials else 0.0
 
 
+def build_condition(
+    demos: Sequence[Demonstration],
+    constraints: ConstraintSet,
+    *,
+    robot: Sawyer,
+    params: LearningParameters | None,
+    seed: int,
+) -> tuple[Skill, float]:
+    """One condition's skill and the seconds it took to learn."""
+    start = time.perf_counter()
+    skill = build_skill(demos, constraints, robot=robot, params=params, seed=seed)
+    return skill, time.perf_counter() - start
+
+
+def judge_trial(
+    skill: Skill,
+    oracle: RepairOracle,
+    *,
+    robot: Sawyer,
+    seed: int,
+    scene: Scene | None = None,
+    keep_paths: bool = False,
+) -> dict[str, Any]:
+    """Reconstruct ``skill`` with ``seed`` and judge its path: ``{seed, success, reason}`` (and
+    ``path`` when kept)."""
+    reconstruction = skill.reconstruct(robot, seed=seed, scene=scene)
+    if reconstruction.path is None:
+        verdict_ok, reason = False, f"reconstruction failed: {reconstruction.reason}"
+    else:
+        verdict = oracle.judge(reconstruction.path.position, reconstruction.path.quaternion_wxyz)
+        verdict_ok, reason = verdict.success, verdict.reason
+    trial: dict[str, Any] = {"seed": seed, "success": verdict_ok, "reason": reason}
+    if keep_paths and reconstruction.path is not None:
+        path = reconstruction.path
+        trial["path"] = {
+            "q": path.q.tolist(),
+            "position": path.position.tolist(),
+            "quaternion_wxyz": path.quaternion_wxyz.tolist(),
+        }
+    return trial
+
+
+TRIAL_ROW_EXTRA = ("condition", "demos", "build_s")
+"""What a sweep row adds to a :func:`judge_trial` trial: its condition, the condition's number
+of demonstrations and the seconds its model took to learn."""
+
+
+def condition_results(
+    data: RepairData, rows: Sequence[dict[str, Any]], *, only: Sequence[str] | None = None
+) -> list[ConditionResult]:
+    """Sweep rows (a trial plus :data:`TRIAL_ROW_EXTRA`) grouped per condition, in Table 2.2's
+    order and by seed."""
+    results = []
+    for name, demos in conditions(data):
+        mine = sorted((r for r in rows if r["condition"] == name), key=lambda r: r["seed"])
+        if (only is not None and name not in only) or not mine:
+            continue
+        trials = [{k: v for k, v in r.items() if k not in TRIAL_ROW_EXTRA} for r in mine]
+        build_s = statistics.fmean(r["build_s"] for r in mine)
+        results.append(
+            ConditionResult(name, len(demos), sum(t["success"] for t in trials), trials, build_s)
+        )
+    return results
+
+
 def run_benchmark(
     data: RepairData,
     *,
@@ -123,41 +192,34 @@ def run_benchmark(
     keep_paths: bool = False,
     progress: Callable[[str, int, int], None] | None = None,
     only: Sequence[str] | None = None,
+    model_per_trial: bool = False,
 ) -> tuple[RepairOracle, list[ConditionResult]]:
-    """Run every condition (or those named in ``only``) and judge each trial with the oracle."""
+    """Run every condition (or those named in ``only``) serially and judge each trial with the
+    oracle; ``model_per_trial`` learns each trial's model with the trial's seed."""
     robot = robot or Sawyer()
     oracle = oracle_from_good_demos(data.good)
-    results = []
+    rows = []
     for name, demos in conditions(data):
         if only is not None and name not in only:
             continue
-        start = time.perf_counter()
-        skill = build_skill(demos, data.constraints, robot=robot, params=params, seed=0)
-        build_s = time.perf_counter() - start
-        outcomes = []
+        model: tuple[Skill, float] | None = None
         for seed in range(trials):
-            reconstruction = skill.reconstruct(robot, seed=seed, scene=scene)
-            if reconstruction.path is None:
-                verdict_ok, reason = False, f"reconstruction failed: {reconstruction.reason}"
-            else:
-                verdict = oracle.judge(
-                    reconstruction.path.position, reconstruction.path.quaternion_wxyz
+            if model is None or model_per_trial:
+                model = build_condition(
+                    demos,
+                    data.constraints,
+                    robot=robot,
+                    params=params,
+                    seed=seed if model_per_trial else 0,
                 )
-                verdict_ok, reason = verdict.success, verdict.reason
-            trial: dict[str, Any] = {"seed": seed, "success": verdict_ok, "reason": reason}
-            if keep_paths and reconstruction.path is not None:
-                path = reconstruction.path
-                trial["path"] = {
-                    "q": path.q.tolist(),
-                    "position": path.position.tolist(),
-                    "quaternion_wxyz": path.quaternion_wxyz.tolist(),
-                }
-            outcomes.append(trial)
+            skill, build_s = model
+            trial = judge_trial(
+                skill, oracle, robot=robot, seed=seed, scene=scene, keep_paths=keep_paths
+            )
+            rows.append({"condition": name, "demos": len(demos), "build_s": build_s, **trial})
             if progress is not None:
                 progress(name, seed + 1, trials)
-        successes = sum(t["success"] for t in outcomes)
-        results.append(ConditionResult(name, len(demos), successes, outcomes, build_s))
-    return oracle, results
+    return oracle, condition_results(data, rows, only=only)
 
 
 def condition_rows(results: Sequence[ConditionResult]) -> list[dict[str, Any]]:

@@ -21,6 +21,7 @@ from arc_editor.commands._lfd_inputs import (
 )
 from arc_editor.commands._output import print_json, write_json
 from arc_editor.commands._progress import Progress
+from arc_editor.commands._sweep_args import add_sweep_arguments, sweep_executor
 
 if TYPE_CHECKING:
     from arc_editor.demos.datasets import Task
@@ -63,6 +64,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     repair.add_argument("--condition", action="append", help="run only this condition (repeat)")
     repair.add_argument("--json", action="store_true", help="print the results as JSON")
     repair.add_argument("--paths-out", metavar="FILE", help="write every reconstructed path")
+    repair.add_argument(
+        "--model-per-trial",
+        action="store_true",
+        help="learn each trial's model afresh with the trial's seed (default: one model per "
+        "condition, seed 0, reconstructed --trials times)",
+    )
+    add_sweep_arguments(repair)
     add_learning_arguments(repair)
     add_fit_arguments(repair)
     repair.set_defaults(_bench=run_repair)
@@ -72,6 +80,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def add_ipd_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    from arc_editor.bench.ipd import SEGMENT_ITERATIONS
+
     ipd = kinds.add_parser(
         "ipd",
         help="thesis Tables 4.2/4.3: IPD-Relaxation under every condition on the real demos",
@@ -102,7 +112,18 @@ def add_ipd_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser
     )
     ipd.add_argument("--seed", type=random_seed, default=0, help="seed of the first trial")
     ipd.add_argument(
-        "--segment-time", type=positive_float, help="s per segment (2 in II, 10 in III)"
+        "--segment-time",
+        type=positive_float,
+        help="bound each segment by the clock instead: S s (the interactive 2 in II, 10 in III); "
+        "rows then depend on the machine's speed and load",
+    )
+    ipd.add_argument(
+        "--segment-iterations",
+        type=positive_int,
+        metavar="N",
+        help="CBiRRT iterations per segment, the benchmark's budget (default: "
+        + ", ".join(f"{n} in {'II' if d == 2 else 'III'}" for d, n in SEGMENT_ITERATIONS.items())
+        + "): rows depend on the seeds alone",
     )
     ipd.add_argument(
         "--condition",
@@ -118,51 +139,64 @@ def add_ipd_parser(kinds: argparse._SubParsersAction) -> argparse.ArgumentParser
         help="Domain II: draw the world, the constraints and one plan per method (first "
         "participant, first successful trial)",
     )
+    add_sweep_arguments(ipd)
     ipd.set_defaults(_bench=run_ipd)
     return ipd
 
 
 def run_ipd(args: argparse.Namespace) -> int:
-    from arc_editor.bench import ipd, ipd_report, plots
+    from arc_editor.bench import ipd, ipd_report, plots, sweep_workers
+    from arc_editor.bench.sweep import run_sweep
     from arc_editor.errors import ArcEditorError
 
     if args.trials < 1:
         raise ArcEditorError("--trials must be at least 1")
     if args.segment_time is not None and args.segment_time <= 0:
         raise ArcEditorError("--segment-time must be positive")
+    if args.segment_time is not None and args.segment_iterations is not None:
+        raise ArcEditorError("bound segments by --segment-time or --segment-iterations, not both")
     if args.plot and args.domain != 2:
         raise ArcEditorError("--plot draws Domain II (the 2D world); use it with --domain 2")
     if args.plot:
         plots.require_matplotlib()
     if args.demos and args.data:
         raise ArcEditorError("give --demos (participant folders) or --data (a data set), not both")
+    executor = sweep_executor(args)
     source: Path | Task
+    task = IPD_TASKS[args.domain]
     if args.demos:
         source = data_directory(args.demos, "--demos")
+        where = sweep_workers.ipd_source(source, None, task)
     else:
-        source = data_task(args.data, "--data", IPD_TASKS[args.domain], ("--demos",))
+        source = data_task(args.data, "--data", task, ("--demos",))
+        where = sweep_workers.ipd_source(None, data_directory(args.data, "--data"), task)
     root = source if isinstance(source, Path) else source.directory
-    if args.domain == 2:
-        cases = ipd.domain2_cases(source, gold=args.gold)
-    else:
-        from arc_editor.robot import Sawyer
-
-        cases = ipd.domain3_cases(source, robot=Sawyer(), gold=args.gold, seed=args.seed)
+    names = ipd.participant_names(args.domain, source)
+    settings = sweep_workers.ipd_settings(
+        args.domain,
+        where,
+        gold=args.gold,
+        seed=args.seed,
+        segment_time=args.segment_time,
+        segment_iterations=args.segment_iterations,
+        keep_paths=bool(args.plot),
+    )
+    sweep = sweep_workers.ipd_sweep(settings, names, trials=args.trials, only=args.condition)
     with Progress("plans", quiet=args.json) as progress:
-        trials = ipd.run_trials(
-            args.domain,
-            cases,
-            trials=args.trials,
-            seed=args.seed,
-            segment_time=args.segment_time,
-            only=args.condition,
+        rows = run_sweep(
+            sweep,
+            executor=executor,
+            results=args.results,
+            resume=args.resume,
+            overwrite=args.overwrite,
             progress=lambda done, total: progress(f"domain {args.domain}", done, total),
-            keep_paths=bool(args.plot),
         )
-    rows = ipd.summarise(args.domain, trials)
-    participants = sorted({c.participant for c in cases})
+    trials = [sweep_workers.trial_from_json(row) for row in rows]
+    summary = ipd.summarise(args.domain, trials)
+    participants = sorted(names)
     if args.plot:
-        print(f"wrote {plots.plot_domain2_plans(cases[0], trials, args.plot)}", file=sys.stderr)
+        first = sweep_workers.ipd_case(settings, names[0], None)
+        print(f"wrote {plots.plot_domain2_plans(first, trials, args.plot)}", file=sys.stderr)
     if args.output:
         write_json(
             args.output,
@@ -172,14 +206,15 @@ def run_ipd(args: argparse.Namespace) -> int:
                 "participants": participants,
                 "trials_per_condition": args.trials,
                 "seed": args.seed,
-                "rows": rows,
-                "trials": [ipd.trial_json(t) for t in trials],
+                "segment_iterations": settings["segment_iterations"],
+                "rows": summary,
+                "trials": [ipd.trial_json(t._replace(task_path=None, nodes=None)) for t in trials],
             },
         )
     if args.json:
-        print_json({"domain": args.domain, "participants": participants, "rows": rows})
+        print_json({"domain": args.domain, "participants": participants, "rows": summary})
         return 0
-    print(ipd_report.format_report(args.domain, rows, args.trials, participants))
+    print(ipd_report.format_report(args.domain, summary, args.trials, participants))
     return 0
 
 
@@ -291,13 +326,15 @@ def run_sampling(args: argparse.Namespace) -> int:
 def run_repair(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from arc_editor.bench import repair
+    from arc_editor.bench import repair, sweep_workers
+    from arc_editor.bench.sweep import run_sweep
     from arc_editor.constraints.fit import format_fit_report
     from arc_editor.errors import ArcEditorError
     from arc_editor.scene import load_scene
 
     if args.trials < 1:
         raise ArcEditorError("--trials must be at least 1")
+    executor = sweep_executor(args)
     task = data_task(args.data, "--data", args.task)
     directory = str(task.directory)
     data = repair.load_repair_data(task)
@@ -315,7 +352,8 @@ def run_repair(args: argparse.Namespace) -> int:
                 "with; give a set that defines them (edit a copy of constraints/cup_pour.json, "
                 "the cup-pour config converted, as constraints/cup_pour_upright20.json is)"
             )
-    scene = load_scene(args.scene) if args.scene else None
+    if args.scene:
+        load_scene(args.scene)  # a bad scene file stops here, before any worker starts
     demos = [*data.poor, *data.constrained, *data.good]
     labels = label_report(data.constraints, demos)
     fitted, fit = fit_if_asked(args, data.constraints, demos)
@@ -325,16 +363,28 @@ def run_repair(args: argparse.Namespace) -> int:
         data = replace(data, constraints=fitted)
         if not args.json:
             print(format_fit_report(fit))
+    settings = sweep_workers.repair_settings(
+        data_directory(args.data, "--data"),
+        args.task,
+        data.constraints,
+        params=learning_parameters(args),
+        scene=args.scene,
+        model_per_trial=args.model_per_trial,
+        keep_paths=bool(args.paths_out),
+    )
+    names = [name for name, _ in repair.conditions(data)]
+    sweep = sweep_workers.repair_sweep(settings, names, trials=args.trials, only=args.condition)
     with Progress("trials", quiet=args.json) as progress:
-        oracle, results = repair.run_benchmark(
-            data,
-            trials=args.trials,
-            params=learning_parameters(args),
-            scene=scene,
-            keep_paths=bool(args.paths_out),
-            progress=progress,
-            only=args.condition,
+        rows = run_sweep(
+            sweep,
+            executor=executor,
+            results=args.results,
+            resume=args.resume,
+            overwrite=args.overwrite,
+            progress=lambda done, total: progress("repair", done, total),
         )
+    results = repair.condition_results(data, rows, only=args.condition)
+    oracle = repair.oracle_from_good_demos(data.good)
     if args.paths_out:
         write_json(
             args.paths_out,
