@@ -2,8 +2,9 @@
 # Set up (once) and run ARC Editor from a fresh clone.
 #   bash scripts/dev.sh serve [arc-editor serve options]   # the editor on http://127.0.0.1:8080
 #   bash scripts/dev.sh test  [pytest options]             # the whole test suite
-# Set-up is idempotent: a virtualenv in .venv, the package (editable) with its test, plots and
-# export extras (the tests draw the benchmark figures and read exported datasets back), and robosuite 1.5.2 with --no-deps (the Sawyer
+# Set-up is idempotent: a virtualenv in .venv, the package (editable) with its test, plots,
+# export and cluster extras (the tests draw the benchmark figures, read exported datasets back and
+# run a benchmark sweep on a local Ray), and robosuite 1.5.2 with --no-deps (the Sawyer
 # URDF and gripper meshes; a normal install would downgrade mink and numpy). `test` also
 # installs Debian's chromium for the browser tests.
 set -euo pipefail
@@ -18,7 +19,7 @@ setup() {
   local stamp="$VENV/.arc-editor-installed"
   if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ] || [ setup.py -nt "$stamp" ]; then
     "$VENV/bin/python" -m pip install -q --upgrade pip
-    "$VENV/bin/python" -m pip install -q -e ".[test,plots,export]"
+    "$VENV/bin/python" -m pip install -q -e ".[test,plots,export,cluster]"
     "$VENV/bin/python" -m pip install -q --no-deps "robosuite==1.5.2"
     touch "$stamp"
   fi

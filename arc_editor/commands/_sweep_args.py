@@ -30,9 +30,9 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
         nargs="?",
         const="",
         metavar="ADDRESS",
-        help="run the trials on a Ray cluster at ADDRESS (e.g. auto, ray://head:10001; without "
-        "it a local Ray, or $RAY_ADDRESS); every node needs ARC Editor and the data at the same "
-        "paths. Needs Ray: pip install 'arc-editor[cluster]'",
+        help="run the trials on Ray: the cluster at ADDRESS (auto, or HOST:6379, from a node of "
+        "the cluster) or, without it, $RAY_ADDRESS or a local Ray; every node needs ARC Editor "
+        "and the data at the same paths. Needs Ray: pip install 'arc-editor[cluster]'",
     )
     group.add_argument(
         "--results",
