@@ -46,6 +46,12 @@ def same_rows(mine: list[dict[str, Any]], theirs: list[dict[str, Any]], key: Any
         assert row == other[k], k
 
 
+def with_option(args: list[str], name: str, value: str) -> list[str]:
+    """``args`` with option ``name`` given ``value`` instead."""
+    at = args.index(name) + 1
+    return [*args[:at], value, *args[at + 1 :]]
+
+
 def ipd_key(row: dict[str, Any]) -> tuple:
     return (row["sampling"], row["method"], row["participant"], row["seed"])
 
@@ -54,10 +60,17 @@ def repair_key(row: dict[str, Any]) -> tuple:
     return (row["condition"], row["seed"])
 
 
-def cli_rows(tmp_path: Path, name: str, args: list[str]) -> list[dict[str, Any]]:
+def cli_rows(
+    tmp_path: Path, name: str, args: list[str], *, progress: list[str] | None = None
+) -> list[dict[str, Any]]:
+    """The rows ``bench`` wrote to its results file; ``progress`` gets its progress lines
+    (none with ``--json``, which it is given otherwise)."""
     results = tmp_path / f"{name}.jsonl"
-    code, _, err = run_cli([*args, "--results", str(results), "--json"])
+    quiet = [] if progress is not None else ["--json"]
+    code, _, err = run_cli([*args, "--results", str(results), *quiet])
     assert code == 0, err
+    if progress is not None:
+        progress.extend(line for line in err.splitlines() if line.startswith("domain"))
     return rows_of(results)
 
 
@@ -85,8 +98,23 @@ def test_ipd_rows_are_the_same_serial_on_workers_and_in_process(
     assert all(not r["success"] and r["samples"] == 30 for r in co)  # the budget, not a clock
     assert all("within 30 iterations" in r["reason"] for r in co)
     assert all(r["success"] for r in ipd_serial if r["method"] == "oo")
-    workers = cli_rows(tmp_path, "w2", [*IPD_TINY, "--demos", str(participant), "--workers", "2"])
+    lines: list[str] = []
+    args = [*IPD_TINY, "--demos", str(participant), "--workers", "2"]
+    workers = cli_rows(tmp_path, "w2", args, progress=lines)
     same_rows(ipd_serial, workers, ipd_key)
+    assert lines == [f"domain 2: {done}/4 plans" for done in range(1, 5)]  # in any order
+    # the same command with more trials resumes: only the new trials run
+    results = tmp_path / "w2.jsonl"
+    more = with_option(args, "--trials", "3")
+    code, _, err = run_cli([*more, "--results", str(results), "--resume"])
+    assert code == 0, err
+    lines = [line for line in err.splitlines() if line.startswith("domain")]
+    assert lines == [f"domain 2: {done}/6 plans" for done in (4, 5, 6)]  # 4 from the file
+    assert len(rows_of(results)) == 6 and rows_of(results)[:4] == workers
+    other = with_option(args, "--segment-iterations", "40")
+    code, _, err = run_cli([*other, "--results", str(results), "--resume"])
+    assert code != 0 and str(results) in err
+    assert "segment_iterations: 30 there, 40 here" in err
     # the in-process API (benchmarks/ipd_tables.py) gives the very same trials
     cases = ipd.domain2_cases(participant)
     trials = ipd.run_trials(

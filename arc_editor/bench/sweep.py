@@ -202,8 +202,8 @@ def _ray(
     except ImportError:
         raise ArcEditorError(f"--ray needs Ray, which is not installed: {CLUSTER_HINT}") from None
     started = not ray.is_initialized()
-    if started:
-        ray.init(address=address or None)
+    if started:  # workers' own output stays on their nodes: stdout is the --json document's
+        ray.init(address=address or None, log_to_driver=False)
     remote = ray.remote(num_cpus=1)(worker)
     shared = ray.put(settings)
     pending = [remote.remote(shared, task) for task in tasks]
