@@ -60,12 +60,6 @@ class Executor(NamedTuple):
     workers: int = 1
     ray: str | None = None
 
-    @property
-    def label(self) -> str:
-        if self.ray is not None:
-            return f"ray {self.ray or '(local)'}"
-        return "serial" if self.workers == 1 else f"{self.workers} workers"
-
 
 def default_workers() -> int:
     """All cores (``os.cpu_count()``; 1 if unknown)."""

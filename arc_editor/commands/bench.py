@@ -375,7 +375,7 @@ def run_repair(args: argparse.Namespace) -> int:
     names = [name for name, _ in repair.conditions(data)]
     sweep = sweep_workers.repair_sweep(settings, names, trials=args.trials, only=args.condition)
     with Progress("trials", quiet=args.json) as progress:
-        rows = run_sweep(
+        trial_rows = run_sweep(
             sweep,
             executor=executor,
             results=args.results,
@@ -383,7 +383,7 @@ def run_repair(args: argparse.Namespace) -> int:
             overwrite=args.overwrite,
             progress=lambda done, total: progress("repair", done, total),
         )
-    results = repair.condition_results(data, rows, only=args.condition)
+    results = repair.condition_results(data, trial_rows, only=args.condition)
     oracle = repair.oracle_from_good_demos(data.good)
     if args.paths_out:
         write_json(
