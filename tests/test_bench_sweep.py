@@ -126,11 +126,12 @@ def test_ipd_rows_are_the_same_serial_on_workers_and_in_process(
 def test_repair_rows_are_the_same_serial_and_on_workers(repair_data: Path, tmp_path) -> None:
     base = [*REPAIR_TINY, "--data", str(repair_data)]
     serial = cli_rows(tmp_path, "serial", [*base, "--workers", "1"])
+    # written as they finish: Constrained (4 demos, the costlier model) was started first
     assert [repair_key(r) for r in serial] == [
-        ("Baseline", 0),
-        ("Baseline", 1),
         ("Constrained", 0),
         ("Constrained", 1),
+        ("Baseline", 0),
+        ("Baseline", 1),
     ]
     same_rows(serial, cli_rows(tmp_path, "w2", [*base, "--workers", "2"]), repair_key)
 
@@ -201,6 +202,10 @@ def test_keys_of_one_group_run_as_one_task() -> None:
     sweep = Sweep("toy", {}, keys, worker, lambda r: (r["condition"], r["seed"]), lambda k: k[0])
     rows = run_sweep(sweep, executor=Executor(workers=1))
     assert calls == [keys[:2], keys[2:]] and [(r["condition"], r["seed"]) for r in rows] == keys
+    calls.clear()  # the costlier group starts first; the rows keep the keys' order
+    demos = {"Baseline": 3, "Constrained": 4}
+    rows = run_sweep(sweep._replace(cost_of=lambda k: demos[k[0]]))
+    assert calls == [keys[2:], keys[:2]] and [(r["condition"], r["seed"]) for r in rows] == keys
 
 
 def test_sweep_options_are_checked_before_any_work(monkeypatch, tmp_path: Path) -> None:

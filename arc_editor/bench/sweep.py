@@ -50,6 +50,9 @@ class Sweep(NamedTuple):
     group_of: Callable[[Key], Any] | None = None
     """Keys with the same group run as one task (they share an expensive model); ``None``: each
     key is its own task."""
+    cost_of: Callable[[Key], float] | None = None
+    """A key's rough cost: the costliest tasks start first, so the last to finish is a cheap
+    one (``None``: in key order)."""
 
 
 class Executor(NamedTuple):
@@ -172,11 +175,16 @@ def append_row(fd: int, row: Row) -> None:
 
 def _tasks(sweep: Sweep, keys: Sequence[Key]) -> list[list[Key]]:
     if sweep.group_of is None:
-        return [[key] for key in keys]
-    groups: dict[Any, list[Key]] = {}
-    for key in keys:
-        groups.setdefault(sweep.group_of(key), []).append(key)
-    return list(groups.values())
+        tasks = [[key] for key in keys]
+    else:
+        groups: dict[Any, list[Key]] = {}
+        for key in keys:
+            groups.setdefault(sweep.group_of(key), []).append(key)
+        tasks = list(groups.values())
+    if sweep.cost_of is not None:
+        cost_of = sweep.cost_of
+        tasks.sort(key=lambda task: -sum(cost_of(key) for key in task))  # stable: ties in order
+    return tasks
 
 
 def _loky(worker: Worker, settings: dict[str, Any], tasks: list[list[Key]], n: int) -> Iterator:

@@ -256,12 +256,13 @@ def repair_key(row: Row) -> Key:
 
 
 def repair_sweep(
-    settings: dict[str, Any], names: list[str], *, trials: int, only: list[str] | None = None
+    settings: dict[str, Any], demos: dict[str, int], *, trials: int, only: list[str] | None = None
 ) -> Sweep:
-    """The trials of conditions ``names`` (or those of ``only``); with one model per
-    condition, a condition's trials run as one task (its model is learnt once)."""
+    """The trials of the conditions ``demos`` (name → number of demonstrations; or those of
+    ``only``); with one model per condition, a condition's trials run as one task (its model is
+    learnt once). Learning takes longer the more demonstrations: those start first."""
     keys: list[Key] = [
-        (name, seed) for name in names if only is None or name in only for seed in range(trials)
+        (name, seed) for name in demos if only is None or name in only for seed in range(trials)
     ]
     group = None if settings["model_per_trial"] else (lambda key: key[0])
-    return Sweep("repair", settings, keys, repair_worker, repair_key, group)
+    return Sweep("repair", settings, keys, repair_worker, repair_key, group, lambda k: demos[k[0]])

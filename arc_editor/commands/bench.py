@@ -372,8 +372,8 @@ def run_repair(args: argparse.Namespace) -> int:
         model_per_trial=args.model_per_trial,
         keep_paths=bool(args.paths_out),
     )
-    names = [name for name, _ in repair.conditions(data)]
-    sweep = sweep_workers.repair_sweep(settings, names, trials=args.trials, only=args.condition)
+    demos_of = {name: len(demos) for name, demos in repair.conditions(data)}
+    sweep = sweep_workers.repair_sweep(settings, demos_of, trials=args.trials, only=args.condition)
     with Progress("trials", quiet=args.json) as progress:
         trial_rows = run_sweep(
             sweep,
