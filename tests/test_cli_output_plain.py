@@ -327,8 +327,8 @@ def test_bench_repair_table_after_progress_and_json_only_with_json(
     args = ["bench", "repair", "--trials", "2", "--condition", "Constrained"]
     code, lines = run_joined(args)
     assert code == 0
-    progress = progress_lines(lines, "Constrained")
-    assert [lines[i] for i in progress] == ["Constrained: 1/2 trials", "Constrained: 2/2 trials"]
+    progress = progress_lines(lines, "repair")
+    assert [lines[i] for i in progress] == ["repair: 1/2 trials", "repair: 2/2 trials"]
     header = next(i for i, line in enumerate(lines) if line.startswith("condition "))
     assert max(progress) < header
     assert not any(line.lstrip().startswith(("{", "oracle: {")) for line in lines)
@@ -337,7 +337,7 @@ def test_bench_repair_table_after_progress_and_json_only_with_json(
     report = strict_only_json(out)
     assert report["oracle"]["schema"] == "arc-editor/repair-oracle"
     assert [row["name"] for row in report["conditions"]] == ["Constrained"]
-    assert "Constrained:" not in err
+    assert "repair:" not in err
 
 
 def test_bench_ipd_json_is_alone_on_stdout(capsys: pytest.CaptureFixture[str]) -> None:

@@ -69,8 +69,8 @@ def add_learning_arguments(parser: argparse.ArgumentParser, *, preset: str = "ou
         choices=sorted(PRESETS),
         default=preset,
         help="starting settings: ours (the editor's) or thesis (one DTW pass, 20 keyframes, "
-        "every keyframe relearnt from 50 samples, the most likely of 50 valid samples; bench "
-        "repair's) (default %(default)s)",
+        "every keyframe relearnt, the most likely of 50 valid samples; bench repair's) "
+        "(default %(default)s)",
     )
     group.add_argument(
         "--bandwidth",

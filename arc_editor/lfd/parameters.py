@@ -213,12 +213,15 @@ THESIS_REPAIR_PARAMETERS = LearningParameters(
     dtw_passes=1,
     window=11,
     keyframe_count=20,
-    relearn_samples=50,
     relearn_unconstrained=True,
-    drop_repeats=False,
     reconstruction_max_draws=1000,
 )
-"""The settings of an independent implementation of the thesis's skill repair (Table 2.2):
-one DTW pass against the longest demonstration, about 20 keyframes with ±5-step windows, every
-keyframe relearnt from 50 samples, the most likely of 50 *valid* samples per keyframe (at
-most 1,000 drawn). ``bench repair`` starts from them (``--preset thesis``)."""
+"""The settings of an independent implementation of the thesis's skill repair (Table 2.2): one
+DTW pass against the longest demonstration, about 20 keyframes with ±5-step windows, every
+keyframe relearnt, the most likely of 50 *valid* samples per keyframe (at most 1,000 drawn).
+``bench repair`` starts from them (``--preset thesis``). Two of its choices are ours instead,
+because each alone cost one-shot repair (Constrained, 100 trials, a model per trial): keeping
+repeated frames (95 %: the end keyframe is drawn to where the poor demonstrations rest, 2 mm
+outside the goal) and relearning from 50 samples (99 %: a boundary keyframe with 8 % feasibility
+gets no valid sample in 1 model of 100). ``--no-drop-repeats --relearn-samples 50`` gives its
+exact settings (``benchmarks/repair_settings.py`` measures each choice)."""
