@@ -6,7 +6,17 @@ seconds while the camera orbits (viser only renders when something moves). Basel
 run: the same page with the ghosts hidden. Software WebGL (SwiftShader) here: absolute numbers
 are far below a GPU's; the ratio is the point.
 
-    python benchmarks/browser_frames.py [--seconds 5] [--repeats 3]
+``--variant`` draws the ghosts differently, to find what their frame time is spent on (each
+variant against its own ghosts-hidden baseline, in its own run): ``default`` (as the editor
+draws them), ``opaque`` (opacity 1: no blending, no per-instance back-to-front sort),
+``no-picker`` (the picker's click-target axes stay hidden), ``lod-off`` (no viser level of
+detail), ``flat`` (flat shading), ``hull`` (the gripper as the convex hull of each link's parts)
+and ``box`` (one box per ghost: the floor of any mesh). Results go to
+``results/browser_frames.json`` (``default``) or ``results/browser_frames_<variant>.json``.
+``--screenshot PATH`` saves the ghosts from a fixed camera at the end.
+
+    python benchmarks/browser_frames.py [--seconds 5] [--repeats 3] [--variant NAME]
+        [--screenshot PATH]
 """
 
 from __future__ import annotations
@@ -17,13 +27,19 @@ import statistics
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
+
+import trimesh
+import viser
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
 from _common import save
 from browser import browser_page, free_port
 
+import arc_editor.robot.display as display
+import arc_editor.ui.skill_nodes as skill_nodes
 from arc_editor.constraints import ConstraintSet
 from arc_editor.lfd import LearningParameters, build_skill
 from arc_editor.lfd.editing import SkillEditor
@@ -41,6 +57,62 @@ SAMPLER = """async (ms) => {
   });
   return gaps.slice(1);
 }"""
+
+
+def _scene_kwargs(**overrides: object) -> Callable[[], None]:
+    """Patch viser's batched-mesh call (the ghosts' only) to pass ``overrides``."""
+
+    def apply() -> None:
+        original = viser.SceneApi.add_batched_meshes_simple
+
+        def patched(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+            return original(self, *args, **{**kwargs, **overrides})
+
+        viser.SceneApi.add_batched_meshes_simple = patched  # type: ignore[method-assign]
+
+    return apply
+
+
+def _gripper_as(shape: Callable[[trimesh.Trimesh], trimesh.Trimesh]) -> Callable[[], None]:
+    def apply() -> None:
+        original = display.gripper_mesh
+        display.gripper_mesh = lambda urdf, **kw: shape(original(urdf, **kw))  # type: ignore
+
+    return apply
+
+
+def _hull_per_link(urdf: object, **_: object) -> trimesh.Trimesh:
+    scene = urdf.scene  # type: ignore[attr-defined]
+    graph, hulls = scene.graph, []
+    for node in graph.nodes_geometry:
+        if graph.transforms.parents.get(node) in display.GRIPPER_LINKS:
+            transform, name = graph.get(frame_to=node, frame_from="right_hand")
+            part = scene.geometry[name].copy()
+            part.apply_transform(transform)
+            hulls.append(part.convex_hull)
+    return trimesh.util.concatenate(hulls)
+
+
+def _set_opacity(value: float) -> Callable[[], None]:
+    def apply() -> None:
+        skill_nodes.GHOST_OPACITY = value
+
+    return apply
+
+
+def _hull_variant() -> None:
+    display.gripper_mesh = _hull_per_link  # type: ignore[assignment]
+
+
+VARIANTS: dict[str, Callable[[], None]] = {
+    "default": lambda: None,
+    "opaque": _set_opacity(1.0),
+    "no-picker": lambda: None,
+    "lod-off": _scene_kwargs(lod="off"),
+    "flat": _scene_kwargs(flat_shading=True),
+    "hull": _hull_variant,
+    "box": _gripper_as(lambda mesh: trimesh.creation.box(bounds=mesh.bounds)),
+}
 
 
 def sample(page, app: EditorApp, seconds: float) -> list[float]:
@@ -64,11 +136,33 @@ def sample(page, app: EditorApp, seconds: float) -> list[float]:
         thread.join()
 
 
+def screenshot(page, app: EditorApp, controller: EditorController, path: Path) -> None:
+    """The ghosts (and picker) shown, from a fixed camera over the pouring skill."""
+
+    def show() -> None:
+        controller.state.update(GHOSTS_NODE, visible=True)
+        controller.state.update(PICKER_NODE, visible=True)
+
+    controller.owner.call(show)
+    app.sync()
+    for client in app.server.get_clients().values():
+        client.camera.position = (1.3, 0.8, 0.6)
+        client.camera.look_at = (0.68, 0.05, 0.12)
+    time.sleep(4.0)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(path))
+    print(f"saved {path}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--seconds", type=float, default=5.0)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--variant", choices=sorted(VARIANTS), default="default")
+    parser.add_argument("--screenshot", type=Path, default=None)
     args = parser.parse_args()
+    load_before = [float(v) for v in Path("/proc/loadavg").read_text().split()[:3]]
+    VARIANTS[args.variant]()
     workspace = open_workspace()
     params = LearningParameters(interval=3, culling_threshold=1e12)
     skill = build_skill(
@@ -84,6 +178,8 @@ def main() -> None:
     )
     ghosts = len(controller.skill.ghost_table())
     app = EditorApp(controller, port=free_port())
+    triangles = len(app.renderer.gripper_mesh()[1])
+    picker = args.variant != "no-picker"
     shown, hidden = [], []
     try:
         with browser_page(1280, 800) as page:
@@ -94,13 +190,15 @@ def main() -> None:
                 for visible, bucket in ((True, shown), (False, hidden)):
 
                     def show(visible: bool = visible) -> None:
-                        for name in (GHOSTS_NODE, PICKER_NODE):
-                            controller.state.update(name, visible=visible)
+                        controller.state.update(GHOSTS_NODE, visible=visible)
+                        controller.state.update(PICKER_NODE, visible=visible and picker)
 
                     controller.owner.call(show)
                     app.sync()
                     time.sleep(1.0)
                     bucket.extend(sample(page, app, args.seconds))
+            if args.screenshot is not None:
+                screenshot(page, app, controller, args.screenshot)
     finally:
         app.stop()
     med, base = statistics.median(shown), statistics.median(hidden)
@@ -110,10 +208,17 @@ def main() -> None:
         f"{1000 / med:.1f} fps) over {len(shown)} frames"
     )
     print(f"ghosts hidden (baseline): median {base:.1f} ms — ratio {med / base:.2f}x")
+    name = "browser_frames" if args.variant == "default" else f"browser_frames_{args.variant}"
     path = save(
-        "browser_frames",
+        name,
         {
+            "variant": args.variant,
+            "command": f"python benchmarks/browser_frames.py --seconds {args.seconds:g} "
+            f"--repeats {args.repeats} --variant {args.variant}",
+            "load_before": load_before,
+            "load_after": [float(v) for v in Path("/proc/loadavg").read_text().split()[:3]],
             "ghosts": ghosts,
+            "triangles_per_ghost": triangles,
             "frame_ms_median": med,
             "frame_ms_p95": p95,
             "baseline_frame_ms_median": base,
