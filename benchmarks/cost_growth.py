@@ -26,6 +26,7 @@ repeats each point had). The machine's load (``/proc/loadavg``) before and after
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import time
 from collections.abc import Callable, Sequence
@@ -161,7 +162,7 @@ def plot(result: dict[str, Any], path: Path) -> None:
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
     for preset, style in (("ours", "-"), ("thesis", "--")):
-        for axis, key, x in ((axes[0], "demos", "demos"), (axes[1], "frames", "fraction")):
+        for axis, key, x in ((axes[0], "demos", "demos"), (axes[1], "frames", "frames")):
             points = result[key][preset]["points"]
             xs = [p[x] for p in points]
             for stage, color in zip(STAGES, ("C0", "C1", "C2", "k"), strict=True):
@@ -175,7 +176,7 @@ def plot(result: dict[str, Any], path: Path) -> None:
                 )
     axes[0].set(xlabel="demonstrations", ylabel="seconds", title="CC-LfD build vs demos")
     axes[1].set(
-        xlabel="fraction of each demo's frames",
+        xlabel="total frames of the 4 demos (each subsampled)",
         ylabel="seconds",
         title="CC-LfD build vs frames (4 demos)",
     )
@@ -194,19 +195,56 @@ def plot(result: dict[str, Any], path: Path) -> None:
     plt.close(fig)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--plan-seeds", type=int, default=3)
-    parser.add_argument("--slow", type=float, default=60.0, help="seconds: repeat once above")
-    parser.add_argument("--max-demos", type=int, default=31)
-    args = parser.parse_args()
-    load_before = load_average()
-    began = time.perf_counter()
+def _fit(points: Sequence[dict[str, Any]], x: str, y: str, least: float = 0.0) -> dict[str, Any]:
+    """Power-law fit of ``y`` against ``x`` over the points with ``x ≥ least``."""
+    chosen = [p for p in points if p[x] >= least and p[y] > 0]
+    return {**fit_power_law([p[x] for p in chosen], [p[y] for p in chosen]), "from": least}
+
+
+def analyse(result: dict[str, Any]) -> list[str]:
+    """Add the power-law fits to ``result``; the sentences saying what they mean.
+
+    Over all points, and (for demos) over n ≥ 8, where the fixed per-build cost no longer
+    hides the growth; stage fits start at n = 2 (one demo needs no DTW)."""
+    sentences = []
+    for preset, curve in result["demos"].items():
+        points = curve["points"]
+        curve["fit"] = _fit(points, "demos", "build_s")
+        curve["fit_large"] = _fit(points, "demos", "build_s", 8)
+        curve["stage_fits"] = {s: _fit(points, "demos", s, 2) for s in STAGES[:-1]}
+        sentences.append(
+            f"{preset} preset: build time grows as n^{curve['fit']['exponent']:.2f} with the "
+            f"number of demos n = 1…{points[-1]['demos']} (r² {curve['fit']['r2']:.2f}; "
+            f"n^{curve['fit_large']['exponent']:.2f} from n = 8), dominated by "
+            f"{dominant(points)}; DTW alone grows as "
+            f"n^{curve['stage_fits']['align_s']['exponent']:.2f}"
+        )
+    for preset, curve in result["frames"].items():
+        points = curve["points"]
+        curve["fit"] = _fit(points, "frames", "build_s")
+        curve["stage_fits"] = {s: _fit(points, "frames", s) for s in STAGES[:-1]}
+        sentences.append(
+            f"{preset} preset: the build of 4 demos grows as F^{curve['fit']['exponent']:.2f} "
+            f"with their total frames F = {points[0]['frames']}…{points[-1]['frames']} "
+            f"(r² {curve['fit']['r2']:.2f}), DTW as "
+            f"F^{curve['stage_fits']['align_s']['exponent']:.2f}, dominated by "
+            f"{dominant(points)}"
+        )
+    plan = result["transitions"]["points"]
+    fit = result["transitions"]["fit"] = _fit(plan, "transitions", "plan_s")
+    sentences.append(
+        f"IPD-Relaxation planning time grows as k^{fit['exponent']:.2f} with the number of "
+        f"constraint transitions k = 1…{plan[-1]['transitions']} (r² {fit['r2']:.2f}; median "
+        f"of {plan[-1]['plans']} plans per k, {sum(p['success'] for p in plan)} of "
+        f"{sum(p['plans'] for p in plan)} succeeded)"
+    )
+    return sentences
+
+
+def measure(args: argparse.Namespace) -> dict[str, Any]:
     robot = Sawyer()
     data = load_repair_data(data_dir() / "cairo_lfd" / "cup_pour_repair")
     ordered = [*data.poor, *data.good]
-    sentences: list[str] = []
     result: dict[str, Any] = {"demos": {}, "frames": {}}
     for preset, params in PRESETS.items():
         points = []
@@ -223,19 +261,7 @@ def main() -> None:
                 f"(align {point['align_s']:.2f}, relearn {point['relearn_s']:.2f})",
                 flush=True,
             )
-        fit = fit_power_law([p["demos"] for p in points], [p["build_s"] for p in points])
-        sentences.append(
-            f"{preset} preset: build time grows as n^{fit['exponent']:.2f} with the number of "
-            f"demos (r² {fit['r2']:.2f}), dominated by {dominant(points)}"
-        )
-        result["demos"][preset] = {
-            "points": points,
-            "fit": fit,
-            "stage_fits": {
-                s: fit_power_law([p["demos"] for p in points], [max(p[s], 1e-6) for p in points])
-                for s in STAGES[:-1]
-            },
-        }
+        result["demos"][preset] = {"points": points}
         base = [*data.poor, *data.constrained]
         points = []
         for fraction in FRACTIONS:
@@ -250,36 +276,44 @@ def main() -> None:
                 f"{point['build_s']:.2f} s (align {point['align_s']:.2f})",
                 flush=True,
             )
-        fit = fit_power_law([p["frames"] for p in points], [p["build_s"] for p in points])
-        sentences.append(
-            f"{preset} preset: build time of 4 demos grows as F^{fit['exponent']:.2f} with their "
-            f"frames F (r² {fit['r2']:.2f}), dominated by {dominant(points)}"
-        )
-        result["frames"][preset] = {"points": points, "fit": fit}
+        result["frames"][preset] = {"points": points}
     print("IPD-Relaxation (OO, biased, Domain III, no gap), truncated after k transitions:")
     result["transitions"] = planning_growth(robot, args.plan_seeds, print)
-    plan = result["transitions"]["points"]
-    fit = fit_power_law([p["transitions"] for p in plan], [p["plan_s"] for p in plan])
-    result["transitions"]["fit"] = fit
-    sentences.append(
-        f"planning time grows as k^{fit['exponent']:.2f} with the number of constraint "
-        f"transitions k (r² {fit['r2']:.2f}; median of {plan[-1]['plans']} plans per k)"
+    return result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--plan-seeds", type=int, default=3)
+    parser.add_argument("--slow", type=float, default=60.0, help="seconds: repeat once above")
+    parser.add_argument("--max-demos", type=int, default=31)
+    parser.add_argument(
+        "--refit", action="store_true", help="redo the fits and plot of the saved results only"
     )
-    for sentence in sentences:
-        print(sentence)
-    plot(result, RESULTS_DIR / "cost_growth.png")
-    path = save(
-        "cost_growth",
-        {
+    args = parser.parse_args()
+    saved = RESULTS_DIR / "cost_growth.json"
+    if args.refit:
+        payload = json.loads(saved.read_text())
+        result = {k: payload[k] for k in ("demos", "frames", "transitions")}
+        kept = {k: payload[k] for k in ("command", "load_before", "load_after", "run_seconds")}
+        kept["measured"] = payload.get("measured", payload["date"])
+    else:
+        load_before = load_average()
+        began = time.perf_counter()
+        result = measure(args)
+        kept = {
             "command": "python benchmarks/cost_growth.py "
             f"--repeats {args.repeats} --plan-seeds {args.plan_seeds} --slow {args.slow:g}",
             "load_before": load_before,
             "load_after": load_average(),
             "run_seconds": time.perf_counter() - began,
-            "sentences": sentences,
-            **result,
-        },
-    )
+        }
+    sentences = analyse(result)
+    for sentence in sentences:
+        print(sentence)
+    plot(result, RESULTS_DIR / "cost_growth.png")
+    path = save("cost_growth", {**kept, "sentences": sentences, **result})
     print(f"saved {path} and {RESULTS_DIR / 'cost_growth.png'}")
 
 
