@@ -187,6 +187,7 @@ def plot(result: dict[str, Any], path: Path) -> None:
         ylabel="seconds (median)",
         title="IPD-Relaxation plan vs transitions",
     )
+    axes[2].set_xticks([p["transitions"] for p in plan], [str(p["transitions"]) for p in plan])
     for axis in axes:
         axis.grid(True, which="both", alpha=0.3)
     axes[0].legend(fontsize=7, ncol=2)
