@@ -10,8 +10,9 @@ are far below a GPU's; the ratio is the point.
 variant against its own ghosts-hidden baseline, in its own run): ``default`` (as the editor
 draws them), ``opaque`` (opacity 1: no blending, no per-instance back-to-front sort),
 ``no-picker`` (the picker's click-target axes stay hidden), ``lod-off`` (no viser level of
-detail), ``flat`` (flat shading), ``hull`` (the gripper as the convex hull of each link's parts)
-and ``box`` (one box per ghost: the floor of any mesh). Results go to
+detail), ``flat`` (flat shading), ``detailed`` (the gripper mesh drawn before issue #15: its
+decimated parts, ~3400 triangles, instead of their convex hulls, ~800) and ``box`` (one box
+per ghost: the floor of any mesh). Results go to
 ``results/browser_frames.json`` (``default``) or ``results/browser_frames_<variant>.json``.
 ``--screenshot PATH`` saves the ghosts from a fixed camera at the end.
 
@@ -81,16 +82,10 @@ def _gripper_as(shape: Callable[[trimesh.Trimesh], trimesh.Trimesh]) -> Callable
     return apply
 
 
-def _hull_per_link(urdf: object, **_: object) -> trimesh.Trimesh:
-    scene = urdf.scene  # type: ignore[attr-defined]
-    graph, hulls = scene.graph, []
-    for node in graph.nodes_geometry:
-        if graph.transforms.parents.get(node) in display.GRIPPER_LINKS:
-            transform, name = graph.get(frame_to=node, frame_from="right_hand")
-            part = scene.geometry[name].copy()
-            part.apply_transform(transform)
-            hulls.append(part.convex_hull)
-    return trimesh.util.concatenate(hulls)
+def _detailed() -> None:
+    """The ghost mesh before issue #15: the decimated parts themselves (~3400 triangles)."""
+    original = display.gripper_mesh
+    display.gripper_mesh = lambda urdf, **kw: original(urdf, **{**kw, "hulls": False})  # type: ignore
 
 
 def _set_opacity(value: float) -> Callable[[], None]:
@@ -100,17 +95,13 @@ def _set_opacity(value: float) -> Callable[[], None]:
     return apply
 
 
-def _hull_variant() -> None:
-    display.gripper_mesh = _hull_per_link  # type: ignore[assignment]
-
-
 VARIANTS: dict[str, Callable[[], None]] = {
     "default": lambda: None,
     "opaque": _set_opacity(1.0),
     "no-picker": lambda: None,
     "lod-off": _scene_kwargs(lod="off"),
     "flat": _scene_kwargs(flat_shading=True),
-    "hull": _hull_variant,
+    "detailed": _detailed,
     "box": _gripper_as(lambda mesh: trimesh.creation.box(bounds=mesh.bounds)),
 }
 

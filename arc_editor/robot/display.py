@@ -44,12 +44,22 @@ def decimate_scene(scene: trimesh.Scene, max_faces: int = DISPLAY_FACE_BUDGET) -
 GRIPPER_LINKS = frozenset({"gripper_base", "l_finger", "r_finger"})
 
 
-def gripper_mesh(urdf: object, *, max_faces: int = 1200) -> trimesh.Trimesh:
+GHOST_PART_FACES = 120
+"""Triangles kept per gripper part of a ghost, roughly (six parts: ≈800 per ghost)."""
+
+
+def gripper_mesh(
+    urdf: object, *, max_faces: int = 1200, hulls: bool = True, part_faces: int = GHOST_PART_FACES
+) -> trimesh.Trimesh:
     """The electric gripper as one mesh in the ``right_hand`` frame, for keyframe ghosts.
 
     Taken from the drawing model itself (base, connector plate, both fingers at the model's
-    current finger position), so a ghost is exactly the gripper the robot carries; decimated to
-    ``max_faces`` so a hundred ghosts stay fluid in one batched draw call.
+    current finger position), so a ghost is where the gripper the robot carries would be. With
+    ``hulls`` (the default) each part is its convex hull decimated to ``part_faces``: the parts
+    are near-convex and ghosts are translucent, so the outline stays while a ghost costs ~800
+    triangles instead of ~3400 (the display meshes are fragmented into up to a hundred pieces
+    each, so quadric decimation of the parts themselves stalls near 3400; ``hulls=False``,
+    kept for comparison, decimates them towards ``max_faces``).
     """
     scene: trimesh.Scene = urdf.scene  # type: ignore[attr-defined]
     graph = scene.graph
@@ -60,6 +70,10 @@ def gripper_mesh(urdf: object, *, max_faces: int = 1200) -> trimesh.Trimesh:
         transform, geometry_name = graph.get(frame_to=node, frame_from="right_hand")
         part = scene.geometry[geometry_name].copy()
         part.apply_transform(transform)
+        if hulls:
+            part = part.convex_hull
+            if len(part.faces) > part_faces:
+                part = part.simplify_quadric_decimation(face_count=part_faces)
         parts.append(part)
     if not parts:
         raise ValueError("the drawing model has no gripper links")
