@@ -11,8 +11,8 @@ variant against its own ghosts-hidden baseline, in its own run): ``default`` (as
 draws them), ``opaque`` (opacity 1: no blending, no per-instance back-to-front sort),
 ``no-picker`` (the picker's click-target axes stay hidden), ``lod-off`` (no viser level of
 detail), ``flat`` (flat shading), ``detailed`` (the gripper mesh drawn before issue #15: its
-decimated parts, ~3400 triangles, instead of their convex hulls, ~800), ``coarse`` (each
-hull decimated to 60 triangles: ~550) and ``box`` (one box per ghost: the floor of any
+decimated parts, ~3400 triangles, instead of their convex hulls, ~550), ``hull-120`` (the
+hulls decimated to 120 triangles per part, ~800) and ``box`` (one box per ghost: the floor of any
 mesh). Results go to ``results/browser_frames.json`` (``default``) or
 ``results/browser_frames_<variant>.json``.
 ``--screenshot PATH`` saves the ghosts from a fixed camera at the end.
@@ -89,10 +89,10 @@ def _detailed() -> None:
     display.gripper_mesh = lambda urdf, **kw: original(urdf, **{**kw, "hulls": False})  # type: ignore
 
 
-def _coarse() -> None:
-    """Half the triangles of the editor's ghost: each part's hull decimated to 60."""
+def _hull_120() -> None:
+    """Each part's hull decimated to 120 triangles (~800 per ghost) instead of 60 (~550)."""
     original = display.gripper_mesh
-    display.gripper_mesh = lambda urdf, **kw: original(urdf, **{**kw, "part_faces": 60})  # type: ignore
+    display.gripper_mesh = lambda urdf, **kw: original(urdf, **{**kw, "part_faces": 120})  # type: ignore
 
 
 def _set_opacity(value: float) -> Callable[[], None]:
@@ -109,7 +109,7 @@ VARIANTS: dict[str, Callable[[], None]] = {
     "lod-off": _scene_kwargs(lod="off"),
     "flat": _scene_kwargs(flat_shading=True),
     "detailed": _detailed,
-    "coarse": _coarse,
+    "hull-120": _hull_120,
     "box": _gripper_as(lambda mesh: trimesh.creation.box(bounds=mesh.bounds)),
 }
 

@@ -18,9 +18,8 @@ def test_ghost_gripper_is_light_and_keeps_the_outline(robot: Sawyer) -> None:
     ghost = gripper_mesh(robot.urdf)
     exact = gripper_mesh(robot.urdf, part_faces=10**6, max_faces=10**6)  # undecimated hulls
     detailed = gripper_mesh(robot.urdf, hulls=False)
-    parts = 6  # base, connector plate, two fingers with their tips
-    assert len(ghost.faces) < 1.2 * parts * GHOST_PART_FACES  # the decimator's target is loose
-    assert 3 * len(ghost.faces) < len(detailed.faces)  # why the hulls: a third of the triangles
+    assert len(ghost.faces) <= 10 * GHOST_PART_FACES  # six parts; the decimator overshoots
+    assert 5 * len(ghost.faces) < len(detailed.faces)  # why the hulls: a fifth of the triangles
     # decimating the hulls moves the outline by at most 3 mm anywhere
     np.testing.assert_allclose(ghost.bounds, exact.bounds, atol=0.003)
     # the hull of each part contains that part, so the ghost covers the detailed mesh

@@ -44,8 +44,8 @@ def decimate_scene(scene: trimesh.Scene, max_faces: int = DISPLAY_FACE_BUDGET) -
 GRIPPER_LINKS = frozenset({"gripper_base", "l_finger", "r_finger"})
 
 
-GHOST_PART_FACES = 120
-"""Triangles kept per gripper part of a ghost, roughly (six parts: ≈800 per ghost)."""
+GHOST_PART_FACES = 60
+"""Triangles kept per gripper part of a ghost, roughly (six parts: ≈550 per ghost)."""
 
 
 def gripper_mesh(
@@ -56,7 +56,7 @@ def gripper_mesh(
     Taken from the drawing model itself (base, connector plate, both fingers at the model's
     current finger position), so a ghost is where the gripper the robot carries would be. With
     ``hulls`` (the default) each part is its convex hull decimated to ``part_faces``: the parts
-    are near-convex and ghosts are translucent, so the outline stays while a ghost costs ~800
+    are near-convex and ghosts are translucent, so the outline stays while a ghost costs ~550
     triangles instead of ~3400 (the display meshes are fragmented into up to a hundred pieces
     each, so quadric decimation of the parts themselves stalls near 3400; ``hulls=False``,
     kept for comparison, decimates them towards ``max_faces``).
