@@ -20,6 +20,7 @@ from browser import (
 
 from arc_editor.ui.app import EditorApp
 from arc_editor.ui.controller import EditorController
+from arc_editor.ui.skill_nodes import GHOSTS_NODE, PICKER_NODE
 from arc_editor.workspace import open_skill_editor, open_workspace
 
 pytestmark = [pytest.mark.slow, pytest.mark.browser]
@@ -139,16 +140,36 @@ def test_clicking_a_ghost_in_the_3d_view_selects_it(app: EditorApp) -> None:
         scale = box["width"] / camera.image_width
         first_view = canvas_pixels(page.screenshot())
         page.screenshot(path="/tmp/first_view.png")
+
         # the first view frames the skill: every ghost and the robot's base are in the 3D view
-        # (left of the panel), and drawn there — not the background's plain colour
+        # (left of the panel), and drawn there — the base not the background's plain colour,
+        # each ghost changing its pixels against the same view with the ghosts hidden (a ghost
+        # is a smooth translucent hull: its own patch can be one even colour)
+        def show_ghosts(visible: bool) -> None:
+            def apply() -> None:
+                for name in (GHOSTS_NODE, PICKER_NODE):
+                    app.controller.state.update(name, visible=visible)
+
+            app.controller.owner.call(apply)
+            app.sync()
+            page.wait_for_timeout(3000)
+
+        show_ghosts(False)
+        hidden_view = canvas_pixels(page.screenshot())
+        show_ghosts(True)
         table = app.controller.owner.call(skill.ghost_table)
-        for point in [np.zeros(3), *(g.position for g in table)]:
+        for row, point in enumerate([np.zeros(3), *(g.position for g in table)]):
             pixel = project(camera, point)
             assert pixel is not None
             x, y = pixel[0] * scale, pixel[1] * scale
             assert 0 < x < first_view.shape[1] and 0 < y < first_view.shape[0], (point, x, y)
-            patch = first_view[int(y) - 6 : int(y) + 7, int(x) - 6 : int(x) + 7]
-            assert np.ptp(patch.reshape(-1, 3), axis=0).max() > 20, ("nothing drawn at", point)
+            window = np.s_[int(y) - 6 : int(y) + 7, int(x) - 6 : int(x) + 7]
+            patch = first_view[window].astype(int)
+            if row == 0:
+                assert np.ptp(patch.reshape(-1, 3), axis=0).max() > 20, ("nothing at", point)
+            else:
+                changed = np.abs(patch - hidden_view[window].astype(int)).max()
+                assert changed > 20, ("no ghost drawn at", point)
 
         def click(keyframe_pixel: tuple, *, shift: bool = False) -> None:
             x, y = keyframe_pixel
