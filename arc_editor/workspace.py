@@ -15,7 +15,7 @@ and ``--constraints`` to override. The shipped files are found through :mod:`arc
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
@@ -105,12 +105,26 @@ class Workspace:
     """Whether ``demos`` are the scene's own built-in demonstrations."""
 
 
+def skill_constraints(
+    workspace: Workspace, constraints_path: str | Path | None = None
+) -> Path | None:
+    """The constraint set a skill is built with (``constraints_path``, else the scene's
+    built-in set when its built-in demonstrations are open), or ``None``: no skill is built."""
+    if not workspace.demos:
+        return None
+    if constraints_path is not None:
+        return Path(constraints_path)
+    candidate = builtin_constraints(workspace.scene.name)
+    return candidate if workspace.builtin_demos and candidate.exists() else None
+
+
 def open_skill_editor(
     workspace: Workspace,
     *,
     skill_path: str | Path | None = None,
     constraints_path: str | Path | None = None,
     seed: int = 0,
+    progress: Callable[[str, int, int], None] | None = None,
 ) -> SkillEditor | None:
     """The skill to edit: a saved one, or one built now from the workspace's demonstrations.
 
@@ -126,12 +140,8 @@ def open_skill_editor(
     if skill_path is not None:
         skill = load_skill(skill_path)
     else:
+        constraints_path = skill_constraints(workspace, constraints_path)
         if constraints_path is None:
-            candidate = builtin_constraints(workspace.scene.name)
-            if not (workspace.builtin_demos and candidate.exists()):
-                return None
-            constraints_path = candidate
-        if not workspace.demos:
             return None
         skill = build_skill(
             workspace.demos,
@@ -140,7 +150,10 @@ def open_skill_editor(
             params=builtin_learning_parameters() if workspace.builtin_demos else None,
             seed=seed,
             scene_name=workspace.scene.name,
+            progress=progress,
         )
+    if progress is not None:
+        progress("reconstructing", 0, 1)
     workspace.skill_editor = SkillEditor(skill, workspace.robot, workspace.scene)
     return workspace.skill_editor
 

@@ -5,15 +5,24 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from arc_editor.commands._argtypes import port, random_seed
 from arc_editor.workspace import (
     DEFAULT_SCENE,
+    Workspace,
     open_skill_editor,
     open_workspace,
+    skill_constraints,
     task_constraints,
 )
+
+if TYPE_CHECKING:
+    from arc_editor.lfd.editing import SkillEditor
+    from arc_editor.ui.controller import EditorController
+    from arc_editor.ui.skill_controller import SkillController
 
 STALE_TEMP_AGE_S = 10.0
 """Temp files younger than this may belong to a write in progress (another editor); older ones
@@ -102,6 +111,47 @@ def no_skill_note(args: argparse.Namespace, has_demos: bool) -> str:
     )
 
 
+def resume_session(skill: SkillController, session: str) -> None:
+    """Open ``--session`` if it exists; every edit is autosaved there from now on."""
+    if Path(session).exists():
+        skill.load(session)
+        print(f"resumed session {session}", flush=True)
+    print(f"autosaving every edit to {session}", flush=True)
+
+
+def learn_in_background(
+    controller: EditorController, workspace: Workspace, args: argparse.Namespace
+) -> None:
+    """Say the skill will be learnt on a job worker while the editor already serves the scene
+    (:mod:`arc_editor.ui.skill_learning`; started once the URL is printed); the session resumes
+    once it is installed."""
+    from arc_editor.errors import ArcEditorError, LfdError
+
+    what = "the built-in demonstrations" if workspace.builtin_demos else "the demonstrations"
+
+    def build(progress: Callable[[str, int, int], None]) -> SkillEditor:
+        editor = open_skill_editor(
+            workspace, constraints_path=args.constraints, seed=args.seed, progress=progress
+        )
+        if editor is None:  # skill_constraints said there would be one
+            raise LfdError(no_skill_note(args, bool(workspace.demos)))
+        return editor
+
+    def installed(skill: SkillController) -> None:
+        print("arc-editor: skill learnt", flush=True)
+        if args.session:
+            try:
+                resume_session(skill, args.session)
+            except (OSError, ArcEditorError) as exc:  # the GUI says so too (a notification)
+                print(f"arc-editor: session not resumed: {exc}", file=sys.stderr, flush=True)
+                raise
+
+    print(f"arc-editor: learning the skill from {what} in the background", flush=True)
+    controller.learn_skill(
+        build, what=what, session_path=args.session, installed=installed, start=False
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     from arc_editor.constraints import ConstraintSet
     from arc_editor.errors import ArcEditorError
@@ -136,10 +186,20 @@ def run(args: argparse.Namespace) -> int:
             args.constraints,
             cairo_config=False,
         )
-    editor = open_skill_editor(
-        workspace, skill_path=args.skill, constraints_path=args.constraints, seed=args.seed
+    # Learnt in the background (the editor answers with the scene at once) unless --trajectory
+    # needs the skill at start: a bad trajectory file must stop serve here, named.
+    constraints_path = (
+        skill_constraints(workspace, args.constraints) if args.skill is None else None
     )
-    if editor is None:
+    learn_later = constraints_path is not None and not args.trajectory
+    editor = (
+        None
+        if learn_later
+        else open_skill_editor(
+            workspace, skill_path=args.skill, constraints_path=args.constraints, seed=args.seed
+        )
+    )
+    if editor is None and not learn_later:
         print(no_skill_note(args, bool(workspace.demos)), file=sys.stderr)
     scene_constraints = task_constraints(workspace.scene.name)
     demo_dir = (
@@ -156,6 +216,8 @@ def run(args: argparse.Namespace) -> int:
         teleop_constraints=(
             editor.draft.constraints
             if editor is not None
+            else ConstraintSet.load(constraints_path)
+            if constraints_path is not None
             else ConstraintSet.load(scene_constraints)
             if scene_constraints.exists()
             else ConstraintSet()
@@ -164,10 +226,7 @@ def run(args: argparse.Namespace) -> int:
         demo_origin="built-in" if workspace.builtin_demos else "imported",
     )
     if controller.skill is not None and args.session:
-        if Path(args.session).exists():
-            controller.skill.load(args.session)
-            print(f"resumed session {args.session}")
-        print(f"autosaving every edit to {args.session}")
+        resume_session(controller.skill, args.session)
     if args.trajectory:
         if controller.skill is None:
             raise ArcEditorError(
@@ -176,6 +235,8 @@ def run(args: argparse.Namespace) -> int:
             )
         controller.skill.preview.open_trajectory(args.trajectory)  # a bad file stops here, named
         print(f"previewing trajectory {args.trajectory}")
+    if learn_later:
+        learn_in_background(controller, workspace, args)
     app = EditorApp(
         controller,
         host=args.host,
@@ -185,6 +246,8 @@ def run(args: argparse.Namespace) -> int:
         workspace=gui_workspace,
     )
     print(f"ARC Editor serving at {app.url}", flush=True)
+    if controller.learning is not None:
+        controller.learning.start()
     try:
         while True:
             time.sleep(3600)

@@ -55,6 +55,8 @@ HELP_SCENE = (
     "3. *Teleop* (when the task has constraints) records a new one with the tong."
 )
 
+LEARNING = "*Learning the skill…* Its ghosts, constraints and planning appear here once it is in."
+
 
 class EventValues(NamedTuple):
     """What a GUI event carried, read when it arrived (the widget may change before the owner
@@ -117,33 +119,59 @@ class EditorApp:
                 self.teleop_panel = TeleopPanel(
                     self.server, controller.teleop, self._action, mirror=self.pending
                 )
-        if controller.skill is not None:
-            self.panels = SkillPanels(
-                self.server,
-                controller.skill,
-                self._action,
-                workspace=self.workspace,
-                mirror=self.pending,
-                skill_tab=self.tabs["Skill"],
-                plan_tab=self.tabs["Plan"],
-            )
-            self.renderer.pick_handlers[PICKER_NODE] = self._picked
-            self.renderer.pick_handlers[GHOSTS_NODE] = self._picked
-            self.renderer.pick_handlers[f"{HOLOGRAM_ROOT}/"] = self._picked_hologram
         controller.notify_hooks.append(self._broadcast_notification)
+        controller.skill_hooks.append(self._skill_panels)
+        self.owner.call(self._skill_panels)  # the skill now, or once it is learnt
         self.owner.after_commands.append(self.render)
-        if controller.skill is not None:  # the first view shows the whole skill
-            points = self.owner.call(controller.skill.framed_points)
-            position, look_at = framing(
-                points,
-                np.subtract(CAMERA_POSITION, CAMERA_LOOK_AT),
-                self.server.initial_camera.fov,
-            )
-            self.server.initial_camera.position = tuple(position)
-            self.server.initial_camera.look_at = tuple(look_at)
         self.sync()
         self._thread = threading.Thread(target=self._loop, name="arc-editor-loop", daemon=True)
         self._thread.start()
+
+    def _skill_panels(self) -> None:
+        """Build the Skill and Plan tabs' widgets once there is a skill (owner thread: at
+        start-up, or when the one learnt in the background is installed)."""
+        skill = self.controller.skill
+        if skill is None or self.panels is not None:
+            return
+        for handle in self._learning_widgets:
+            handle.remove()
+        self._learning_widgets = []
+        self.help.content = HELP_SKILL
+        self.panels = SkillPanels(
+            self.server,
+            skill,
+            self._action,
+            workspace=self.workspace,
+            mirror=self.pending,
+            skill_tab=self.tabs["Skill"],
+            plan_tab=self.tabs["Plan"],
+        )
+        self.renderer.pick_handlers[PICKER_NODE] = self._picked
+        self.renderer.pick_handlers[GHOSTS_NODE] = self._picked
+        self.renderer.pick_handlers[f"{HOLOGRAM_ROOT}/"] = self._picked_hologram
+        # the first view shows the whole skill (a tab opened later; open ones keep their camera)
+        position, look_at = framing(
+            skill.framed_points(),
+            np.subtract(CAMERA_POSITION, CAMERA_LOOK_AT),
+            self.server.initial_camera.fov,
+        )
+        self.server.initial_camera.position = tuple(position)
+        self.server.initial_camera.look_at = tuple(look_at)
+        self._rendered_revision = -1
+
+    def _sync_learning(self) -> None:
+        """Mirror a background learning's progress into the placeholder widgets."""
+        learning = self.controller.state.gui.get("learning")
+        if learning is None or not self._learning_widgets:
+            return
+        done, total = learning["done"], learning["total"]
+        self.learning_bar.value = 100.0 * done / total if total else 0.0
+        if learning["error"] is not None:
+            self.learning_info.content = f"**Learning failed:** {learning['error']}"
+            self.learning_bar.visible = False
+        else:
+            step = f" — {learning['stage']} {done}/{total}" if total else ""
+            self.learning_info.content = f"*Learning the skill from {learning['what']}…*{step}"
 
     @property
     def url(self) -> str:
@@ -193,6 +221,7 @@ class EditorApp:
             return  # nothing changed since the last render (e.g. an idle tick)
         self._rendered_revision = controller.state.revision
         self.renderer.sync(controller.state)
+        self._sync_learning()
         if self.panels is not None:
             self.panels.sync()
         if self.teleop_panel is not None:
@@ -247,16 +276,25 @@ class EditorApp:
         ctl = self.controller
         gui.add_markdown(f"**ARC Editor** {__version__} — scene *{ctl.scene.name}*")
         with gui.add_folder("Help", expand_by_default=True):
-            gui.add_markdown(HELP_SKILL if ctl.skill is not None else HELP_SCENE)
-        # Modes: one tab each, in the order a person uses them; only what exists gets a tab.
+            self.help = gui.add_markdown(HELP_SKILL if ctl.skill is not None else HELP_SCENE)
+        # Modes: one tab each, in the order a person uses them; only what exists (or is being
+        # learnt) gets a tab.
         modes: list[tuple[str, Any]] = []
-        if ctl.skill is not None:
+        if ctl.skill is not None or ctl.learning is not None:
             modes += [("Skill", viser.Icon.VECTOR_BEZIER_2), ("Plan", viser.Icon.ROUTE)]
         if ctl.teleop is not None:
             modes.append(("Teleop", viser.Icon.HAND_GRAB))
         modes.append(("Scene", viser.Icon.BOX))
         group = gui.add_tab_group()
         self.tabs: dict[str, Any] = {name: group.add_tab(name, icon) for name, icon in modes}
+        self._learning_widgets: list[Any] = []
+        if ctl.skill is None and ctl.learning is not None:  # until the skill lands
+            with self.tabs["Skill"]:
+                self.learning_info = gui.add_markdown(LEARNING)
+                self.learning_bar = gui.add_progress_bar(0.0, animated=True)
+            with self.tabs["Plan"]:
+                plan_info = gui.add_markdown(LEARNING)
+            self._learning_widgets = [self.learning_info, self.learning_bar, plan_info]
         with self.tabs["Scene"]:
             self._build_scene_tab()
 

@@ -36,6 +36,7 @@ if TYPE_CHECKING:
     from arc_editor.constraints import ConstraintSet
     from arc_editor.lfd.editing import SkillEditor
     from arc_editor.ui.skill_controller import SkillController
+    from arc_editor.ui.skill_learning import Build, SkillLearning
     from arc_editor.ui.teleop_controller import TeleopController
 
 
@@ -80,18 +81,14 @@ class EditorController:
         self._publish_playback()
         self.notifications: list[tuple[str, str]] = []
         self.notify_hooks: list[Callable[[str, str], None]] = []
+        self.skill_hooks: list[Callable[[], None]] = []
+        """Called on the owner thread once a skill learnt in the background is installed (the
+        app builds the Skill and Plan tabs' widgets there)."""
         self.skill: SkillController | None = None
+        self.learning: SkillLearning | None = None
+        """The skill being learnt in the background, if :meth:`learn_skill` started one."""
         if skill_editor is not None:
-            from arc_editor.ui.skill_controller import SkillController
-
-            self.skill = SkillController(
-                skill_editor,
-                self.state,
-                self.owner,
-                session_path=session_path,
-                notify=self.notify,
-                list_changed=self._sync_demos,
-            )
+            self._install_skill(skill_editor, session_path)
         self.teleop: TeleopController | None = None
         if teleop_constraints is not None:
             from arc_editor.ui.teleop_controller import TeleopController
@@ -107,6 +104,57 @@ class EditorController:
                 on_kept=self._kept,
                 notify=self.notify,
             )
+
+    def _install_skill(self, editor: SkillEditor, session_path: str | Path | None) -> None:
+        from arc_editor.ui.skill_controller import SkillController
+
+        self.skill = SkillController(
+            editor,
+            self.state,
+            self.owner,
+            session_path=session_path,
+            notify=self.notify,
+            list_changed=self._sync_demos,
+        )
+
+    @owned
+    def learn_skill(
+        self,
+        build: Build,
+        *,
+        what: str,
+        session_path: str | Path | None = None,
+        installed: Callable[[SkillController], None] | None = None,
+        start: bool = True,
+    ) -> SkillLearning:
+        """Learn the skill in the background (:mod:`arc_editor.ui.skill_learning`); its future
+        resolves to ``True`` once it is installed. ``start=False``: only say that it will be
+        (the app builds the "learning…" tabs), and start it with ``.start()`` once serving."""
+        if self.skill is not None or self.learning is not None:
+            raise ArcEditorError("the editor has a skill already, or is learning one")
+        from arc_editor.ui.skill_learning import SkillLearning
+
+        self.learning = SkillLearning(
+            self, build, what=what, session_path=session_path, installed=installed
+        )
+        if start:
+            self.learning.start()
+        return self.learning
+
+    def attach_skill(self, editor: SkillEditor, session_path: str | Path | None = None) -> None:
+        """Install a skill learnt after start-up (owner thread): the listed demonstrations keep
+        their order and keys (recordings kept meanwhile stay listed, out of training), the
+        editor checks collisions in the scene as it is now, and :attr:`skill_hooks` run."""
+        if self.skill is not None:
+            raise ArcEditorError("the editor has a skill already")
+        editor.scene = self.scene  # an obstacle toggled while it was learnt
+        if not len(editor.demos):
+            editor.demos = self._viewer_demos.with_training_from(trained_by(editor.model.demos))
+        self._skill_editor = editor
+        self._install_skill(editor, session_path)
+        self._sync_demos()
+        for hook in list(self.skill_hooks):
+            hook()
 
     def _kept(self, demo: Demonstration, path: Path) -> None:
         """A kept teleoperated demonstration joins the list (owner thread); with a skill it is
