@@ -81,9 +81,7 @@ class SkillLearning:
         controller = self.controller
         self.running = False
         if editor is None or controller.skill is not None:
-            reason = (
-                f"{type(error).__name__}: {error}" if editor is None else "a skill was opened"
-            )
+            reason = f"{type(error).__name__}: {error}" if editor is None else "a skill was opened"
             self._publish(stage="failed", done=0, total=0, error=reason)
             controller.notify("Learning failed", f"no skill from {self.what}: {reason}")
             self.future.set_result(False)
