@@ -75,6 +75,8 @@ def _installed_dir(name: Shipped) -> Path:
 
 
 SCENES_DIR: Path = shipped_dir("scenes")
+DEFAULT_SCENE = "pouring"
+"""The scene commands open when given none (here so a command's parser needs nothing heavy)."""
 """Built-in scenes (``<name>.json``), their demonstrations (``<name>_demos/``), tong paths
 (``tong/``) and any mesh files they name."""
 CONSTRAINTS_DIR: Path = shipped_dir("constraints")

@@ -32,7 +32,7 @@ if TYPE_CHECKING:
     from arc_editor.lfd.editing import SkillEditor
     from arc_editor.lfd.parameters import LearningParameters
 
-DEFAULT_SCENE = "pouring"
+DEFAULT_SCENE = paths.DEFAULT_SCENE
 
 
 def builtin_demo_dir(scene_name: str) -> Path:

@@ -149,7 +149,7 @@ def test_the_app_builds_the_skill_tabs_when_the_skill_lands() -> None:
 
 
 def test_serve_prints_its_url_before_the_skill_is_learnt() -> None:
-    """The order of ``serve``'s lines: it answers (URL) first, then the skill lands."""
+    """The order of ``serve``'s lines: it answers (URL) first, then learns, then the skill lands."""
     process = subprocess.Popen(
         arc_editor_command(),
         stdout=subprocess.PIPE,
@@ -174,6 +174,6 @@ def test_serve_prints_its_url_before_the_skill_is_learnt() -> None:
         process.wait(timeout=10)
     order = [
         next(i for i, line in enumerate(seen) if marker in line)
-        for marker in ("learning the skill", "serving at http://", "skill learnt")
+        for marker in ("serving at http://", "learning the skill", "skill learnt")
     ]
     assert order == sorted(order), "".join(seen)

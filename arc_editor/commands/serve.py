@@ -10,19 +10,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from arc_editor.commands._argtypes import port, random_seed
-from arc_editor.workspace import (
-    DEFAULT_SCENE,
-    Workspace,
-    open_skill_editor,
-    open_workspace,
-    skill_constraints,
-    task_constraints,
-)
+from arc_editor.paths import DEFAULT_SCENE
 
 if TYPE_CHECKING:
     from arc_editor.lfd.editing import SkillEditor
+    from arc_editor.ui.app import EditorApp
     from arc_editor.ui.controller import EditorController
+    from arc_editor.ui.guard import GuardedServer
     from arc_editor.ui.skill_controller import SkillController
+    from arc_editor.workspace import Workspace
 
 STALE_TEMP_AGE_S = 10.0
 """Temp files younger than this may belong to a write in progress (another editor); older ones
@@ -126,6 +122,7 @@ def learn_in_background(
     (:mod:`arc_editor.ui.skill_learning`; started once the URL is printed); the session resumes
     once it is installed."""
     from arc_editor.errors import ArcEditorError, LfdError
+    from arc_editor.workspace import open_skill_editor
 
     what = "the built-in demonstrations" if workspace.builtin_demos else "the demonstrations"
 
@@ -153,25 +150,53 @@ def learn_in_background(
 
 
 def run(args: argparse.Namespace) -> int:
-    from arc_editor.constraints import ConstraintSet
-    from arc_editor.errors import ArcEditorError
     from arc_editor.fileio import remove_stale_temp_files
-    from arc_editor.ui.app import EditorApp
-    from arc_editor.ui.bind import find_bindable_port
-    from arc_editor.ui.controller import EditorController
     from arc_editor.ui.guard import normalize_origin, validate_token
+    from arc_editor.ui.server import start_server
 
-    # Malformed guard options, a missing workspace or an address that cannot be bound stop
-    # here, before the slow loading (EditorApp probes the port again when it starts viser).
+    # Malformed guard options or a missing workspace stop here, before the server starts.
     allow_origins = [normalize_origin(origin) for origin in args.allow_origins]
     if args.token is not None:
         validate_token(args.token)
     gui_workspace = workspace_dir(args)
-    find_bindable_port(args.host, args.port)
     # a write killed mid-way leaves its temp file; the saved files themselves are intact
     for folder in {gui_workspace, *([Path(args.session).resolve().parent] if args.session else [])}:
         for stale in remove_stale_temp_files(folder, older_than_s=STALE_TEMP_AGE_S):
             print(f"removed the temp file of an interrupted write: {stale}", file=sys.stderr)
+    # The server answers first: a page opened now gets the scene and the GUI as they are added
+    # (a bad scene, demonstration or option below still stops serve, with its error).
+    guarded = start_server(args.host, args.port, allow_origins=allow_origins, token=args.token)
+    print(f"ARC Editor serving at {guarded.url}", flush=True)
+    try:
+        app = open_editor(args, guarded, gui_workspace)
+    except BaseException:
+        guarded.server.stop()
+        raise
+    if app.controller.learning is not None:
+        app.controller.learning.start()
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        app.stop()
+    return 0
+
+
+def open_editor(args: argparse.Namespace, guarded: GuardedServer, gui_workspace: Path) -> EditorApp:
+    """Load the scene, its demonstrations and (unless it is learnt in the background) the skill
+    into the running server."""
+    from arc_editor.constraints import ConstraintSet
+    from arc_editor.errors import ArcEditorError
+    from arc_editor.ui.app import EditorApp
+    from arc_editor.ui.controller import EditorController
+    from arc_editor.workspace import (
+        open_skill_editor,
+        open_workspace,
+        skill_constraints,
+        task_constraints,
+    )
 
     workspace = open_workspace(args.scene, args.demos)
     for error in workspace.load_errors:
@@ -237,22 +262,4 @@ def run(args: argparse.Namespace) -> int:
         print(f"previewing trajectory {args.trajectory}")
     if learn_later:
         learn_in_background(controller, workspace, args)
-    app = EditorApp(
-        controller,
-        host=args.host,
-        port=args.port,
-        allow_origins=allow_origins,
-        token=args.token,
-        workspace=gui_workspace,
-    )
-    print(f"ARC Editor serving at {app.url}", flush=True)
-    if controller.learning is not None:
-        controller.learning.start()
-    try:
-        while True:
-            time.sleep(3600)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        app.stop()
-    return 0
+    return EditorApp(controller, workspace=gui_workspace, guarded=guarded)

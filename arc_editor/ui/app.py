@@ -22,25 +22,16 @@ import viser
 from arc_editor import __version__
 from arc_editor.ui.controller import EditorController
 from arc_editor.ui.demo_gui import DemoPanels
-from arc_editor.ui.guard import open_server
+from arc_editor.ui.guard import GuardedServer
 from arc_editor.ui.pending import PendingEvents
 from arc_editor.ui.render import Pick, ViserRenderer
-from arc_editor.ui.skill_controller import HOLOGRAM_ROOT
-from arc_editor.ui.skill_gui import SkillPanels
-from arc_editor.ui.skill_nodes import (
-    GHOSTS_NODE,
-    PICKER_NODE,
-    bounding_sphere,
-    framing,
-    ghost_under_ray,
-)
+from arc_editor.ui.server import CAMERA_LOOK_AT, CAMERA_POSITION, start_server
 
 if TYPE_CHECKING:
+    from arc_editor.ui.skill_gui import SkillPanels
     from arc_editor.ui.teleop_gui import TeleopPanel
 
 FRAME_PERIOD_S = 1.0 / 30.0
-CAMERA_POSITION = (2.1, 1.5, 1.1)
-CAMERA_LOOK_AT = (0.55, 0.0, -0.1)
 HELP_SKILL = (
     "1. **Click a ghost** (a gripper) to see its keyframe, constraints and why it is coloured.  \n"
     "2. Under *Constraints*, add or pick one, drag its gizmo or sliders, **Apply to keyframes**, "
@@ -94,15 +85,16 @@ class EditorApp:
         allow_origins: Sequence[str] = (),
         token: str | None = None,
         workspace: Path | None = None,
+        guarded: GuardedServer | None = None,
     ) -> None:
+        """``guarded``: a server :func:`start_server` started already (``serve`` prints its URL
+        before loading anything); else one is started on ``host``/``port`` here."""
         self.controller = controller
         self.workspace = (Path.cwd() if workspace is None else Path(workspace)).resolve()
-        self.guarded = open_server(host, port, allow_origins=allow_origins, token=token)
+        if guarded is None:
+            guarded = start_server(host, port, allow_origins=allow_origins, token=token)
+        self.guarded = guarded
         self.server = self.guarded.server
-        self.server.gui.configure_theme(titlebar_content=None, dark_mode=False)
-        self.server.scene.set_up_direction("+z")
-        self.server.initial_camera.position = CAMERA_POSITION
-        self.server.initial_camera.look_at = CAMERA_LOOK_AT
         self.renderer = ViserRenderer(self.server, controller.robot)
         self._stop = threading.Event()
         self._tick_pending = threading.Event()
@@ -133,6 +125,11 @@ class EditorApp:
         skill = self.controller.skill
         if skill is None or self.panels is not None:
             return
+        # imported here: the learning stack they need is not on the way to the first view
+        from arc_editor.ui.skill_controller import HOLOGRAM_ROOT
+        from arc_editor.ui.skill_gui import SkillPanels
+        from arc_editor.ui.skill_nodes import GHOSTS_NODE, PICKER_NODE, framing
+
         for handle in self._learning_widgets:
             handle.remove()
         self._learning_widgets = []
@@ -183,6 +180,8 @@ class EditorApp:
         if panels is None:
             return
 
+        from arc_editor.ui.skill_nodes import bounding_sphere, ghost_under_ray
+
         def command() -> None:
             row = pick.instance
             if row is None:  # the ghost mesh itself: find the ghost under the ray
@@ -196,6 +195,8 @@ class EditorApp:
 
     def _picked_hologram(self, name: str, pick: Pick) -> None:
         """A click on a constraint's hologram selects that constraint for editing."""
+        from arc_editor.ui.skill_controller import HOLOGRAM_ROOT
+
         panels = self.panels
         constraint_id = name[len(HOLOGRAM_ROOT) + 1 :].split("/")[0]
         if panels is not None and constraint_id:

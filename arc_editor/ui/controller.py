@@ -134,8 +134,20 @@ class EditorController:
             raise ArcEditorError("the editor has a skill already, or is learning one")
         from arc_editor.ui.skill_learning import SkillLearning
 
+        def attach(editor: SkillEditor) -> SkillController | None:
+            if self.skill is not None:  # never installed over a skill
+                return None
+            self.attach_skill(editor, session_path)
+            return self.skill
+
         self.learning = SkillLearning(
-            self, build, what=what, session_path=session_path, installed=installed
+            self.owner,
+            self.state,
+            build,
+            attach=attach,
+            notify=self.notify,
+            what=what,
+            installed=installed,
         )
         if start:
             self.learning.start()

@@ -14,15 +14,15 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from concurrent.futures import Future
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from arc_editor.errors import ArcEditorError
 
 if TYPE_CHECKING:
     from arc_editor.lfd.editing import SkillEditor
-    from arc_editor.ui.controller import EditorController
+    from arc_editor.ui.owner import Owner
     from arc_editor.ui.skill_controller import SkillController
+    from arc_editor.ui.state import SceneState
 
 Progress = Callable[[str, int, int], None]
 Build = Callable[[Progress], "SkillEditor"]
@@ -34,18 +34,23 @@ class SkillLearning:
 
     def __init__(
         self,
-        controller: EditorController,
+        owner: Owner,
+        state: SceneState,
         build: Build,
         *,
+        attach: Callable[[SkillEditor], SkillController | None],
+        notify: Callable[[str, str], None],
         what: str,
-        session_path: str | Path | None = None,
         installed: Callable[[SkillController], None] | None = None,
     ) -> None:
-        self.controller = controller
+        self.owner = owner
+        self.state = state
         self.build = build
+        self.attach = attach
+        """Installs the learnt skill in the editor; ``None`` when it has one already."""
+        self.notify = notify
         self.what = what
         """What is learnt from, as the GUI says it ("the built-in demonstrations")."""
-        self.session_path = session_path
         self.installed = installed
         """Runs right after the skill is installed (``serve`` resumes the session there)."""
         self.future: Future[bool] = Future()
@@ -54,7 +59,7 @@ class SkillLearning:
 
     def start(self) -> Future[bool]:
         """Submit the learning job (once); the GUI says "learning…" until it lands."""
-        owner = self.controller.owner
+        owner = self.owner
         if not owner.on_owner_thread:
             return owner.call(self.start)
         if self.running or self.future.done():
@@ -73,26 +78,25 @@ class SkillLearning:
             self._publish(stage=stage, done=done, total=total)
 
     def _publish(self, **values: Any) -> None:
-        self.controller.state.set_gui(
+        self.state.set_gui(
             learning={"running": self.running, "what": self.what, "error": None, **values}
         )
 
     def _done(self, editor: SkillEditor | None, error: BaseException | None) -> None:
-        controller = self.controller
         self.running = False
-        if editor is None or controller.skill is not None:
-            reason = f"{type(error).__name__}: {error}" if editor is None else "a skill was opened"
+        skill = None if editor is None else self.attach(editor)
+        if skill is None:
+            reason = f"{type(error).__name__}: {error}" if editor is None else "it has a skill"
             self._publish(stage="failed", done=0, total=0, error=reason)
-            controller.notify("Learning failed", f"no skill from {self.what}: {reason}")
+            self.notify("Learning failed", f"no skill from {self.what}: {reason}")
             self.future.set_result(False)
             return
-        controller.attach_skill(editor, self.session_path)
         self._publish(stage="done", done=1, total=1)
         try:
-            if self.installed is not None and controller.skill is not None:
-                self.installed(controller.skill)
+            if self.installed is not None:
+                self.installed(skill)
         except (OSError, ArcEditorError) as exc:
-            controller.notify("Session not resumed", str(exc))
+            self.notify("Session not resumed", str(exc))
         finally:
             self.future.set_result(True)
 
