@@ -49,6 +49,14 @@ HELP_SCENE = (
 LEARNING = "*Learning the skill…* Its ghosts, constraints and planning appear here once it is in."
 
 
+def _first_camera(client: Any) -> bool:
+    """Whether a connected tab's camera is still the first one (``CAMERA_POSITION``)."""
+    try:
+        return bool(np.allclose(client.camera.position, CAMERA_POSITION, atol=1e-3))
+    except AssertionError:  # viser asserts until the page reports its camera: not moved yet
+        return True
+
+
 class EventValues(NamedTuple):
     """What a GUI event carried, read when it arrived (the widget may change before the owner
     runs the command). ``target`` is itself, so handlers read ``event.target.value``."""
@@ -154,6 +162,12 @@ class EditorApp:
         )
         self.server.initial_camera.position = tuple(position)
         self.server.initial_camera.look_at = tuple(look_at)
+        # A tab opened while the skill was learnt still has the first camera: frame it too
+        # (one already turned by its user keeps its view).
+        for client in self.server.get_clients().values():
+            if _first_camera(client):
+                client.camera.position = tuple(position)
+                client.camera.look_at = tuple(look_at)
         self._rendered_revision = -1
 
     def _sync_learning(self) -> None:
