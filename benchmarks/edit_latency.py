@@ -1,9 +1,12 @@
 """Edit-to-redraw latency of the editor on the real pouring skill (ipd_pouring participant 1).
 
-One edit = change the over-under radius (alternating 0.075 / 0.070 m) → Send to Robot → the
-rebuilt skill's ghosts are in the scene state. Timed on the controller API the GUI calls, over
-20 edits. Baseline in the same run: the core rebuild alone (``Skill.rebuild``), so the ratio is
-what reconstruction, ghost and hologram refresh add.
+Two edits, each → Send to Robot → the rebuilt skill's ghosts are in the scene state, timed on
+the controller API the GUI calls, 20 of each: the over-under radius (alternating 0.070 / 0.075
+m; it relearns every keyframe that uses constraint 2), and a one-keyframe assignment edit
+(removing and re-applying one constraint on one intermediate keyframe: it relearns that
+keyframe alone). Baseline in the same run, per edit: the core rebuild alone (``Skill.rebuild``)
+of the same change, so the ratio is what reconstruction, ghost and hologram refresh add. Each
+edit starts once the previous path's background certification is in.
 
     python benchmarks/edit_latency.py [--edits 20] [--participant 1]
 """
@@ -12,6 +15,8 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Callable
+from pathlib import Path
 
 from _common import save, summary
 
@@ -19,11 +24,67 @@ from arc_editor.constraints import ConstraintSet
 from arc_editor.demos import find_demo_files, load_demonstrations
 from arc_editor.lfd import build_skill
 from arc_editor.lfd.editing import SkillEditor
+from arc_editor.lfd.skill import Skill
 from arc_editor.paths import CONSTRAINTS_DIR, data_dir
 from arc_editor.robot import Sawyer
 from arc_editor.scene import load_scene
 from arc_editor.ui.controller import EditorController
 from arc_editor.ui.skill_nodes import GHOSTS_NODE
+
+
+def one_keyframe_edit(skill: Skill) -> tuple[int, str]:
+    """A keyframe and a constraint it has, for an assignment edit that relearns it alone: the
+    first active intermediate keyframe with a constraint."""
+    for keyframe in skill.keyframes:
+        if keyframe.kind == "intermediate" and keyframe.active and keyframe.constraint_ids:
+            return keyframe.index, sorted(keyframe.constraint_ids)[0]
+    raise SystemExit("no active intermediate keyframe with a constraint to edit")
+
+
+def timed_edits(
+    controller: EditorController,
+    edits: int,
+    gui_edit: Callable[[int], None],
+    core_edit: Callable[[Skill, int], Skill],
+) -> tuple[list[float], list[float], list[int]]:
+    """Per edit: GUI edit → Send to Robot → ghosts in the scene state, and the core rebuild of
+    the same change on the model it started from (the baseline, in the same run)."""
+    panel, editor = controller.skill, controller.skill.editor  # type: ignore[union-attr]
+    assert panel is not None
+    latencies, rebuilds, relearnt = [], [], []
+    for edit in range(edits):
+        panel.wait_idle()  # the previous path's certification is in: edits do not overlap it
+        model = editor.model
+        ghosts_before = controller.state[GHOSTS_NODE]
+        start = time.perf_counter()
+        gui_edit(edit)
+        installed = panel.send_to_robot().result(timeout=60)
+        latencies.append(time.perf_counter() - start)
+        if not installed or controller.state[GHOSTS_NODE] is ghosts_before:
+            raise SystemExit(f"edit {edit}: rebuild failed: {editor.status.last_error}")
+        panel.wait_idle()
+        mark = time.perf_counter()
+        rebuilt = core_edit(model, edit)
+        rebuilds.append(time.perf_counter() - mark)
+        relearnt.append(int(rebuilt.timings["relearnt_keyframes"]))
+    return latencies, rebuilds, relearnt
+
+
+def report(name: str, latencies: list[float], rebuilds: list[float], relearnt: list[int]) -> dict:
+    ours, base = summary(latencies), summary(rebuilds)
+    ratio = ours["median"] / base["median"]
+    print(
+        f"{name} (relearns {max(relearnt)} keyframes): edit → Send to Robot → ghosts "
+        f"median {ours['median'] * 1e3:.0f} ms, p95 {ours['p95'] * 1e3:.0f} ms over "
+        f"{len(latencies)} edits; core rebuild alone (baseline) median "
+        f"{base['median'] * 1e3:.0f} ms (ratio {ratio:.2f}x)"
+    )
+    return {
+        "relearnt_keyframes": max(relearnt),
+        "latency_s": ours,
+        "rebuild_s": base,
+        "ratio": ratio,
+    }
 
 
 def main() -> None:
@@ -37,54 +98,76 @@ def main() -> None:
         raise SystemExit(f"cannot load {folder}: {errors[:1]}")
     robot, scene = Sawyer(), load_scene("pouring")
     constraints = ConstraintSet.load(CONSTRAINTS_DIR / "pouring.json")
+    mark = time.perf_counter()
     skill = build_skill(demos, constraints, robot=robot, scene_name="pouring")
+    build_s = time.perf_counter() - mark
     editor = SkillEditor(skill, robot, scene)
     controller = EditorController(robot, scene, demos, skill_editor=editor)
     panel = controller.skill
     assert panel is not None
-    latencies, rebuilds = [], []
-    for edit in range(args.edits):
-        radius = 0.070 if edit % 2 == 0 else 0.075
-        ghosts_before = controller.state[GHOSTS_NODE]
-        start = time.perf_counter()
-        panel.set_slider("2", "radius", radius)
-        installed = panel.send_to_robot().result(timeout=60)
-        latencies.append(time.perf_counter() - start)
-        if not installed or controller.state[GHOSTS_NODE] is ghosts_before:
-            raise SystemExit(f"edit {edit}: rebuild failed: {editor.status.last_error}")
-        model = editor.model
+    loads = [load_average()]
+
+    def radius(edit: int) -> float:
+        return 0.070 if edit % 2 == 0 else 0.075
+
+    def radius_core(model: Skill, edit: int) -> Skill:
         edited = model.constraints.with_constraint(
-            model.constraints["2"].with_params(radius=0.075 if radius == 0.070 else 0.070)
+            model.constraints["2"].with_params(radius=radius(edit))
         )
-        mark = time.perf_counter()
-        model.rebuild(constraints=edited, robot=robot)
-        rebuilds.append(time.perf_counter() - mark)
+        return model.rebuild(constraints=edited, robot=robot)
+
+    wide = timed_edits(
+        controller,
+        args.edits,
+        lambda edit: panel.set_slider("2", "radius", radius(edit)),
+        radius_core,
+    )
+    loads.append(load_average())
+    keyframe, constraint_id = one_keyframe_edit(editor.model)
+
+    def assign(edit: int) -> None:
+        if edit % 2 == 0:
+            panel.remove_constraint(constraint_id, keyframe)
+        else:
+            panel.apply_constraint(constraint_id, keyframe)
+
+    def assign_core(model: Skill, edit: int) -> Skill:
+        ids = model.keyframe(keyframe).constraint_ids
+        ids = ids - {constraint_id} if edit % 2 == 0 else ids | {constraint_id}
+        return model.rebuild(assignments={keyframe: ids}, robot=robot)
+
+    narrow = timed_edits(controller, args.edits, assign, assign_core)
+    loads.append(load_average())
     controller.close()
-    ours, base = summary(latencies), summary(rebuilds)
     ghosts = len(panel.ghost_table())
     print(
-        f"real pouring skill: {len(demos)} demos, {len(skill.keyframes)} keyframes, {ghosts} ghosts"
+        f"real pouring skill: {len(demos)} demos, {len(skill.keyframes)} keyframes, {ghosts} "
+        f"ghosts; build {build_s:.2f} s; load average {min(loads):.1f}–{max(loads):.1f}"
     )
-    print(
-        f"edit → Send to Robot → ghosts updated: median {ours['median'] * 1e3:.0f} ms, "
-        f"p95 {ours['p95'] * 1e3:.0f} ms over {args.edits} edits"
-    )
-    print(
-        f"core rebuild alone (baseline): median {base['median'] * 1e3:.0f} ms "
-        f"(ratio {ours['median'] / base['median']:.2f}x)"
-    )
+    radius_result = report("over-under radius edit", *wide)
+    one_result = report(f"one-keyframe edit ({constraint_id} on keyframe {keyframe})", *narrow)
     path = save(
         "edit_latency",
         {
             "participant": args.participant,
             "edits": args.edits,
+            "keyframes": len(skill.keyframes),
             "ghosts": ghosts,
-            "latency_s": ours,
-            "rebuild_s": base,
-            "ratio": ours["median"] / base["median"],
+            "build_s": build_s,
+            "load_average_1min": loads,
+            "radius_edit": radius_result,
+            "one_keyframe_edit": {
+                "keyframe": keyframe,
+                "constraint": constraint_id,
+                **one_result,
+            },
         },
     )
     print(f"saved {path}")
+
+
+def load_average() -> float:
+    return float(Path("/proc/loadavg").read_text().split()[0])
 
 
 if __name__ == "__main__":

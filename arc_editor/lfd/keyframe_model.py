@@ -27,6 +27,7 @@ from sklearn.neighbors import KernelDensity
 
 from arc_editor.constraints import ConstraintSet
 from arc_editor.lfd.keyframes import KeyframeSpec
+from arc_editor.lfd.memo import IdentityMemo
 from arc_editor.lfd.parameters import LearningParameters
 from arc_editor.robot import Sawyer
 
@@ -112,10 +113,14 @@ class LearnedKeyframe:
     def active(self) -> bool:
         return self.status == "ok"
 
+    @property
+    def kde_source(self) -> NDArray[np.float64]:
+        """What the KDE is fit on (``points``, or ``data`` when there are none)."""
+        return self.points if self.points is not None and len(self.points) else self.data
+
     def kde(self, bandwidth: float) -> KernelDensity:
         if self._kde is None or self._kde.bandwidth != bandwidth:
-            source = self.points if self.points is not None and len(self.points) else self.data
-            self._kde = fit_kde(source, bandwidth)
+            self._kde = fit_kde(self.kde_source, bandwidth)
         return self._kde
 
     def worst_constraint(self) -> str:
@@ -162,13 +167,30 @@ def cull(
         if keyframe.status == "culled":
             keyframe = replace(keyframe, status="ok")
         if previous is not None and keyframe.kind == "intermediate" and keyframe.active:
-            samples = keyframe.kde(params.bandwidth).sample(
-                params.culling_samples, random_state=keyframe_seed(seed, keyframe.index, CULL)
-            )
-            score = float(np.mean(previous.kde(params.bandwidth).score_samples(samples)))
+            score = _cull_score(keyframe, previous, params, seed)
             if score > threshold:
                 keyframe = replace(keyframe, status="culled", _kde=keyframe._kde)
         result.append(keyframe)
         if keyframe.active:
             previous = keyframe
     return result
+
+
+_CULL_SCORES = IdentityMemo()
+"""Culling scores per (keyframe, predecessor) distributions: an edit re-scores only the pairs
+whose distributions it relearnt (:mod:`arc_editor.lfd.memo`)."""
+
+
+def _cull_score(
+    keyframe: LearnedKeyframe, previous: LearnedKeyframe, params: LearningParameters, seed: int
+) -> float:
+    """Mean log-likelihood of ``keyframe``'s samples under its predecessor's KDE."""
+
+    def score() -> float:
+        samples = keyframe.kde(params.bandwidth).sample(
+            params.culling_samples, random_state=keyframe_seed(seed, keyframe.index, CULL)
+        )
+        return float(np.mean(previous.kde(params.bandwidth).score_samples(samples)))
+
+    key = (params.bandwidth, params.culling_samples, seed, keyframe.index)
+    return _CULL_SCORES.get((keyframe.kde_source, previous.kde_source), key, score)

@@ -23,6 +23,7 @@ reconstruct with ``certify=False`` and certify off-thread
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -37,6 +38,7 @@ from arc_editor.lfd.keyframe_model import (
     check_configurations,
     keyframe_seed,
 )
+from arc_editor.lfd.memo import IdentityMemo
 from arc_editor.lfd.parameters import LearningParameters
 from arc_editor.robot import CollisionWorld, Sawyer
 from arc_editor.robot.certify import MotionVerdict
@@ -83,7 +85,41 @@ def choose_waypoint(
     scene: Scene | None,
     trial: int = 0,
 ) -> tuple[Waypoint | None, dict[str, int]]:
-    """The most likely valid sample of ``keyframe``, or ``None`` with the rejection counts."""
+    """The most likely valid sample of ``keyframe``, or ``None`` with the rejection counts.
+
+    Remembered per keyframe distribution, constraints and scene (:mod:`arc_editor.lfd.memo`):
+    after an edit only the keyframes it relearnt are sampled again."""
+    ids = sorted(keyframe.constraint_ids)
+    key = (
+        keyframe.index,
+        tuple((cid, json.dumps(constraints[cid].to_json(), sort_keys=True)) for cid in ids),
+        params.bandwidth,
+        params.reconstruction_samples,
+        seed,
+        trial,
+        scene is None,
+    )
+    objects = (keyframe.kde_source, robot, *(() if scene is None else (scene,)))
+    waypoint, violations = _WAYPOINTS.get(
+        objects,
+        key,
+        lambda: _choose_waypoint(keyframe, robot, constraints, params, seed, scene, trial),
+    )
+    return waypoint, dict(violations)
+
+
+_WAYPOINTS = IdentityMemo()
+
+
+def _choose_waypoint(
+    keyframe: LearnedKeyframe,
+    robot: Sawyer,
+    constraints: ConstraintSet,
+    params: LearningParameters,
+    seed: int,
+    scene: Scene | None,
+    trial: int,
+) -> tuple[Waypoint | None, dict[str, int]]:
     kde = keyframe.kde(params.bandwidth)
     samples = kde.sample(
         params.reconstruction_samples,
