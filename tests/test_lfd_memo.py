@@ -64,3 +64,41 @@ def test_a_one_keyframe_rebuild_is_the_same_with_or_without_the_memo(robot: Sawy
     for mine, theirs in zip(path.waypoints, fresh_path.waypoints, strict=True):
         np.testing.assert_array_equal(mine.q, theirs.q)
     assert remembered.timings["relearnt_keyframes"] == 1
+
+
+def test_the_segment_checked_path_equals_checking_the_whole_path(robot: Sawyer) -> None:
+    """Checked per segment (and remembered), the path is what checking every state at once
+    gives: the same states, tool poses, collisions and compliance."""
+    from arc_editor.robot import CollisionWorld
+    from arc_editor.scene import load_scene
+
+    scene = load_scene("pouring")
+    skill = small_skill(robot)
+    path = skill.reconstruct(robot, scene=scene, certify=False)
+    assert path.success and path.path is not None
+    waypoints, params = path.waypoints, skill.params
+    qs, segments = reconstruction.interpolate(waypoints, params.interpolation_step)
+    positions, quats = robot.fk_pose(qs)
+    collision = np.asarray(CollisionWorld.for_scene(robot, scene).in_collision(qs), dtype=bool)
+    compliant = ~collision
+    by_index = {k.index: k for k in skill.keyframes}
+    for segment in range(len(waypoints) - 1):
+        shared = (
+            by_index[waypoints[segment].keyframe].constraint_ids
+            & by_index[waypoints[segment + 1].keyframe].constraint_ids
+        )
+        steps = segments == segment
+        for cid in sorted(shared):
+            compliant[steps] &= skill.constraints[cid].test(positions[steps], quats[steps])
+    for remembered in (False, True):  # a fresh check, then one from the memo
+        if not remembered:
+            reconstruction._SEGMENTS.clear()
+        checked = reconstruction.checked_path(
+            waypoints, skill.keyframes, robot, skill.constraints, params, scene, certify=False
+        )
+        np.testing.assert_array_equal(checked.q, qs)
+        np.testing.assert_array_equal(checked.position, positions)
+        np.testing.assert_array_equal(checked.quaternion_wxyz, quats)
+        np.testing.assert_array_equal(checked.collision, collision)
+        np.testing.assert_array_equal(checked.compliant, compliant)
+    assert compliant.any() and len(reconstruction._SEGMENTS) >= len(waypoints) - 1

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -272,21 +272,85 @@ def checked_path(
     certify: bool = True,
 ) -> JointPath:
     """Interpolate between waypoints and check every step against its segment's constraints
-    and collisions (certified between waypoints with ``certify``)."""
-    by_index = {k.index: k for k in keyframes}
+    and collisions (certified between waypoints with ``certify``).
+
+    Each segment's states are checked once per (waypoint pair, shared constraints, scene)
+    (:mod:`arc_editor.lfd.memo`): after an edit only the segments next to a waypoint it moved
+    are checked again — the same states, so the same result as checking the whole path."""
     qs, segments = interpolate(waypoints, params.interpolation_step)
-    positions, quats = robot.fk_pose(qs)
-    collision = _collisions(robot, qs, segments, waypoints, scene, certify)
-    compliant = ~collision
-    for segment in range(len(waypoints) - 1):
-        shared = (
-            by_index[waypoints[segment].keyframe].constraint_ids
-            & by_index[waypoints[segment + 1].keyframe].constraint_ids
+    if len(waypoints) < 2:
+        positions, quats = robot.fk_pose(qs)
+        collision = _collisions(robot, qs, segments, waypoints, scene, certify)
+        return JointPath(qs, segments, ~collision, positions, quats, collision)
+    by_index = {k.index: k for k in keyframes}
+    pieces = [
+        _checked_segment(
+            robot,
+            constraints,
+            sorted(
+                by_index[waypoints[segment].keyframe].constraint_ids
+                & by_index[waypoints[segment + 1].keyframe].constraint_ids
+            ),
+            scene,
+            waypoints[segment].q,
+            waypoints[segment + 1].q,
+            params.interpolation_step,
+            first=segment == 0,
         )
-        steps = segments == segment
-        for constraint_id in sorted(shared):
-            compliant[steps] &= constraints[constraint_id].test(positions[steps], quats[steps])
-    return JointPath(qs, segments, compliant, positions, quats, collision)
+        for segment in range(len(waypoints) - 1)
+    ]
+    positions, quats, collision, holds = (
+        np.concatenate(part) for part in zip(*pieces, strict=True)
+    )
+    if certify and scene is not None:
+        world = CollisionWorld.for_scene(robot, scene)
+        verdicts = world.path_verdicts(np.array([w.q for w in waypoints]))
+        collision = mark_certified_contacts(collision, segments, verdicts)
+    return JointPath(qs, segments, ~collision & holds, positions, quats, collision)
+
+
+_SEGMENTS = IdentityMemo()
+
+
+def _checked_segment(
+    robot: Sawyer,
+    constraints: ConstraintSet,
+    shared: list[str],
+    scene: Scene | None,
+    start: NDArray[np.float64],
+    end: NDArray[np.float64],
+    step: float,
+    *,
+    first: bool,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
+    """Tool poses, collisions and constraint compliance of one segment's states (as
+    :func:`interpolate` makes them; the first segment also has the path's start state)."""
+
+    def check() -> tuple[Any, Any, Any, Any]:
+        count = max(1, int(np.ceil(np.max(np.abs(end - start)) / step)))
+        fractions = np.arange(1, count + 1)[:, None] / count
+        states = start + fractions * (end - start)
+        if first:
+            states = np.vstack([start[None, :], states])
+        positions, quats = robot.fk_pose(states)
+        if scene is None:
+            collision = np.zeros(len(states), dtype=bool)
+        else:
+            world = CollisionWorld.for_scene(robot, scene)
+            collision = np.asarray(world.in_collision(states), dtype=bool)
+        holds = np.ones(len(states), dtype=bool)
+        for constraint_id in shared:
+            holds &= np.asarray(constraints[constraint_id].test(positions, quats), dtype=bool)
+        return positions, quats, collision, holds
+
+    key = (
+        tuple((cid, json.dumps(constraints[cid].to_json(), sort_keys=True)) for cid in shared),
+        step,
+        first,
+        scene is None,
+    )
+    objects = (start, end, robot, *(() if scene is None else (scene,)))
+    return _SEGMENTS.get(objects, key, check)
 
 
 def _failure(

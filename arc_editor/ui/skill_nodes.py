@@ -12,7 +12,7 @@ mesh: a rebuild changes only poses and colours.
 
 from __future__ import annotations
 
-import weakref
+import json
 from typing import NamedTuple
 
 import numpy as np
@@ -22,6 +22,7 @@ from arc_editor.constraints import ConstraintSet
 from arc_editor.geometry import quat_to_matrix
 from arc_editor.lfd.editing import SkillEditor
 from arc_editor.lfd.keyframe_model import LearnedKeyframe
+from arc_editor.lfd.memo import IdentityMemo
 from arc_editor.lfd.reconstruction import Reconstruction
 from arc_editor.lfd.skill import Skill
 from arc_editor.robot import Sawyer
@@ -121,19 +122,18 @@ def order_colors(count: int) -> NDArray[np.int64]:
     return np.round((1 - t) * np.array(GREEN) + t * np.array(GRAY)).astype(np.int64)
 
 
-_FALLBACK: weakref.WeakKeyDictionary[Skill, dict[int, NDArray[np.float64]]] = (
-    weakref.WeakKeyDictionary()
-)
-"""Per model: the most likely demonstration configuration of each keyframe without a waypoint
-(a KDE evaluation per keyframe, the same for every redraw of that model)."""
+_FALLBACK = IdentityMemo()
+"""The most likely demonstration configuration of each keyframe without a waypoint (a KDE
+evaluation), per keyframe distribution: the same for every redraw, and after an edit for every
+keyframe it did not relearn (:mod:`arc_editor.lfd.memo`)."""
 
 
 def _fallback_q(model: Skill, keyframe: LearnedKeyframe) -> NDArray[np.float64]:
-    cache = _FALLBACK.setdefault(model, {})
-    if keyframe.index not in cache:
+    def most_likely() -> NDArray[np.float64]:
         scores = keyframe.kde(model.params.bandwidth).score_samples(keyframe.data)
-        cache[keyframe.index] = keyframe.data[int(np.argmax(scores))]
-    return cache[keyframe.index]
+        return keyframe.data[int(np.argmax(scores))]
+
+    return _FALLBACK.get((keyframe.kde_source, keyframe.data), model.params.bandwidth, most_likely)
 
 
 def ghosts(editor: SkillEditor) -> list[Ghost]:
@@ -197,14 +197,25 @@ def ghosts(editor: SkillEditor) -> list[Ghost]:
 def _admitting(
     robot: Sawyer, constraints: ConstraintSet, ids: frozenset[str], keyframe: LearnedKeyframe
 ) -> list[str]:
-    """Per constraint no demonstration sample of ``keyframe`` satisfies: what would admit one."""
-    positions, quaternions = robot.fk_pose(keyframe.data)
-    advice = []
-    for name in sorted(ids):
-        needs = constraints[name].admitting(positions, quaternions)
-        if needs:
-            advice.append(f"{name}: {needs}")
-    return advice
+    """Per constraint no demonstration sample of ``keyframe`` satisfies: what would admit one
+    (remembered per keyframe data and constraint, like :func:`_fallback_q`)."""
+
+    def advice() -> list[str]:
+        positions, quaternions = robot.fk_pose(keyframe.data)
+        found = []
+        for name in sorted(ids):
+            needs = constraints[name].admitting(positions, quaternions)
+            if needs:
+                found.append(f"{name}: {needs}")
+        return found
+
+    key = tuple(
+        (name, json.dumps(constraints[name].to_json(), sort_keys=True)) for name in sorted(ids)
+    )
+    return list(_ADVICE.get((keyframe.data, robot), key, advice))
+
+
+_ADVICE = IdentityMemo()
 
 
 def framing(
