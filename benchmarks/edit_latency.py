@@ -8,7 +8,10 @@ keyframe alone). Baseline in the same run, per edit: the core rebuild alone (``S
 of the same change, so the ratio is what reconstruction, ghost and hologram refresh add. Each
 edit starts once the previous path's background certification is in.
 
-    python benchmarks/edit_latency.py [--edits 20] [--participant 1]
+Then the core alone on the 102-keyframe cup-pour skill: build, the upright edit (99 keyframes)
+and a one-keyframe edit.
+
+    python benchmarks/edit_latency.py [--edits 20] [--participant 1] [--cup-pour-repeats 5]
 """
 
 from __future__ import annotations
@@ -91,6 +94,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--edits", type=int, default=20)
     parser.add_argument("--participant", type=int, default=1)
+    parser.add_argument("--cup-pour-repeats", type=int, default=5)
     args = parser.parse_args()
     folder = data_dir() / "cairo_lfd" / "ipd_pouring" / f"participant_{args.participant}"
     demos, errors = load_demonstrations(find_demo_files(folder))
@@ -139,6 +143,8 @@ def main() -> None:
     narrow = timed_edits(controller, args.edits, assign, assign_core)
     loads.append(load_average())
     controller.close()
+    cup_pour = cup_pour_rebuilds(args.cup_pour_repeats)
+    loads.append(load_average())
     ghosts = len(panel.ghost_table())
     print(
         f"real pouring skill: {len(demos)} demos, {len(skill.keyframes)} keyframes, {ghosts} "
@@ -161,9 +167,58 @@ def main() -> None:
                 "constraint": constraint_id,
                 **one_result,
             },
+            "cup_pour_core": cup_pour,
         },
     )
     print(f"saved {path}")
+
+
+def cup_pour_rebuilds(repeats: int) -> dict:
+    """The core alone on the real cup-pour skill (4 demos, 102 keyframes; as
+    ``benchmarks/lfd_build.py`` builds it): the full build, the upright 20° → 15° edit (it
+    relearns 99 keyframes) and a one-keyframe assignment edit, alternating so each rebuild
+    really changes the model it starts from."""
+    folder = data_dir() / "cairo_lfd" / "cup_pour_repair"
+    demos, errors = load_demonstrations(
+        [*find_demo_files(folder / "poor"), *find_demo_files(folder / "constrained")]
+    )
+    if errors or not demos:
+        raise SystemExit(f"cannot load {folder}: {errors[:1]}")
+    robot = Sawyer()
+    constraints = ConstraintSet.load(CONSTRAINTS_DIR / "cup_pour_upright20.json")
+    edited = constraints.with_constraint(constraints["2"].with_params(max_angle_deg=15.0))
+    builds, wide, narrow, relearnt = [], [], [], set()
+    skill = build_skill(demos, constraints, robot=robot)
+    keyframe, constraint_id = one_keyframe_edit(skill)
+    for _ in range(repeats):
+        mark = time.perf_counter()
+        skill = build_skill(demos, constraints, robot=robot)
+        builds.append(time.perf_counter() - mark)
+        mark = time.perf_counter()
+        skill.rebuild(constraints=edited, robot=robot)
+        wide.append(time.perf_counter() - mark)
+        ids = skill.keyframe(keyframe).constraint_ids
+        for flip in range(2):  # remove the constraint, then put it back
+            model = skill
+            ids = ids - {constraint_id} if flip == 0 else ids | {constraint_id}
+            mark = time.perf_counter()
+            skill = model.rebuild(assignments={keyframe: ids}, robot=robot)
+            narrow.append(time.perf_counter() - mark)
+            relearnt.add(int(skill.timings["relearnt_keyframes"]))
+    result = {
+        "keyframes": len(skill.keyframes),
+        "build_s": summary(builds),
+        "upright_edit_rebuild_s": summary(wide),
+        "one_keyframe_rebuild_s": summary(narrow),
+        "one_keyframe_relearnt": sorted(relearnt),
+    }
+    print(
+        f"cup-pour skill ({len(skill.keyframes)} keyframes), core only: build median "
+        f"{result['build_s']['median']:.3f} s; upright edit rebuild "
+        f"{result['upright_edit_rebuild_s']['median']:.3f} s; one-keyframe edit rebuild "
+        f"{result['one_keyframe_rebuild_s']['median']:.3f} s (relearns {sorted(relearnt)})"
+    )
+    return result
 
 
 def load_average() -> float:
