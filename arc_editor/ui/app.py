@@ -154,7 +154,7 @@ class EditorApp:
         self.renderer.pick_handlers[PICKER_NODE] = self._picked
         self.renderer.pick_handlers[GHOSTS_NODE] = self._picked
         self.renderer.pick_handlers[f"{HOLOGRAM_ROOT}/"] = self._picked_hologram
-        # the first view shows the whole skill (a tab opened later; open ones keep their camera)
+        # the first view shows the whole skill (for tabs opened from now on)
         position, look_at = framing(
             skill.framed_points(),
             np.subtract(CAMERA_POSITION, CAMERA_LOOK_AT),
