@@ -5,15 +5,20 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from arc_editor.commands._argtypes import port, random_seed
-from arc_editor.workspace import (
-    DEFAULT_SCENE,
-    open_skill_editor,
-    open_workspace,
-    task_constraints,
-)
+from arc_editor.paths import DEFAULT_SCENE
+
+if TYPE_CHECKING:
+    from arc_editor.lfd.editing import SkillEditor
+    from arc_editor.ui.app import EditorApp
+    from arc_editor.ui.controller import EditorController
+    from arc_editor.ui.guard import GuardedServer
+    from arc_editor.ui.skill_controller import SkillController
+    from arc_editor.workspace import Workspace
 
 STALE_TEMP_AGE_S = 10.0
 """Temp files younger than this may belong to a write in progress (another editor); older ones
@@ -102,26 +107,96 @@ def no_skill_note(args: argparse.Namespace, has_demos: bool) -> str:
     )
 
 
-def run(args: argparse.Namespace) -> int:
-    from arc_editor.constraints import ConstraintSet
-    from arc_editor.errors import ArcEditorError
-    from arc_editor.fileio import remove_stale_temp_files
-    from arc_editor.ui.app import EditorApp
-    from arc_editor.ui.bind import find_bindable_port
-    from arc_editor.ui.controller import EditorController
-    from arc_editor.ui.guard import normalize_origin, validate_token
+def resume_session(skill: SkillController, session: str) -> None:
+    """Open ``--session`` if it exists; every edit is autosaved there from now on."""
+    if Path(session).exists():
+        skill.load(session)
+        print(f"resumed session {session}", flush=True)
+    print(f"autosaving every edit to {session}", flush=True)
 
-    # Malformed guard options, a missing workspace or an address that cannot be bound stop
-    # here, before the slow loading (EditorApp probes the port again when it starts viser).
+
+def learn_in_background(
+    controller: EditorController, workspace: Workspace, args: argparse.Namespace
+) -> None:
+    """Say the skill will be learnt on a job worker while the editor already serves the scene
+    (:mod:`arc_editor.ui.skill_learning`; started once the URL is printed); the session resumes
+    once it is installed."""
+    from arc_editor.errors import ArcEditorError, LfdError
+    from arc_editor.workspace import open_skill_editor
+
+    what = "the built-in demonstrations" if workspace.builtin_demos else "the demonstrations"
+
+    def build(progress: Callable[[str, int, int], None]) -> SkillEditor:
+        editor = open_skill_editor(
+            workspace, constraints_path=args.constraints, seed=args.seed, progress=progress
+        )
+        if editor is None:  # skill_constraints said there would be one
+            raise LfdError(no_skill_note(args, bool(workspace.demos)))
+        return editor
+
+    def installed(skill: SkillController) -> None:
+        print("arc-editor: skill learnt", flush=True)
+        if args.session:
+            try:
+                resume_session(skill, args.session)
+            except (OSError, ArcEditorError) as exc:  # the GUI says so too (a notification)
+                print(f"arc-editor: session not resumed: {exc}", file=sys.stderr, flush=True)
+                raise
+
+    print(f"arc-editor: learning the skill from {what} in the background", flush=True)
+    controller.learn_skill(
+        build, what=what, session_path=args.session, installed=installed, start=False
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from arc_editor.fileio import remove_stale_temp_files
+    from arc_editor.ui.guard import normalize_origin, validate_token
+    from arc_editor.ui.server import start_server
+
+    # Malformed guard options or a missing workspace stop here, before the server starts.
     allow_origins = [normalize_origin(origin) for origin in args.allow_origins]
     if args.token is not None:
         validate_token(args.token)
     gui_workspace = workspace_dir(args)
-    find_bindable_port(args.host, args.port)
     # a write killed mid-way leaves its temp file; the saved files themselves are intact
     for folder in {gui_workspace, *([Path(args.session).resolve().parent] if args.session else [])}:
         for stale in remove_stale_temp_files(folder, older_than_s=STALE_TEMP_AGE_S):
             print(f"removed the temp file of an interrupted write: {stale}", file=sys.stderr)
+    # The server answers first: a page opened now gets the scene and the GUI as they are added
+    # (a bad scene, demonstration or option below still stops serve, with its error).
+    guarded = start_server(args.host, args.port, allow_origins=allow_origins, token=args.token)
+    print(f"ARC Editor serving at {guarded.url}", flush=True)
+    try:
+        app = open_editor(args, guarded, gui_workspace)
+    except BaseException:
+        guarded.server.stop()
+        raise
+    if app.controller.learning is not None:
+        app.controller.learning.start()
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        app.stop()
+    return 0
+
+
+def open_editor(args: argparse.Namespace, guarded: GuardedServer, gui_workspace: Path) -> EditorApp:
+    """Load the scene, its demonstrations and (unless it is learnt in the background) the skill
+    into the running server."""
+    from arc_editor.constraints import ConstraintSet
+    from arc_editor.errors import ArcEditorError
+    from arc_editor.ui.app import EditorApp
+    from arc_editor.ui.controller import EditorController
+    from arc_editor.workspace import (
+        open_skill_editor,
+        open_workspace,
+        skill_constraints,
+        task_constraints,
+    )
 
     workspace = open_workspace(args.scene, args.demos)
     for error in workspace.load_errors:
@@ -136,10 +211,20 @@ def run(args: argparse.Namespace) -> int:
             args.constraints,
             cairo_config=False,
         )
-    editor = open_skill_editor(
-        workspace, skill_path=args.skill, constraints_path=args.constraints, seed=args.seed
+    # Learnt in the background (the editor answers with the scene at once) unless --trajectory
+    # needs the skill at start: a bad trajectory file must stop serve here, named.
+    constraints_path = (
+        skill_constraints(workspace, args.constraints) if args.skill is None else None
     )
-    if editor is None:
+    learn_later = constraints_path is not None and not args.trajectory
+    editor = (
+        None
+        if learn_later
+        else open_skill_editor(
+            workspace, skill_path=args.skill, constraints_path=args.constraints, seed=args.seed
+        )
+    )
+    if editor is None and not learn_later:
         print(no_skill_note(args, bool(workspace.demos)), file=sys.stderr)
     scene_constraints = task_constraints(workspace.scene.name)
     demo_dir = (
@@ -156,6 +241,8 @@ def run(args: argparse.Namespace) -> int:
         teleop_constraints=(
             editor.draft.constraints
             if editor is not None
+            else ConstraintSet.load(constraints_path)
+            if constraints_path is not None
             else ConstraintSet.load(scene_constraints)
             if scene_constraints.exists()
             else ConstraintSet()
@@ -164,10 +251,7 @@ def run(args: argparse.Namespace) -> int:
         demo_origin="built-in" if workspace.builtin_demos else "imported",
     )
     if controller.skill is not None and args.session:
-        if Path(args.session).exists():
-            controller.skill.load(args.session)
-            print(f"resumed session {args.session}")
-        print(f"autosaving every edit to {args.session}")
+        resume_session(controller.skill, args.session)
     if args.trajectory:
         if controller.skill is None:
             raise ArcEditorError(
@@ -176,20 +260,6 @@ def run(args: argparse.Namespace) -> int:
             )
         controller.skill.preview.open_trajectory(args.trajectory)  # a bad file stops here, named
         print(f"previewing trajectory {args.trajectory}")
-    app = EditorApp(
-        controller,
-        host=args.host,
-        port=args.port,
-        allow_origins=allow_origins,
-        token=args.token,
-        workspace=gui_workspace,
-    )
-    print(f"ARC Editor serving at {app.url}", flush=True)
-    try:
-        while True:
-            time.sleep(3600)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        app.stop()
-    return 0
+    if learn_later:
+        learn_in_background(controller, workspace, args)
+    return EditorApp(controller, workspace=gui_workspace, guarded=guarded)

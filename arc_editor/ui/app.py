@@ -22,25 +22,16 @@ import viser
 from arc_editor import __version__
 from arc_editor.ui.controller import EditorController
 from arc_editor.ui.demo_gui import DemoPanels
-from arc_editor.ui.guard import open_server
+from arc_editor.ui.guard import GuardedServer
 from arc_editor.ui.pending import PendingEvents
 from arc_editor.ui.render import Pick, ViserRenderer
-from arc_editor.ui.skill_controller import HOLOGRAM_ROOT
-from arc_editor.ui.skill_gui import SkillPanels
-from arc_editor.ui.skill_nodes import (
-    GHOSTS_NODE,
-    PICKER_NODE,
-    bounding_sphere,
-    framing,
-    ghost_under_ray,
-)
+from arc_editor.ui.server import CAMERA_LOOK_AT, CAMERA_POSITION, start_server
 
 if TYPE_CHECKING:
+    from arc_editor.ui.skill_gui import SkillPanels
     from arc_editor.ui.teleop_gui import TeleopPanel
 
 FRAME_PERIOD_S = 1.0 / 30.0
-CAMERA_POSITION = (2.1, 1.5, 1.1)
-CAMERA_LOOK_AT = (0.55, 0.0, -0.1)
 HELP_SKILL = (
     "1. **Click a ghost** (a gripper) to see its keyframe, constraints and why it is coloured.  \n"
     "2. Under *Constraints*, add or pick one, drag its gizmo or sliders, **Apply to keyframes**, "
@@ -54,6 +45,16 @@ HELP_SCENE = (
     "2. *Playback* plays it on the robot.  \n"
     "3. *Teleop* (when the task has constraints) records a new one with the tong."
 )
+
+LEARNING = "*Learning the skill…* Its ghosts, constraints and planning appear here once it is in."
+
+
+def _first_camera(client: Any) -> bool:
+    """Whether a connected tab's camera is still the first one (``CAMERA_POSITION``)."""
+    try:
+        return bool(np.allclose(client.camera.position, CAMERA_POSITION, atol=1e-3))
+    except AssertionError:  # viser asserts until the page reports its camera: not moved yet
+        return True
 
 
 class EventValues(NamedTuple):
@@ -92,15 +93,16 @@ class EditorApp:
         allow_origins: Sequence[str] = (),
         token: str | None = None,
         workspace: Path | None = None,
+        guarded: GuardedServer | None = None,
     ) -> None:
+        """``guarded``: a server :func:`start_server` started already (``serve`` prints its URL
+        before loading anything); else one is started on ``host``/``port`` here."""
         self.controller = controller
         self.workspace = (Path.cwd() if workspace is None else Path(workspace)).resolve()
-        self.guarded = open_server(host, port, allow_origins=allow_origins, token=token)
+        if guarded is None:
+            guarded = start_server(host, port, allow_origins=allow_origins, token=token)
+        self.guarded = guarded
         self.server = self.guarded.server
-        self.server.gui.configure_theme(titlebar_content=None, dark_mode=False)
-        self.server.scene.set_up_direction("+z")
-        self.server.initial_camera.position = CAMERA_POSITION
-        self.server.initial_camera.look_at = CAMERA_LOOK_AT
         self.renderer = ViserRenderer(self.server, controller.robot)
         self._stop = threading.Event()
         self._tick_pending = threading.Event()
@@ -117,33 +119,70 @@ class EditorApp:
                 self.teleop_panel = TeleopPanel(
                     self.server, controller.teleop, self._action, mirror=self.pending
                 )
-        if controller.skill is not None:
-            self.panels = SkillPanels(
-                self.server,
-                controller.skill,
-                self._action,
-                workspace=self.workspace,
-                mirror=self.pending,
-                skill_tab=self.tabs["Skill"],
-                plan_tab=self.tabs["Plan"],
-            )
-            self.renderer.pick_handlers[PICKER_NODE] = self._picked
-            self.renderer.pick_handlers[GHOSTS_NODE] = self._picked
-            self.renderer.pick_handlers[f"{HOLOGRAM_ROOT}/"] = self._picked_hologram
         controller.notify_hooks.append(self._broadcast_notification)
+        controller.skill_hooks.append(self._skill_panels)
+        self.owner.call(self._skill_panels)  # the skill now, or once it is learnt
         self.owner.after_commands.append(self.render)
-        if controller.skill is not None:  # the first view shows the whole skill
-            points = self.owner.call(controller.skill.framed_points)
-            position, look_at = framing(
-                points,
-                np.subtract(CAMERA_POSITION, CAMERA_LOOK_AT),
-                self.server.initial_camera.fov,
-            )
-            self.server.initial_camera.position = tuple(position)
-            self.server.initial_camera.look_at = tuple(look_at)
         self.sync()
         self._thread = threading.Thread(target=self._loop, name="arc-editor-loop", daemon=True)
         self._thread.start()
+
+    def _skill_panels(self) -> None:
+        """Build the Skill and Plan tabs' widgets once there is a skill (owner thread: at
+        start-up, or when the one learnt in the background is installed)."""
+        skill = self.controller.skill
+        if skill is None or self.panels is not None:
+            return
+        # imported here: the learning stack they need is not on the way to the first view
+        from arc_editor.ui.skill_controller import HOLOGRAM_ROOT
+        from arc_editor.ui.skill_gui import SkillPanels
+        from arc_editor.ui.skill_nodes import GHOSTS_NODE, PICKER_NODE, framing
+
+        for handle in self._learning_widgets:
+            handle.remove()
+        self._learning_widgets = []
+        self.help.content = HELP_SKILL
+        self.panels = SkillPanels(
+            self.server,
+            skill,
+            self._action,
+            workspace=self.workspace,
+            mirror=self.pending,
+            skill_tab=self.tabs["Skill"],
+            plan_tab=self.tabs["Plan"],
+        )
+        self.renderer.pick_handlers[PICKER_NODE] = self._picked
+        self.renderer.pick_handlers[GHOSTS_NODE] = self._picked
+        self.renderer.pick_handlers[f"{HOLOGRAM_ROOT}/"] = self._picked_hologram
+        # the first view shows the whole skill (for tabs opened from now on)
+        position, look_at = framing(
+            skill.framed_points(),
+            np.subtract(CAMERA_POSITION, CAMERA_LOOK_AT),
+            self.server.initial_camera.fov,
+        )
+        self.server.initial_camera.position = tuple(position)
+        self.server.initial_camera.look_at = tuple(look_at)
+        # A tab opened while the skill was learnt still has the first camera: frame it too
+        # (one already turned by its user keeps its view).
+        for client in self.server.get_clients().values():
+            if _first_camera(client):
+                client.camera.position = tuple(position)
+                client.camera.look_at = tuple(look_at)
+        self._rendered_revision = -1
+
+    def _sync_learning(self) -> None:
+        """Mirror a background learning's progress into the placeholder widgets."""
+        learning = self.controller.state.gui.get("learning")
+        if learning is None or not self._learning_widgets:
+            return
+        done, total = learning["done"], learning["total"]
+        self.learning_bar.value = 100.0 * done / total if total else 0.0
+        if learning["error"] is not None:
+            self.learning_info.content = f"**Learning failed:** {learning['error']}"
+            self.learning_bar.visible = False
+        else:
+            step = f" — {learning['stage']} {done}/{total}" if total else ""
+            self.learning_info.content = f"*Learning the skill from {learning['what']}…*{step}"
 
     @property
     def url(self) -> str:
@@ -154,6 +193,8 @@ class EditorApp:
         panels = self.panels
         if panels is None:
             return
+
+        from arc_editor.ui.skill_nodes import bounding_sphere, ghost_under_ray
 
         def command() -> None:
             row = pick.instance
@@ -168,6 +209,8 @@ class EditorApp:
 
     def _picked_hologram(self, name: str, pick: Pick) -> None:
         """A click on a constraint's hologram selects that constraint for editing."""
+        from arc_editor.ui.skill_controller import HOLOGRAM_ROOT
+
         panels = self.panels
         constraint_id = name[len(HOLOGRAM_ROOT) + 1 :].split("/")[0]
         if panels is not None and constraint_id:
@@ -193,6 +236,7 @@ class EditorApp:
             return  # nothing changed since the last render (e.g. an idle tick)
         self._rendered_revision = controller.state.revision
         self.renderer.sync(controller.state)
+        self._sync_learning()
         if self.panels is not None:
             self.panels.sync()
         if self.teleop_panel is not None:
@@ -247,16 +291,25 @@ class EditorApp:
         ctl = self.controller
         gui.add_markdown(f"**ARC Editor** {__version__} — scene *{ctl.scene.name}*")
         with gui.add_folder("Help", expand_by_default=True):
-            gui.add_markdown(HELP_SKILL if ctl.skill is not None else HELP_SCENE)
-        # Modes: one tab each, in the order a person uses them; only what exists gets a tab.
+            self.help = gui.add_markdown(HELP_SKILL if ctl.skill is not None else HELP_SCENE)
+        # Modes: one tab each, in the order a person uses them; only what exists (or is being
+        # learnt) gets a tab.
         modes: list[tuple[str, Any]] = []
-        if ctl.skill is not None:
+        if ctl.skill is not None or ctl.learning is not None:
             modes += [("Skill", viser.Icon.VECTOR_BEZIER_2), ("Plan", viser.Icon.ROUTE)]
         if ctl.teleop is not None:
             modes.append(("Teleop", viser.Icon.HAND_GRAB))
         modes.append(("Scene", viser.Icon.BOX))
         group = gui.add_tab_group()
         self.tabs: dict[str, Any] = {name: group.add_tab(name, icon) for name, icon in modes}
+        self._learning_widgets: list[Any] = []
+        if ctl.skill is None and ctl.learning is not None:  # until the skill lands
+            with self.tabs["Skill"]:
+                self.learning_info = gui.add_markdown(LEARNING)
+                self.learning_bar = gui.add_progress_bar(0.0, animated=True)
+            with self.tabs["Plan"]:
+                plan_info = gui.add_markdown(LEARNING)
+            self._learning_widgets = [self.learning_info, self.learning_bar, plan_info]
         with self.tabs["Scene"]:
             self._build_scene_tab()
 
