@@ -59,6 +59,7 @@ angle in (0°, 180°); with ``max_twist_deg`` a flat fan of :math:`\\pm\\varphi_
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import ClassVar, Self
 
@@ -153,10 +154,13 @@ class OrientationConstraint(Constraint):
     def max_twist(self) -> float | None:
         return None if self.max_twist_deg is None else math.radians(self.max_twist_deg)
 
-    @property
+    @functools.cached_property
     def reference_axis(self) -> NDArray[np.float64]:
-        """:math:`r = R_{ref} a` in the base frame."""
-        return rotate(self.reference_quaternion_wxyz, axis_vector(self.axis))
+        """:math:`r = R_{ref} a` in the base frame, read-only. Computed once per constraint
+        (the fields are frozen): the teleop assist asks for it at every IK step."""
+        axis = np.asarray(rotate(self.reference_quaternion_wxyz, axis_vector(self.axis)))
+        axis.setflags(write=False)
+        return axis
 
     def _error_quaternion(self, quats: NDArray[np.float64]) -> NDArray[np.float64]:
         return positive_w(quat_multiply(quat_conjugate(self.reference_quaternion_wxyz), quats))
