@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections import Counter
 from dataclasses import replace
 from typing import Any
 
@@ -24,7 +25,6 @@ from arc_editor.bench import repair
 from arc_editor.bench.oracle import oracle_from_good_demos
 from arc_editor.constraints import ConstraintSet
 from arc_editor.lfd.parameters import LearningParameters
-from arc_editor.lfd.skill import build_skill
 from arc_editor.paths import CONSTRAINTS_DIR, data_dir
 from arc_editor.robot import Sawyer
 
@@ -62,35 +62,29 @@ def settings() -> dict[str, dict[str, Any]]:
 def run_setting(
     data: repair.RepairData, setting: dict[str, Any], trials: int, robot: Sawyer, oracle: Any
 ) -> list[dict[str, Any]]:
+    """Every condition but Baseline under one setting: success, active keyframes, failures."""
     fresh = setting.get("fresh_model", False)
     params = LearningParameters(**{k: v for k, v in setting.items() if k != "fresh_model"})
     rows = []
     for name, demos in repair.conditions(data):
         if name == "Baseline":
             continue
-        successes, failures = 0, {}
-        skill = None if fresh else build_skill(demos, data.constraints, robot=robot, params=params)
-        keyframes = []
+        model = None
+        outcomes, keyframes = [], []
         for seed in range(trials):
-            model = skill or build_skill(
-                demos, data.constraints, robot=robot, params=params, seed=seed
-            )
+            if model is None or fresh:
+                model, _ = repair.build_condition(
+                    demos, data.constraints, robot=robot, params=params, seed=seed if fresh else 0
+                )
             keyframes.append(len(model.active_keyframes))
-            result = model.reconstruct(robot, seed=seed)
-            if result.path is None:
-                ok, reason = False, "reconstruction failed"
-            else:
-                verdict = oracle.judge(result.path.position, result.path.quaternion_wxyz)
-                ok, reason = verdict.success, verdict.reason.split(":")[0]
-            successes += ok
-            if not ok:
-                failures[reason] = failures.get(reason, 0) + 1
+            outcomes.append(repair.judge_trial(model, oracle, robot=robot, seed=seed))
+        failures = Counter(t["reason"].split(":")[0] for t in outcomes if not t["success"])
         rows.append(
             {
                 "condition": name,
-                "success_percent": 100.0 * successes / trials,
+                "success_percent": 100.0 * sum(t["success"] for t in outcomes) / trials,
                 "active_keyframes": sorted(set(keyframes)),
-                "failures": failures,
+                "failures": dict(failures),
             }
         )
     return rows
