@@ -25,6 +25,7 @@ Importing this module imports numpy only, so any layer of the package may use it
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, overload
 
 import numpy as np
@@ -166,7 +167,10 @@ def quat_to_matrix(quaternions_wxyz: ArrayLike) -> NDArray[np.float64]:
             2(xz - wy) & 2(yz + wx) & 1 - 2(x^2 + y^2)
         \end{pmatrix}.
     """
-    quats = normalize(quaternions_wxyz)
+    raw = np.asarray(quaternions_wxyz, dtype=float)
+    if raw.size == 4:  # one pose (the IK and planner inner loops): float arithmetic, same bits
+        return np.array(_one_quat_to_matrix(*raw.ravel().tolist())).reshape(*raw.shape[:-1], 3, 3)
+    quats = normalize(raw)
     w, x, y, z = quats[..., 0], quats[..., 1], quats[..., 2], quats[..., 3]
     xx, yy, zz = x * x, y * y, z * z
     xy, xz, yz = x * y, x * z, y * z
@@ -182,6 +186,22 @@ def quat_to_matrix(quaternions_wxyz: ArrayLike) -> NDArray[np.float64]:
     out[..., 2, 1] = 2 * (yz + wx)
     out[..., 2, 2] = 1 - 2 * (xx + yy)
     return out
+
+
+def _one_quat_to_matrix(w: float, x: float, y: float, z: float) -> list[list[float]]:
+    """:func:`quat_to_matrix` of one quaternion in Python floats: the same IEEE operations in the
+    same order as the array path (so the same bits), without ~30 array operations of overhead
+    on a (1, 4) array — two thirds of a constraint row's cost in the projection loop."""
+    norm = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / norm, x / norm, y / norm, z / norm
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz = x * y, x * z, y * z
+    wx, wy, wz = w * x, w * y, w * z
+    return [
+        [1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy)],
+        [2 * (xy + wz), 1 - 2 * (xx + zz), 2 * (yz - wx)],
+        [2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy)],
+    ]
 
 
 def matrix_to_quat(rotations: ArrayLike) -> NDArray[np.float64]:

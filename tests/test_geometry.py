@@ -302,3 +302,14 @@ def test_perpendicular_basis_is_right_handed_and_orthonormal() -> None:
         frame = np.stack([e1, e2, n], axis=1)
         np.testing.assert_allclose(frame.T @ frame, np.eye(3), atol=1e-12)
         assert np.linalg.det(frame) == pytest.approx(1.0)
+
+
+def test_one_quaternion_matrix_has_the_batch_bits(rng: np.random.Generator) -> None:
+    """The single-pose fast path (IK and planner inner loops) is the array path, bit for bit."""
+    quats = rng.normal(size=(500, 4))  # unnormalised on purpose: both paths normalise
+    batch = quat_to_matrix(quats)
+    for quat, expected in zip(quats, batch, strict=True):
+        assert np.array_equal(quat_to_matrix(quat), expected)
+        assert np.array_equal(quat_to_matrix(quat[None])[0], expected)
+    assert quat_to_matrix(quats[0]).shape == (3, 3)
+    assert quat_to_matrix(quats[:1]).shape == (1, 3, 3)

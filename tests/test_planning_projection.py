@@ -53,3 +53,30 @@ def test_unreachable_sets_report_failure(robot: Sawyer) -> None:
     assert not result.converged
     assert "not converged" in result.reason and result.violation > 0.5
     assert robot.joint_limits.contains(result.q)  # never leaves the joint limits
+
+
+def test_space_tests_reuse_a_pose_only_at_the_same_configuration(
+    robot: Sawyer, pouring: ConstraintSet
+) -> None:
+    """``holds`` right after ``terms`` at the same q reuses that pose; at any other q (or on
+    another thread) it computes its own, so a verdict is never about a stale configuration."""
+    import threading
+
+    from arc_editor.planning.space import SawyerSpace
+
+    space = SawyerSpace(robot, dict(pouring))
+    ids = frozenset(pouring)
+    qs = load_demonstration(find_demo_files(builtin_demo_dir("pouring"))[0]).q
+    fresh = SawyerSpace(robot, dict(pouring)).holds(ids, qs)
+    assert fresh.any() and not fresh.all()  # the demo both meets and leaves the constraints
+    for index in range(0, len(qs), 7):
+        space.terms(ids, qs[index])
+        assert space.holds(ids, qs[index : index + 1])[0] == fresh[index]
+        other = (index + 3) % len(qs)
+        assert space.holds(ids, qs[other : other + 1])[0] == fresh[other]
+    seen: list[bool] = []
+    space.terms(ids, qs[0])
+    worker = threading.Thread(target=lambda: seen.append(bool(space.holds(ids, qs[5:6])[0])))
+    worker.start()
+    worker.join()
+    assert seen == [bool(fresh[5])]

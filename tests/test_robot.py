@@ -168,3 +168,14 @@ def test_motion_check_samples_the_straight_line(robot: Sawyer) -> None:
     assert world.motion_in_collision(start, end, step=0.05)
     assert not world.motion_in_collision(start, end, step=1.0)  # ends only: the ball is missed
     assert not world.motion_in_collision(start, start, step=0.05)
+
+
+def test_pose_and_jacobian_from_one_pass_equal_the_two_calls(robot: Sawyer) -> None:
+    for q in random_configs(robot, 10, seed=5):
+        position, quaternion, jacobian = robot.fk_pose_jacobian(q)
+        expected_position, expected_quaternion = robot.fk_pose(q)
+        assert np.array_equal(position, expected_position)
+        assert np.array_equal(quaternion, expected_quaternion)
+        assert np.array_equal(jacobian, robot.jacobian(q))
+    with pytest.raises(ValueError, match="one configuration"):
+        robot.fk_pose_jacobian(np.zeros((2, 7)))

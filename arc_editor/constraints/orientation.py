@@ -175,50 +175,62 @@ class OrientationConstraint(Constraint):
         phi = 2.0 * np.arctan2(np.abs(error[:, 1:] @ axis_vector(self.axis)), error[:, 0])
         return theta, phi
 
-    def terms(self, positions: NDArray[np.float64], quaternions_wxyz: NDArray[np.float64]) -> Terms:
+    def _twist_term(
+        self, quaternions_wxyz: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Twist term :math:`\varphi - \varphi_{max}` (N,) and its ∂/∂ω (N, 3)."""
+        assert self.max_twist is not None
         a = axis_vector(self.axis)
+        error = self._error_quaternion(quaternions_wxyz)
+        w, v = error[:, 0], error[:, 1:]
+        s = v @ a
+        phi = 2.0 * np.arctan2(np.abs(s), w)
+        denom = np.where(w * w + s * s > 0.0, w * w + s * s, 1.0)
+        g_ref = (np.sign(s) / denom)[:, None] * (
+            w[:, None] * (w[:, None] * a + cross(v, a)) + s[:, None] * v
+        )
+        r_ref = quat_to_matrix(np.asarray(self.reference_quaternion_wxyz))
+        return phi - self.max_twist, g_ref @ r_ref.T
+
+    def _assemble(
+        self,
+        cone: NDArray[np.float64],
+        d_cone: NDArray[np.float64],
+        quaternions_wxyz: NDArray[np.float64],
+    ) -> Terms:
+        values, grads = [cone], [d_cone]
+        if self.max_twist is not None:
+            twist, d_twist = self._twist_term(quaternions_wxyz)
+            values.append(twist)
+            grads.append(d_twist)
+        d_omega = np.stack(grads, axis=1)
+        return Terms(np.stack(values, axis=1), np.zeros_like(d_omega), d_omega)
+
+    def terms(self, positions: NDArray[np.float64], quaternions_wxyz: NDArray[np.float64]) -> Terms:
+        tool_axis = rotate(quaternions_wxyz, axis_vector(self.axis))
         ref = self.reference_axis
-        tool_axis = rotate(quaternions_wxyz, a)
         swing = cross(tool_axis, ref)
         sin = np.linalg.norm(swing, axis=1)
         theta = np.arctan2(sin, tool_axis @ ref)
         d_theta = -swing / np.where(sin > 0.0, sin, 1.0)[:, None]
-        values = [theta - self.max_angle]
-        grads = [d_theta]
-        if self.max_twist is not None:
-            error = self._error_quaternion(quaternions_wxyz)
-            w, v = error[:, 0], error[:, 1:]
-            s = v @ a
-            phi = 2.0 * np.arctan2(np.abs(s), w)
-            denom = np.where(w * w + s * s > 0.0, w * w + s * s, 1.0)
-            g_ref = (np.sign(s) / denom)[:, None] * (
-                w[:, None] * (w[:, None] * a + cross(v, a)) + s[:, None] * v
-            )
-            r_ref = quat_to_matrix(np.asarray(self.reference_quaternion_wxyz))
-            values.append(phi - self.max_twist)
-            grads.append(g_ref @ r_ref.T)
-        d_omega = np.stack(grads, axis=1)
-        return Terms(np.stack(values, axis=1), np.zeros_like(d_omega), d_omega)
+        return self._assemble(theta - self.max_angle, d_theta, quaternions_wxyz)
 
     def ik_terms(
         self, positions: NDArray[np.float64], quaternions_wxyz: NDArray[np.float64]
     ) -> Terms:
-        """Cone term in cosine form: :math:`(\\cos\\theta_{max} - u\\cdot r)/\\sin\\theta_{max}`.
+        """Cone term in cosine form: :math:`(\\cos\theta_{max} - u\\cdot r)/\\sin\theta_{max}`.
 
         Zero exactly on the cone, slope 1 in θ there, and :math:`u \\cdot r` is linear in the
         tool axis, so a linearised step that swings the axis around the reference does not
-        drift outward (:math:`\\partial/\\partial\\omega = -(u \\times r)/\\sin\\theta_{max}`).
-        The twist term is kept.
+        drift outward (:math:`\\partial/\\partial\\omega = -(u \times r)/\\sin\theta_{max}`).
+        The twist term is kept. Computed without the geodesic cone term, which it replaces:
+        the projection loop of every planner step asks for these rows.
         """
-        terms = self.terms(positions, quaternions_wxyz)
         tool_axis = rotate(quaternions_wxyz, axis_vector(self.axis))
         ref = self.reference_axis
         scale = math.sin(self.max_angle)
-        values = terms.value.copy()
-        d_omega = terms.d_omega.copy()
-        values[:, 0] = (math.cos(self.max_angle) - tool_axis @ ref) / scale
-        d_omega[:, 0] = -cross(tool_axis, ref) / scale
-        return Terms(values, terms.d_position, d_omega)
+        cone = (math.cos(self.max_angle) - tool_axis @ ref) / scale
+        return self._assemble(cone, -cross(tool_axis, ref) / scale, quaternions_wxyz)
 
     def test(self, positions: ArrayLike, quaternions_wxyz: ArrayLike) -> NDArray[np.bool_]:
         """cos θ ≥ cos θ_max and |s| ≤ tan(φ_max / 2)·w — the same sets as the residual ≤ 0."""

@@ -98,36 +98,40 @@ class OverUnderConstraint(Constraint):
         h = d @ normal
         return normal, d - h[:, None] * normal, h
 
+    def _assemble(
+        self,
+        radial: NDArray[np.float64],
+        d_radial: NDArray[np.float64],
+        normal: NDArray[np.float64],
+        h: NDArray[np.float64],
+    ) -> Terms:
+        values, grads = [radial], [d_radial]
+        if self.height_min is not None:
+            values.append(self.height_min - h)
+            grads.append(np.broadcast_to(-normal, d_radial.shape))
+        if self.height_max is not None:
+            values.append(h - self.height_max)
+            grads.append(np.broadcast_to(normal, d_radial.shape))
+        d_position = np.stack(grads, axis=1)
+        return Terms(np.stack(values, axis=1), d_position, np.zeros_like(d_position))
+
     def terms(self, positions: NDArray[np.float64], quaternions_wxyz: NDArray[np.float64]) -> Terms:
         normal, perp, h = self._offsets(positions)
         distance = np.linalg.norm(perp, axis=1)
         safe = np.where(distance > 0.0, distance, 1.0)
-        values = [distance - self.radius]
-        grads = [perp / safe[:, None]]
-        if self.height_min is not None:
-            values.append(self.height_min - h)
-            grads.append(np.broadcast_to(-normal, perp.shape))
-        if self.height_max is not None:
-            values.append(h - self.height_max)
-            grads.append(np.broadcast_to(normal, perp.shape))
-        d_position = np.stack(grads, axis=1)
-        return Terms(np.stack(values, axis=1), d_position, np.zeros_like(d_position))
+        return self._assemble(distance - self.radius, perp / safe[:, None], normal, h)
 
     def ik_terms(
         self, positions: NDArray[np.float64], quaternions_wxyz: NDArray[np.float64]
     ) -> Terms:
-        """Radial term in squared form :math:`(|p_\\perp|^2 - \\rho^2) / (2\\rho)`.
+        """Radial term in squared form :math:`(|p_\\perp|^2 - \rho^2) / (2\rho)`.
 
         Zero on the cylinder with slope 1 there, smooth everywhere (gradient
-        :math:`p_\\perp/\\rho`), so tangential steps along the cylinder do not drift outward.
+        :math:`p_\\perp/\rho`), so tangential steps along the cylinder do not drift outward.
         """
-        terms = self.terms(positions, quaternions_wxyz)
-        _, perp, _ = self._offsets(positions)
-        values = terms.value.copy()
-        d_position = terms.d_position.copy()
-        values[:, 0] = (np.einsum("ij,ij->i", perp, perp) - self.radius**2) / (2 * self.radius)
-        d_position[:, 0] = perp / self.radius
-        return Terms(values, d_position, terms.d_omega)
+        normal, perp, h = self._offsets(positions)
+        radial = (np.einsum("ij,ij->i", perp, perp) - self.radius**2) / (2 * self.radius)
+        return self._assemble(radial, perp / self.radius, normal, h)
 
     def test(self, positions: ArrayLike, quaternions_wxyz: ArrayLike) -> NDArray[np.bool_]:
         p, _ = as_poses(positions, quaternions_wxyz)

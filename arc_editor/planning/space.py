@@ -11,6 +11,7 @@ where satisfied, one row per term).
 from __future__ import annotations
 
 import itertools
+import threading
 from collections.abc import Iterable, Mapping
 from typing import TYPE_CHECKING, NamedTuple, Protocol, TypeVar
 
@@ -172,19 +173,27 @@ class SawyerSpace:
         self.lower = np.asarray(robot.joint_limits.lower, dtype=float)
         self.upper = np.asarray(robot.joint_limits.upper, dtype=float)
         self.resolution = float(resolution)
+        self._chosen: dict[frozenset[str], list[Constraint]] = {}
+        self._last = threading.local()
 
     def constraint_ids(self) -> frozenset[str]:
         return frozenset(self.constraints)
 
     def _lookup(self, ids: Iterable[str]) -> list[Constraint]:
-        return select_constraints(self.constraints, ids)
+        if not isinstance(ids, frozenset):
+            return select_constraints(self.constraints, ids)
+        chosen = self._chosen.get(ids)
+        if chosen is None:
+            chosen = self._chosen[ids] = select_constraints(self.constraints, ids)
+        return chosen
 
     def terms(self, ids: Iterable[str], q: NDArray[np.float64]) -> TermRows:
         chosen = self._lookup(ids)
         if not chosen:
             return TermRows(np.zeros(0), np.zeros((0, self.dof)))
-        position, quaternion = self.robot.fk_pose(q)
-        jacobian = self.robot.jacobian(q)
+        q = np.asarray(q, dtype=float)
+        position, quaternion, jacobian = self.robot.fk_pose_jacobian(q)
+        self._last.pose = (q.tobytes(), position, quaternion)
         values, rows = [], []
         for constraint in chosen:
             value, row = constraint.ik_rows(position, quaternion, jacobian)
@@ -197,10 +206,18 @@ class SawyerSpace:
         ok = np.ones(len(qs), dtype=bool)
         chosen = self._lookup(ids)
         if chosen and len(qs):
-            positions, quaternions = self.robot.fk_pose(qs)
+            positions, quaternions = self._poses(qs)
             for constraint in chosen:
                 ok &= constraint.test(positions, quaternions)
         return ok
+
+    def _poses(self, qs: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Tool poses of ``qs`` (N, 7); one configuration that :meth:`terms` was just asked
+        about on this thread reuses its pose (a projection tests where it has converged)."""
+        last = getattr(self._last, "pose", None)
+        if len(qs) == 1 and last is not None and last[0] == np.asarray(qs[0], float).tobytes():
+            return last[1][None], last[2][None]
+        return self.robot.fk_pose(qs)
 
     def collides(self, qs: NDArray[np.float64]) -> NDArray[np.bool_]:
         qs = np.atleast_2d(qs)

@@ -137,6 +137,25 @@ class Sawyer:
         mujoco.mj_jacSite(self.model, data, jac_pos, jac_rot, self._tool_site)
         return np.vstack([jac_pos, jac_rot])[:, : self.dof]
 
+    def fk_pose_jacobian(
+        self, q: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`fk_pose` and :meth:`jacobian` of one configuration (7,) from one forward
+        kinematics pass (the same numbers as the two calls): a projection step needs both."""
+        q = self._check_q(q)
+        if q.ndim != 1:
+            raise ValueError("fk_pose_jacobian takes one configuration of shape (7,)")
+        data = self._data
+        data.qpos[: self.dof] = q
+        mujoco.mj_kinematics(self.model, data)
+        position = data.site_xpos[self._tool_site].copy()
+        quaternion = matrix_to_quat(data.site_xmat[self._tool_site].reshape(3, 3))
+        mujoco.mj_comPos(self.model, data)
+        jac_pos = np.zeros((3, self.model.nv))
+        jac_rot = np.zeros((3, self.model.nv))
+        mujoco.mj_jacSite(self.model, data, jac_pos, jac_rot, self._tool_site)
+        return position, quaternion, np.vstack([jac_pos, jac_rot])[:, : self.dof]
+
     @cached_property
     def urdf(self) -> yourdfpy.URDF:
         """The drawing model (coloured decimated meshes, movable fingers) as yourdfpy ``URDF``."""
