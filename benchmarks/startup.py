@@ -10,7 +10,8 @@ bare viser server with an empty scene, started and loaded the same way.
     python benchmarks/startup.py [--repeats 5] [--variants]
 
 ``--variants`` adds the account of what bounds the first frame: the same measurement for bare
-viser plus the robot's meshes only, and for the editor's scene state without a skill or GUI.
+viser plus the robot's meshes only, for the editor's scene state without a skill or GUI, and
+for bare viser with one lit 12-triangle box (the floor: the first lit mesh's shader programs).
 """
 
 from __future__ import annotations
@@ -48,7 +49,18 @@ SCENE_ONLY = (
     "print(f'serving at {{g.url}}', flush=True); time.sleep(600)"
 )
 """The editor's scene state without a skill or GUI panels (robot, table, objects, demo paths)."""
-VARIANTS = {"robot_only": ROBOT_ONLY, "scene_only": SCENE_ONLY}
+LIT_BOX = (
+    "import time, trimesh, viser; s = viser.ViserServer(port={port}, verbose=False); "
+    "m = trimesh.creation.box((0.6, 0.6, 0.6)); "
+    "s.scene.add_mesh_simple('/box', m.vertices, m.faces, color=(220, 20, 20)); "
+    "print(f'serving at http://127.0.0.1:{{s.get_port()}}', flush=True); time.sleep(600)"
+)
+"""Bare viser with one red 12-triangle box: the floor of drawing any lit mesh (its shader
+programs), whatever the triangle count."""
+VARIANTS = {"robot_only": ROBOT_ONLY, "scene_only": SCENE_ONLY, "lit_box": LIT_BOX}
+PIXELS = {"robot_only": 1000, "lit_box": 1000}
+"""Red pixels that mean drawn: the robot alone stands at q = 0, further from the first camera,
+and the box is small; the editor's scene needs 2,000."""
 
 
 def memory_mb(pid: int) -> dict[str, float]:
@@ -102,7 +114,7 @@ def main() -> None:
         "--variants",
         action="store_true",
         help="also time what bounds the first frame: bare viser + the robot's meshes only, and "
-        "the editor's scene state without a skill or GUI",
+        "the editor's scene state without a skill or GUI, and bare viser with one lit box",
     )
     args = parser.parse_args()
     ours, bare = [], []
@@ -114,8 +126,7 @@ def main() -> None:
         bare.append(measure([sys.executable, "-c", code], wait_for_robot=False))
         for name, runs in parts.items():
             code = VARIANTS[name].format(port=free_port())
-            # the robot alone stands at q = 0, further from the first camera: fewer red pixels
-            pixels = 1000 if name == "robot_only" else 2000
+            pixels = PIXELS.get(name, 2000)
             runs.append(
                 measure([sys.executable, "-c", code], wait_for_robot=True, robot_pixels=pixels)
             )
@@ -140,6 +151,12 @@ def main() -> None:
         print(
             f"  {label:12s}: {result[key]:6.2f} s   (baseline {baseline[key]:.2f} s, "
             f"{ratio:.2f}x{extra})"
+        )
+    if "lit_box" in variants:
+        floor = variants["lit_box"]["robot_drawn_s"]
+        print(
+            f"  robot drawn vs one lit box drawn (the floor): "
+            f"{result['robot_drawn_s'] / floor:.2f}x ({floor:.2f} s)"
         )
     ratio = result["rss_mb"] / baseline["rss_mb"]
     print(
