@@ -215,6 +215,10 @@ def matrix_to_quat(rotations: ArrayLike) -> NDArray[np.float64]:
     import mujoco
 
     mats = np.asarray(rotations, dtype=float)
+    if mats.shape in ((3, 3), (9,)):  # one pose (the planner's projection loop): no batching
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, np.ascontiguousarray(mats).reshape(9))
+        return -quat if quat[0] < 0.0 else quat
     lead = mats.shape[:-2] if mats.shape[-2:] == (3, 3) else mats.shape[:-1]
     flat = np.ascontiguousarray(mats).reshape(-1, 9)
     quats = np.empty((flat.shape[0], 4))

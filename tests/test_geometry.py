@@ -313,3 +313,12 @@ def test_one_quaternion_matrix_has_the_batch_bits(rng: np.random.Generator) -> N
         assert np.array_equal(quat_to_matrix(quat[None])[0], expected)
     assert quat_to_matrix(quats[0]).shape == (3, 3)
     assert quat_to_matrix(quats[:1]).shape == (1, 3, 3)
+
+
+def test_one_matrix_quaternion_has_the_batch_bits(rng: np.random.Generator) -> None:
+    rotations = quat_to_matrix(rng.normal(size=(300, 4)))
+    batch = matrix_to_quat(rotations)
+    for rotation, expected in zip(rotations, batch, strict=True):
+        assert np.array_equal(matrix_to_quat(rotation), expected)
+        assert np.array_equal(matrix_to_quat(rotation.reshape(9)), expected)
+    assert matrix_to_quat(rotations[:1]).shape == (1, 4)

@@ -151,10 +151,9 @@ class Sawyer:
         position = data.site_xpos[self._tool_site].copy()
         quaternion = matrix_to_quat(data.site_xmat[self._tool_site].reshape(3, 3))
         mujoco.mj_comPos(self.model, data)
-        jac_pos = np.zeros((3, self.model.nv))
-        jac_rot = np.zeros((3, self.model.nv))
-        mujoco.mj_jacSite(self.model, data, jac_pos, jac_rot, self._tool_site)
-        return position, quaternion, np.vstack([jac_pos, jac_rot])[:, : self.dof]
+        jacobian = np.zeros((6, self.model.nv))
+        mujoco.mj_jacSite(self.model, data, jacobian[:3], jacobian[3:], self._tool_site)
+        return position, quaternion, jacobian[:, : self.dof]
 
     @cached_property
     def urdf(self) -> yourdfpy.URDF:
