@@ -11,10 +11,10 @@ from __future__ import annotations
 import trimesh
 
 DISPLAY_FACE_BUDGET = 1000
-"""Triangles kept per mesh at most (≈38k for the whole robot, 37 meshes; 3,000 gave ≈78k). In software
-WebGL the robot took 26–37 s to appear at 3,000 and 21 s at 1,000, the same as at 400 and as
-a lone 12-triangle box on a bare viser server (the first lit mesh's shader programs): below
-1,000 only the look suffers (``benchmarks/startup.py --variants``)."""
+"""Triangles kept per mesh at most (≈38k for the whole robot's 37 meshes; 3,000 gave ≈78k).
+In software WebGL the robot took 26–37 s to appear at 3,000 and 21 s at 1,000, the same as at
+400 and as a lone 12-triangle box on a bare viser server (the first lit mesh's shader
+programs): below 1,000 only the look suffers (``benchmarks/startup.py --variants``)."""
 
 
 def main_color(mesh: trimesh.Trimesh) -> tuple[int, int, int, int]:
