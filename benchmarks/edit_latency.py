@@ -1,7 +1,8 @@
 """Edit-to-redraw latency of the editor on the real pouring skill (ipd_pouring participant 1).
 
-Two edits, each → Send to Robot → the rebuilt skill's ghosts are in the scene state, timed on
-the controller API the GUI calls, 20 of each: the over-under radius (alternating 0.070 / 0.075
+Two edits, each → Send to Robot → the rebuilt skill's ghosts are in the scene state (and, a
+second span, → its path is in the scene state too: the send's future), timed on the controller
+API the GUI calls, 20 of each: the over-under radius (alternating 0.070 / 0.075
 m; it relearns every keyframe that uses constraint 2), and a one-keyframe assignment edit
 (removing and re-applying one constraint on one intermediate keyframe: it relearns that
 keyframe alone). Baseline in the same run, per edit: the core rebuild alone (``Skill.rebuild``)
@@ -33,6 +34,7 @@ from arc_editor.robot import Sawyer
 from arc_editor.scene import load_scene
 from arc_editor.ui.controller import EditorController
 from arc_editor.ui.skill_nodes import GHOSTS_NODE
+from arc_editor.ui.state import Node, SceneState, values_equal
 
 
 def one_keyframe_edit(skill: Skill) -> tuple[int, str]:
@@ -44,49 +46,83 @@ def one_keyframe_edit(skill: Skill) -> tuple[int, str]:
     raise SystemExit("no active intermediate keyframe with a constraint to edit")
 
 
+class GhostClock:
+    """Stamps the moment the ghosts node is put into the scene state after a mark: the
+    measured span ends when the ghosts the Send to Robot produced are in ``controller.state``
+    (the benchmark checks afterwards that they are the installed skill's ghosts)."""
+
+    def __init__(self, state: SceneState) -> None:
+        self.mark: float | None = None
+        self.stamp: float | None = None
+        self.node: Node | None = None
+        put = state.put
+
+        def stamped(node: Node) -> None:
+            put(node)
+            if node.name == GHOSTS_NODE and self.mark is not None and self.stamp is None:
+                self.stamp, self.node = time.perf_counter(), node
+
+        state.put = stamped  # type: ignore[method-assign]
+
+    def arm(self) -> None:
+        self.mark, self.stamp, self.node = time.perf_counter(), None, None
+
+
 def timed_edits(
     controller: EditorController,
     edits: int,
     gui_edit: Callable[[int], None],
     core_edit: Callable[[Skill, int], Skill],
-) -> tuple[list[float], list[float], list[int]]:
-    """Per edit: GUI edit → Send to Robot → ghosts in the scene state, and the core rebuild of
-    the same change on the model it started from (the baseline, in the same run)."""
+) -> dict[str, list[float] | list[int]]:
+    """Per edit: GUI edit → Send to Robot → the new skill's ghosts in the scene state, and →
+    its path in the scene state (the send's future: model and path installed); and the core
+    rebuild of the same change on the model it started from (the baseline, in the same run)."""
     panel, editor = controller.skill, controller.skill.editor  # type: ignore[union-attr]
     assert panel is not None
-    latencies, rebuilds, relearnt = [], [], []
+    clock = GhostClock(controller.state)
+    latencies, paths, rebuilds, relearnt = [], [], [], []
     for edit in range(edits):
         panel.wait_idle()  # the previous path's certification is in: edits do not overlap it
         model = editor.model
-        ghosts_before = controller.state[GHOSTS_NODE]
         start = time.perf_counter()
         gui_edit(edit)
-        installed = panel.send_to_robot().result(timeout=60)
-        latencies.append(time.perf_counter() - start)
-        if not installed or controller.state[GHOSTS_NODE] is ghosts_before:
+        clock.arm()  # the ghosts put from here on are the send's (a send itself draws none)
+        future = panel.send_to_robot()
+        installed = future.result(timeout=60)
+        paths.append(time.perf_counter() - start)
+        if not installed or clock.stamp is None or clock.node is None:
             raise SystemExit(f"edit {edit}: rebuild failed: {editor.status.last_error}")
+        latencies.append(clock.stamp - start)
+        shown = controller.state[GHOSTS_NODE]
+        if not values_equal(clock.node.params, shown.params):
+            raise SystemExit(f"edit {edit}: the first ghosts drawn are not the installed skill's")
         panel.wait_idle()
         mark = time.perf_counter()
         rebuilt = core_edit(model, edit)
         rebuilds.append(time.perf_counter() - mark)
         relearnt.append(int(rebuilt.timings["relearnt_keyframes"]))
-    return latencies, rebuilds, relearnt
+    return {"ghosts": latencies, "path": paths, "rebuild": rebuilds, "relearnt": relearnt}
 
 
-def report(name: str, latencies: list[float], rebuilds: list[float], relearnt: list[int]) -> dict:
-    ours, base = summary(latencies), summary(rebuilds)
-    ratio = ours["median"] / base["median"]
+def report(name: str, spans: dict[str, list[float] | list[int]]) -> dict:
+    ours, path = summary(spans["ghosts"]), summary(spans["path"])  # type: ignore[arg-type]
+    base = summary(spans["rebuild"])  # type: ignore[arg-type]
+    relearnt = max(spans["relearnt"])
+    ratio, path_ratio = ours["median"] / base["median"], path["median"] / base["median"]
     print(
-        f"{name} (relearns {max(relearnt)} keyframes): edit → Send to Robot → ghosts "
+        f"{name} (relearns {relearnt} keyframes): edit → Send to Robot → ghosts "
         f"median {ours['median'] * 1e3:.0f} ms, p95 {ours['p95'] * 1e3:.0f} ms over "
-        f"{len(latencies)} edits; core rebuild alone (baseline) median "
-        f"{base['median'] * 1e3:.0f} ms (ratio {ratio:.2f}x)"
+        f"{len(spans['ghosts'])} edits; core rebuild alone (baseline) median "
+        f"{base['median'] * 1e3:.0f} ms (ratio {ratio:.2f}x); → path in scene state median "
+        f"{path['median'] * 1e3:.0f} ms ({path_ratio:.2f}x)"
     )
     return {
-        "relearnt_keyframes": max(relearnt),
+        "relearnt_keyframes": relearnt,
         "latency_s": ours,
+        "path_latency_s": path,
         "rebuild_s": base,
         "ratio": ratio,
+        "path_ratio": path_ratio,
     }
 
 
@@ -150,8 +186,8 @@ def main() -> None:
         f"real pouring skill: {len(demos)} demos, {len(skill.keyframes)} keyframes, {ghosts} "
         f"ghosts; build {build_s:.2f} s; load average {min(loads):.1f}–{max(loads):.1f}"
     )
-    radius_result = report("over-under radius edit", *wide)
-    one_result = report(f"one-keyframe edit ({constraint_id} on keyframe {keyframe})", *narrow)
+    radius_result = report("over-under radius edit", wide)
+    one_result = report(f"one-keyframe edit ({constraint_id} on keyframe {keyframe})", narrow)
     path = save(
         "edit_latency",
         {

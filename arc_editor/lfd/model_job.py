@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 from arc_editor.demos.demo_set import DemoSet
 from arc_editor.errors import ArcEditorError, LfdError
 from arc_editor.lfd.draft import Draft
-from arc_editor.lfd.reconstruction import Reconstruction
+from arc_editor.lfd.reconstruction import Reconstruction, choose_waypoints, with_checked_path
 from arc_editor.lfd.skill import Skill, build_skill
 from arc_editor.robot import Sawyer
 
@@ -60,10 +60,18 @@ class ModelOutcome(NamedTuple):
 
 
 Progress = Callable[[str, int, int], None]
+Rebuilt = Callable[[Skill, Reconstruction], None]
+"""Told the new model and its waypoints (``path`` still ``None``) before the path is checked."""
 
 
-def run_model_job(job: ModelJob, progress: Progress | None = None) -> ModelOutcome:
-    """Run a rebuild or relearn (pure; any thread). Failures of any kind become an outcome."""
+def run_model_job(
+    job: ModelJob, progress: Progress | None = None, rebuilt: Rebuilt | None = None
+) -> ModelOutcome:
+    """Run a rebuild or relearn (pure; any thread). Failures of any kind become an outcome.
+
+    ``rebuilt`` hears the model and its waypoints as soon as they are known, so the editor can
+    draw the ghosts (they need no path) while the path between the waypoints is checked; the
+    outcome, with the path, is what gets installed."""
     began = time.perf_counter()
     try:
         if job.kind == "relearn":
@@ -88,13 +96,27 @@ def run_model_job(job: ModelJob, progress: Progress | None = None) -> ModelOutco
                 robot=job.robot,
                 progress=progress,
             )
-        # not certified here: an edit must not wait for it (the UI certifies off-thread)
-        reconstruction = skill.reconstruct(job.robot, scene=job.scene, certify=False)
-        if not reconstruction.success:
+        chosen = choose_waypoints(
+            skill.keyframes, job.robot, skill.constraints, skill.params, skill.seed, job.scene
+        )
+        if not chosen.success:
             raise LfdError(
                 f"the {'relearnt' if job.kind == 'relearn' else 'rebuilt'} skill cannot be "
-                f"reconstructed: {reconstruction.reason}"
+                f"reconstructed: {chosen.reason}"
             )
+        if rebuilt is not None:
+            rebuilt(skill, chosen)
+        # not certified here: an edit must not wait for it (the UI certifies off-thread); the
+        # same reconstruction as skill.reconstruct(robot, scene=scene, certify=False)
+        reconstruction = with_checked_path(
+            chosen,
+            skill.keyframes,
+            job.robot,
+            skill.constraints,
+            skill.params,
+            job.scene,
+            certify=False,
+        )
     except ArcEditorError as exc:
         return ModelOutcome(job, None, None, str(exc), time.perf_counter() - began)
     except Exception as exc:  # a bug in a job must end the job, not the editor

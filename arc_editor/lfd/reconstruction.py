@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arc_editor.constraints import ConstraintSet
+from arc_editor.errors import LfdError
 from arc_editor.lfd.joint_path import JointPath
 from arc_editor.lfd.keyframe_model import (
     RECONSTRUCT,
@@ -212,6 +213,24 @@ def reconstruct(
 ) -> Reconstruction:
     """One reconstruction of the skill: waypoints per keyframe, then the checked path
     (certified between waypoints unless ``certify`` is off; module docstring)."""
+    chosen = choose_waypoints(keyframes, robot, constraints, params, seed, scene)
+    if not chosen.success:
+        return chosen
+    return with_checked_path(chosen, keyframes, robot, constraints, params, scene, certify)
+
+
+def choose_waypoints(
+    keyframes: Sequence[LearnedKeyframe],
+    robot: Sawyer,
+    constraints: ConstraintSet,
+    params: LearningParameters,
+    seed: int,
+    scene: Scene | None = None,
+) -> Reconstruction:
+    """The first half of :func:`reconstruct`: every active keyframe's waypoint, path not checked
+    yet (``path`` is ``None``, also on success). Whether the reconstruction succeeds is settled
+    here, so the editor can draw the ghosts (they need waypoints, not the path) before
+    :func:`with_checked_path` finishes it."""
     waypoints: list[Waypoint] = []
     skipped: list[int] = []
     for keyframe in keyframes:
@@ -243,16 +262,27 @@ def reconstruct(
         waypoints.append(waypoint)
     if len(waypoints) < 2:
         return _failure(seed, waypoints, skipped, "fewer than two valid waypoints")
-    path = checked_path(waypoints, keyframes, robot, constraints, params, scene, certify)
-    return Reconstruction(
-        True,
-        "",
-        seed,
-        waypoints,
-        skipped,
-        path,
-        float(np.mean(path.compliant)),
-        int(np.sum(path.collision)),
+    return Reconstruction(True, "", seed, waypoints, skipped, None, 0.0, 0)
+
+
+def with_checked_path(
+    chosen: Reconstruction,
+    keyframes: Sequence[LearnedKeyframe],
+    robot: Sawyer,
+    constraints: ConstraintSet,
+    params: LearningParameters,
+    scene: Scene | None = None,
+    certify: bool = True,
+) -> Reconstruction:
+    """The second half of :func:`reconstruct`: the successful waypoints of
+    :func:`choose_waypoints` with their checked path, compliance and collisions."""
+    if not chosen.success:
+        raise LfdError(f"no path through a failed reconstruction: {chosen.reason}")
+    path = checked_path(chosen.waypoints, keyframes, robot, constraints, params, scene, certify)
+    return chosen._replace(
+        path=path,
+        compliance=float(np.mean(path.compliant)),
+        collisions=int(np.sum(path.collision)),
     )
 
 

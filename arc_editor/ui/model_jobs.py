@@ -6,15 +6,23 @@ owner thread and ends with the editor's verdict on its outcome (installed, faile
 or dropped because the skill was edited meanwhile). Each job has a future that resolves to
 ``True`` only when its result was installed — after the scene state shows it; a newer job
 resolves every older one's future to ``False`` at once (their results will be dropped).
+
+Before a job's path is checked, its new model and waypoints come to the owner thread too
+(``rebuilt``): the ghosts can show the new model while the path follows with the outcome.
+Progress reports are coalesced: while one is queued for the owner, newer ones only replace its
+figures, so a fast job does not make the owner redraw the GUI once per keyframe.
 """
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from concurrent.futures import Future
 
 from arc_editor.lfd.editing import SkillEditor
 from arc_editor.lfd.model_job import ModelJob, ModelOutcome, run_model_job
+from arc_editor.lfd.reconstruction import Reconstruction
+from arc_editor.lfd.skill import Skill
 from arc_editor.ui.owner import Owner
 
 
@@ -29,6 +37,7 @@ class ModelJobs:
         publish: Callable[[], None],
         notify: Callable[[str, str], None],
         finished: Callable[[ModelOutcome, str], None],
+        rebuilt: Callable[[ModelJob, Skill, Reconstruction], None] | None = None,
     ) -> None:
         self._editor = editor
         self.owner = owner
@@ -36,6 +45,9 @@ class ModelJobs:
         self.notify = notify
         self.finished = finished
         """Shows a finished job's verdict (the scene state and notifications)."""
+        self.rebuilt = rebuilt
+        """Shows a running job's new model and waypoints before its path is checked (owner
+        thread; it must check that the job is still current)."""
         self._futures: dict[int, Future[bool]] = {}
 
     def start(self, job: ModelJob) -> Future[bool]:
@@ -44,10 +56,28 @@ class ModelJobs:
         self._futures[job.generation] = future
         self.publish()
 
-        def progress(stage: str, done: int, total: int) -> None:
-            self.owner.post(lambda: self._progress(job, stage, done, total))
+        latest: dict[str, tuple[str, int, int]] = {}  # the report not yet shown
+        lock = threading.Lock()  # guards ``latest`` only, never held while calling out
 
-        self.owner.submit(lambda: run_model_job(job, progress), self._done)
+        def progress(stage: str, done: int, total: int) -> None:
+            with lock:
+                queued = "report" in latest
+                latest["report"] = (stage, done, total)
+            if not queued:
+                self.owner.post(show_progress)
+
+        def show_progress() -> None:
+            with lock:
+                report = latest.pop("report")
+            self._progress(job, *report)
+
+        rebuilt = self.rebuilt
+        early = (
+            None
+            if rebuilt is None
+            else lambda model, chosen: self.owner.post(lambda: rebuilt(job, model, chosen))
+        )
+        self.owner.submit(lambda: run_model_job(job, progress, early), self._done)
         return future
 
     def start_or_done(self, job: ModelJob | None) -> Future[bool]:

@@ -35,8 +35,10 @@ from arc_editor.constraints.suggest import SuggestOptions
 from arc_editor.demos.model import Demonstration
 from arc_editor.errors import ArcEditorError, LfdError
 from arc_editor.lfd.editing import SkillEditor
-from arc_editor.lfd.model_job import ModelOutcome
+from arc_editor.lfd.model_job import ModelJob, ModelOutcome
+from arc_editor.lfd.reconstruction import Reconstruction
 from arc_editor.lfd.session import SessionWriter, load_session
+from arc_editor.lfd.skill import Skill
 from arc_editor.ui.holograms import hologram_nodes
 from arc_editor.ui.model_jobs import ModelJobs
 from arc_editor.ui.owner import Owner, owned
@@ -48,6 +50,7 @@ from arc_editor.ui.skill_nodes import (
     Ghost,
     ghost_nodes,
     ghosts,
+    ghosts_of,
     path_node,
 )
 from arc_editor.ui.skill_view import (
@@ -96,6 +99,7 @@ class SkillController:
             publish=self._publish,
             notify=self.notify,
             finished=self._show_verdict,
+            rebuilt=self._show_rebuilt,
         )
         self.certifier = PathCertifier(
             lambda: self.editor, owner, notify=self.notify, certified=self._path_certified
@@ -331,6 +335,16 @@ class SkillController:
             self._draft_changed()
         return self.jobs.start_or_done(job)
 
+    def _show_rebuilt(self, job: ModelJob, model: Skill, chosen: Reconstruction) -> None:
+        """A running Send to Robot has its model and waypoints: its ghosts go on screen now,
+        while its path is checked; the outcome then installs model and path (or, failed,
+        redraws the model on screen). Only for the current rebuild — a relearn may change the
+        keyframes the selection and the table rows refer to, so it waits for its outcome."""
+        if job.kind != "rebuild" or not self.editor.is_current(job):
+            return
+        self._put_ghosts(ghosts_of(model, self.editor.draft, self.editor.robot, chosen))
+        self._publish()
+
     def _show_verdict(self, outcome: ModelOutcome, verdict: str) -> None:
         job = outcome.job
         notice = verdict_notice(outcome, verdict, self.editor.status.message)
@@ -406,19 +420,22 @@ class SkillController:
     # ------------------------------------------------------------------ scene state
     def refresh(self) -> None:
         """Recompute ghosts, holograms and the path from the editor into the scene state."""
-        self._table = ghosts(self.editor)
-        if self.selected is not None and self.selected not in self.drawn_keyframes():
-            self.selected = None
+        self._put_ghosts(ghosts(self.editor))
         if self.editing is not None and self.editing not in self.editor.draft.constraints:
             self.editing = None
-        if SELECTION_NODE in self.state:
-            self.state.remove(SELECTION_NODE)
-        for node in ghost_nodes(self._table, self.selected):
-            self.state.put(node)
         self._refresh_path()
         self._refresh_holograms()
         self.certifier.certify_if_new()
         self._publish()
+
+    def _put_ghosts(self, table: list[Ghost]) -> None:
+        self._table = table
+        if self.selected is not None and self.selected not in self.drawn_keyframes():
+            self.selected = None
+        if SELECTION_NODE in self.state:
+            self.state.remove(SELECTION_NODE)
+        for node in ghost_nodes(self._table, self.selected):
+            self.state.put(node)
 
     def _path_certified(self) -> None:
         """A certification came in for the path on screen: recolour it (owner thread)."""

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from arc_editor.constraints import ConstraintSet
 from arc_editor.geometry import quat_to_matrix
+from arc_editor.lfd.draft import Draft
 from arc_editor.lfd.editing import SkillEditor
 from arc_editor.lfd.keyframe_model import LearnedKeyframe
 from arc_editor.lfd.memo import IdentityMemo
@@ -143,8 +144,14 @@ def ghosts(editor: SkillEditor) -> list[Ghost]:
     One FK batch for all ghosts and one constraint check per distinct constraint set: this runs
     after every edit.
     """
-    model, draft, robot = editor.model, editor.draft, editor.robot
-    reconstruction = editor.reconstruction
+    return ghosts_of(editor.model, editor.draft, editor.robot, editor.reconstruction)
+
+
+def ghosts_of(
+    model: Skill, draft: Draft, robot: Sawyer, reconstruction: Reconstruction | None
+) -> list[Ghost]:
+    """:func:`ghosts` of any model and reconstruction — only its waypoints are read, so a
+    rebuild's ghosts can be drawn before its path is checked."""
     by_keyframe = {w.keyframe: w for w in reconstruction.waypoints} if reconstruction else {}
     drawn = list(model.keyframes)
     if not drawn:
