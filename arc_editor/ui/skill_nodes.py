@@ -131,10 +131,25 @@ keyframe it did not relearn (:mod:`arc_editor.lfd.memo`)."""
 
 def _fallback_q(model: Skill, keyframe: LearnedKeyframe) -> NDArray[np.float64]:
     def most_likely() -> NDArray[np.float64]:
-        scores = keyframe.kde(model.params.bandwidth).score_samples(keyframe.data)
-        return keyframe.data[int(np.argmax(scores))]
+        data, bandwidth = keyframe.data, model.params.bandwidth
+        return data[most_likely_row(data, keyframe.kde_source, bandwidth)]
 
     return _FALLBACK.get((keyframe.kde_source, keyframe.data), model.params.bandwidth, most_likely)
+
+
+def most_likely_row(
+    data: NDArray[np.float64], source: NDArray[np.float64], bandwidth: float
+) -> int:
+    """The row of ``data`` of highest log-density under a Gaussian KDE of ``source`` — the
+    argmax of ``fit_kde(source, bandwidth).score_samples(data)`` without its constant. In numpy:
+    sklearn's input checks per call cost more than the sum itself, and a rebuild's ghosts do
+    this for every relearnt keyframe without a waypoint before they can be drawn."""
+    data, source = np.asarray(data, dtype=float), np.asarray(source, dtype=float)
+    squared = np.einsum("ijk,ijk->ij", diff := data[:, None, :] - source[None, :, :], diff)
+    exponent = squared / (-2.0 * bandwidth * bandwidth)
+    peak = exponent.max(axis=1, keepdims=True)
+    log_density = peak[:, 0] + np.log(np.exp(exponent - peak).sum(axis=1))
+    return int(np.argmax(log_density))
 
 
 def ghosts(editor: SkillEditor) -> list[Ghost]:
