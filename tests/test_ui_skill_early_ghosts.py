@@ -110,7 +110,9 @@ def test_a_superseded_rebuild_draws_no_ghosts(
         stale_model.seed,
         editor.scene,
     )
-    skill.owner.call(lambda: skill._show_rebuilt(stale_job, stale_model, chosen))
+    show = skill._rebuilt(stale_job, stale_model, chosen)  # as on its worker
+    assert show is not None
+    skill.owner.call(show)
     assert controller.state[GHOSTS_NODE] is shown
 
 

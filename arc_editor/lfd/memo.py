@@ -10,6 +10,7 @@ Results are shared: callers must not mutate them.
 
 from __future__ import annotations
 
+import json
 import threading
 import weakref
 from collections.abc import Callable, Hashable
@@ -51,3 +52,15 @@ class IdentityMemo:
 
     def __len__(self) -> int:
         return len(self._entries)
+
+
+_SIGNATURES = IdentityMemo()
+
+
+def signature(constraint: Any) -> str:
+    """A constraint's parameters as a memo key (its JSON, keys sorted), remembered per
+    constraint object: memo keys of every keyframe and segment name the same few constraints,
+    and an edit replaces a constraint object rather than changing one."""
+    return _SIGNATURES.get(
+        (constraint,), None, lambda: json.dumps(constraint.to_json(), sort_keys=True)
+    )

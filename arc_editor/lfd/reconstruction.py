@@ -24,7 +24,6 @@ reconstruct with ``certify=False`` and certify off-thread
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -40,7 +39,7 @@ from arc_editor.lfd.keyframe_model import (
     check_configurations,
     keyframe_seed,
 )
-from arc_editor.lfd.memo import IdentityMemo
+from arc_editor.lfd.memo import IdentityMemo, signature
 from arc_editor.lfd.parameters import LearningParameters
 from arc_editor.robot import CollisionWorld, Sawyer
 from arc_editor.robot.certify import MotionVerdict
@@ -100,7 +99,7 @@ def choose_waypoint(
     ids = sorted(keyframe.constraint_ids)
     key = (
         keyframe.index,
-        tuple((cid, json.dumps(constraints[cid].to_json(), sort_keys=True)) for cid in ids),
+        tuple((cid, signature(constraints[cid])) for cid in ids),
         params.bandwidth,
         params.reconstruction_samples,
         params.reconstruction_max_draws,
@@ -410,7 +409,7 @@ def _checked_segment(
         return positions, quats, collision, holds
 
     key = (
-        tuple((cid, json.dumps(constraints[cid].to_json(), sort_keys=True)) for cid in shared),
+        tuple((cid, signature(constraints[cid])) for cid in shared),
         step,
         first,
         scene is None,

@@ -7,8 +7,9 @@ or dropped because the skill was edited meanwhile). Each job has a future that r
 ``True`` only when its result was installed — after the scene state shows it; a newer job
 resolves every older one's future to ``False`` at once (their results will be dropped).
 
-Before a job's path is checked, its new model and waypoints come to the owner thread too
-(``rebuilt``): the ghosts can show the new model while the path follows with the outcome.
+Before a job's path is checked, its new model and waypoints go to ``rebuilt`` on the job's
+worker, which may prepare what to show from them (pure) and return the command that shows it on
+the owner thread: the ghosts can show the new model while the path follows with the outcome.
 Progress reports are coalesced: while one is queued for the owner, newer ones only replace its
 figures, so a fast job does not make the owner redraw the GUI once per keyframe.
 """
@@ -37,7 +38,8 @@ class ModelJobs:
         publish: Callable[[], None],
         notify: Callable[[str, str], None],
         finished: Callable[[ModelOutcome, str], None],
-        rebuilt: Callable[[ModelJob, Skill, Reconstruction], None] | None = None,
+        rebuilt: Callable[[ModelJob, Skill, Reconstruction], Callable[[], None] | None]
+        | None = None,
     ) -> None:
         self._editor = editor
         self.owner = owner
@@ -46,8 +48,9 @@ class ModelJobs:
         self.finished = finished
         """Shows a finished job's verdict (the scene state and notifications)."""
         self.rebuilt = rebuilt
-        """Shows a running job's new model and waypoints before its path is checked (owner
-        thread; it must check that the job is still current)."""
+        """Told a running job's new model and waypoints before its path is checked, on the job's
+        worker (so it may only compute); the command it returns is posted to the owner, which
+        must check there that the job is still current."""
         self._futures: dict[int, Future[bool]] = {}
 
     def start(self, job: ModelJob) -> Future[bool]:
@@ -72,12 +75,16 @@ class ModelJobs:
             self._progress(job, *report)
 
         rebuilt = self.rebuilt
-        early = (
-            None
-            if rebuilt is None
-            else lambda model, chosen: self.owner.post(lambda: rebuilt(job, model, chosen))
+
+        def early(model: Skill, chosen: Reconstruction) -> None:
+            assert rebuilt is not None
+            show = rebuilt(job, model, chosen)
+            if show is not None:
+                self.owner.post(show)
+
+        self.owner.submit(
+            lambda: run_model_job(job, progress, early if rebuilt else None), self._done
         )
-        self.owner.submit(lambda: run_model_job(job, progress, early), self._done)
         return future
 
     def start_or_done(self, job: ModelJob | None) -> Future[bool]:

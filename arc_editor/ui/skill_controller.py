@@ -99,7 +99,7 @@ class SkillController:
             publish=self._publish,
             notify=self.notify,
             finished=self._show_verdict,
-            rebuilt=self._show_rebuilt,
+            rebuilt=self._rebuilt,
         )
         self.certifier = PathCertifier(
             lambda: self.editor, owner, notify=self.notify, certified=self._path_certified
@@ -335,14 +335,29 @@ class SkillController:
             self._draft_changed()
         return self.jobs.start_or_done(job)
 
-    def _show_rebuilt(self, job: ModelJob, model: Skill, chosen: Reconstruction) -> None:
-        """A running Send to Robot has its model and waypoints: its ghosts go on screen now,
-        while its path is checked; the outcome then installs model and path (or, failed,
-        redraws the model on screen). Only for the current rebuild — a relearn may change the
+    def _rebuilt(
+        self, job: ModelJob, model: Skill, chosen: Reconstruction
+    ) -> Callable[[], None] | None:
+        """A running Send to Robot has its model and waypoints: on the job's worker (pure, it
+        reads only the job), the new ghost table against the job's draft, and the owner command
+        that draws it while the path is checked. The outcome then installs model and path (or,
+        failed, redraws the model on screen). Only for rebuilds — a relearn may change the
         keyframes the selection and the table rows refer to, so it waits for its outcome."""
-        if job.kind != "rebuild" or not self.editor.is_current(job):
+        if job.kind != "rebuild":
+            return None
+        table = ghosts_of(model, job.draft, job.robot, chosen)
+        return lambda: self._show_rebuilt(job, model, chosen, table)
+
+    def _show_rebuilt(
+        self, job: ModelJob, model: Skill, chosen: Reconstruction, table: list[Ghost]
+    ) -> None:
+        """Draw a rebuild's ghosts if it is still the current job; red flags follow the draft,
+        so a draft edited since the send gets them recomputed."""
+        if not self.editor.is_current(job):
             return
-        self._put_ghosts(ghosts_of(model, self.editor.draft, self.editor.robot, chosen))
+        if self.editor.draft_revision != job.draft_revision:
+            table = ghosts_of(model, self.editor.draft, self.editor.robot, chosen)
+        self._put_ghosts(table)
         self._publish()
 
     def _show_verdict(self, outcome: ModelOutcome, verdict: str) -> None:

@@ -12,7 +12,6 @@ mesh: a rebuild changes only poses and colours.
 
 from __future__ import annotations
 
-import json
 from typing import NamedTuple
 
 import numpy as np
@@ -23,7 +22,7 @@ from arc_editor.geometry import quat_to_matrix
 from arc_editor.lfd.draft import Draft
 from arc_editor.lfd.editing import SkillEditor
 from arc_editor.lfd.keyframe_model import LearnedKeyframe
-from arc_editor.lfd.memo import IdentityMemo
+from arc_editor.lfd.memo import IdentityMemo, signature
 from arc_editor.lfd.reconstruction import Reconstruction
 from arc_editor.lfd.skill import Skill
 from arc_editor.robot import Sawyer
@@ -145,8 +144,13 @@ def most_likely_row(
     sklearn's input checks per call cost more than the sum itself, and a rebuild's ghosts do
     this for every relearnt keyframe without a waypoint before they can be drawn."""
     data, source = np.asarray(data, dtype=float), np.asarray(source, dtype=float)
-    squared = np.einsum("ijk,ijk->ij", diff := data[:, None, :] - source[None, :, :], diff)
-    exponent = squared / (-2.0 * bandwidth * bandwidth)
+    # |x - s|² as |x|² + |s|² - 2 x·s: one matrix product instead of an (N, M, 7) array
+    squared = (
+        np.einsum("ij,ij->i", data, data)[:, None]
+        + np.einsum("ij,ij->i", source, source)[None, :]
+        - 2.0 * (data @ source.T)
+    )
+    exponent = np.maximum(squared, 0.0) / (-2.0 * bandwidth * bandwidth)
     peak = exponent.max(axis=1, keepdims=True)
     log_density = peak[:, 0] + np.log(np.exp(exponent - peak).sum(axis=1))
     return int(np.argmax(log_density))
@@ -231,9 +235,7 @@ def _admitting(
                 found.append(f"{name}: {needs}")
         return found
 
-    key = tuple(
-        (name, json.dumps(constraints[name].to_json(), sort_keys=True)) for name in sorted(ids)
-    )
+    key = tuple((name, signature(constraints[name])) for name in sorted(ids))
     return list(_ADVICE.get((keyframe.data, robot), key, advice))
 
 
