@@ -17,12 +17,14 @@ from scipy.special import logsumexp
 
 from arc_editor.constraints import ConstraintSet
 from arc_editor.demos import find_demo_files, load_demonstrations
-from arc_editor.lfd import build_skill, model_job
+from arc_editor.lfd import build_skill, model_job, reconstruction
 from arc_editor.lfd.keyframe_model import fit_kde
+from arc_editor.lfd.reconstruction import most_likely_row
 from arc_editor.paths import CONSTRAINTS_DIR
 from arc_editor.robot import Sawyer
+from arc_editor.scene import load_scene
 from arc_editor.ui.controller import EditorController
-from arc_editor.ui.skill_nodes import GHOSTS_NODE, PATH_NODE, most_likely_row
+from arc_editor.ui.skill_nodes import GHOSTS_NODE, PATH_NODE
 from arc_editor.ui.state import values_equal
 
 
@@ -144,3 +146,29 @@ def test_most_likely_row_matches_sklearn_on_the_real_pouring_keyframes() -> None
         scores = keyframe.kde(bandwidth).score_samples(keyframe.data)
         row = most_likely_row(keyframe.data, keyframe.kde_source, bandwidth)
         assert row == int(np.argmax(scores)), keyframe.index
+
+
+def test_waypoints_are_sklearns_choice_on_the_real_pouring_keyframes(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The reconstruction picks its most likely valid sample in numpy: the same waypoint and
+    reported log-likelihood as sklearn's argmax would give."""
+    folder = require_data("cairo_lfd", "ipd_pouring", "participant_1", what="ipd_pouring")
+    demos, _ = load_demonstrations(find_demo_files(folder))
+    skill = build_skill(demos, ConstraintSet.load(CONSTRAINTS_DIR / "pouring.json"), robot=Sawyer())
+    robot, scene = Sawyer(), load_scene("pouring")
+
+    def by_sklearn(points: Any, source: Any, bandwidth: float) -> int:
+        return int(np.argmax(fit_kde(source, bandwidth).score_samples(points)))
+
+    args = (robot, skill.constraints, skill.params, skill.seed, scene, 0)
+    active = [k for k in skill.keyframes if k.active]
+    ours = [reconstruction._choose_waypoint(k, *args)[0] for k in active]
+    monkeypatch.setattr(reconstruction, "most_likely_row", by_sklearn)
+    theirs = [reconstruction._choose_waypoint(k, *args)[0] for k in active]
+    assert any(w is not None for w in ours)
+    for mine, reference in zip(ours, theirs, strict=True):
+        assert (mine is None) == (reference is None)
+        if mine is not None:
+            np.testing.assert_array_equal(mine.q, reference.q)
+            assert mine.log_likelihood == reference.log_likelihood

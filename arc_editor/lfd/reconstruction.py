@@ -145,9 +145,9 @@ def _choose_waypoint(
     if not valid_count:
         return None, violations
     candidates = np.concatenate(found)[:wanted]
-    scores = kde.score_samples(candidates)
-    best = int(np.argmax(scores))
+    best = most_likely_row(candidates, keyframe.kde_source, params.bandwidth)
     q = candidates[best]
+    score = float(kde.score_samples(candidates[best : best + 1])[0])  # sklearn's, as reported
     position, quat = robot.fk_pose(q)
     return (
         Waypoint(
@@ -156,7 +156,7 @@ def _choose_waypoint(
             q,
             position,
             quat,
-            float(scores[best]),
+            score,
             len(candidates),
             drawn,
         ),
@@ -184,6 +184,27 @@ def _valid(
         violations["collision"] = violations.get("collision", 0) + int(np.sum(hits))
         valid &= ~hits
     return valid
+
+
+def most_likely_row(
+    points: NDArray[np.float64], source: NDArray[np.float64], bandwidth: float
+) -> int:
+    """The row of ``points`` of highest log-density under a Gaussian KDE of ``source`` — the
+    argmax of ``fit_kde(source, bandwidth).score_samples(points)`` without its constant, exact
+    (sklearn's tree overrates points far from ``source`` once their density underflows). In
+    numpy, one matrix product: sklearn's input checks and tree walk cost several times more,
+    and every relearnt keyframe pays this before an edit's ghosts can be drawn."""
+    points, source = np.asarray(points, dtype=float), np.asarray(source, dtype=float)
+    # |x - s|² as |x|² + |s|² - 2 x·s: one matrix product instead of an (N, M, 7) array
+    squared = (
+        np.einsum("ij,ij->i", points, points)[:, None]
+        + np.einsum("ij,ij->i", source, source)[None, :]
+        - 2.0 * (points @ source.T)
+    )
+    exponent = np.maximum(squared, 0.0) / (-2.0 * bandwidth * bandwidth)
+    peak = exponent.max(axis=1, keepdims=True)
+    log_density = peak[:, 0] + np.log(np.exp(exponent - peak).sum(axis=1))
+    return int(np.argmax(log_density))
 
 
 def interpolate(

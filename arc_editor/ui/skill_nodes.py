@@ -23,7 +23,7 @@ from arc_editor.lfd.draft import Draft
 from arc_editor.lfd.editing import SkillEditor
 from arc_editor.lfd.keyframe_model import LearnedKeyframe
 from arc_editor.lfd.memo import IdentityMemo, signature
-from arc_editor.lfd.reconstruction import Reconstruction
+from arc_editor.lfd.reconstruction import Reconstruction, most_likely_row
 from arc_editor.lfd.skill import Skill
 from arc_editor.robot import Sawyer
 from arc_editor.ui.state import Node, Rgb
@@ -134,26 +134,6 @@ def _fallback_q(model: Skill, keyframe: LearnedKeyframe) -> NDArray[np.float64]:
         return data[most_likely_row(data, keyframe.kde_source, bandwidth)]
 
     return _FALLBACK.get((keyframe.kde_source, keyframe.data), model.params.bandwidth, most_likely)
-
-
-def most_likely_row(
-    data: NDArray[np.float64], source: NDArray[np.float64], bandwidth: float
-) -> int:
-    """The row of ``data`` of highest log-density under a Gaussian KDE of ``source`` — the
-    argmax of ``fit_kde(source, bandwidth).score_samples(data)`` without its constant. In numpy:
-    sklearn's input checks per call cost more than the sum itself, and a rebuild's ghosts do
-    this for every relearnt keyframe without a waypoint before they can be drawn."""
-    data, source = np.asarray(data, dtype=float), np.asarray(source, dtype=float)
-    # |x - s|² as |x|² + |s|² - 2 x·s: one matrix product instead of an (N, M, 7) array
-    squared = (
-        np.einsum("ij,ij->i", data, data)[:, None]
-        + np.einsum("ij,ij->i", source, source)[None, :]
-        - 2.0 * (data @ source.T)
-    )
-    exponent = np.maximum(squared, 0.0) / (-2.0 * bandwidth * bandwidth)
-    peak = exponent.max(axis=1, keepdims=True)
-    log_density = peak[:, 0] + np.log(np.exp(exponent - peak).sum(axis=1))
-    return int(np.argmax(log_density))
 
 
 def ghosts(editor: SkillEditor) -> list[Ghost]:
