@@ -118,6 +118,41 @@ def test_a_superseded_rebuild_draws_no_ghosts(
     assert controller.state[GHOSTS_NODE] is shown
 
 
+def test_early_ghosts_flag_what_the_draft_says_when_they_are_drawn(
+    controller: EditorController, held_path: threading.Event
+) -> None:
+    """The worker draws a rebuild's ghosts against the draft it was sent with; edited since,
+    the owner recomputes their red flags against the draft as it is."""
+    skill = controller.skill
+    prepared: list[Any] = []
+    prepare = skill.jobs.rebuilt
+    assert prepare is not None
+
+    def keep(*args: Any) -> Any:
+        show = prepare(*args)
+        prepared.append(show)
+        return lambda: None  # shown below, after the edit
+
+    skill.jobs.rebuilt = keep
+    future = skill.send_to_robot()
+    for _ in range(600):
+        if prepared:
+            break
+        threading.Event().wait(0.05)
+    assert prepared and prepared[0] is not None
+    cid = skill.add_constraint("height")
+    skill.set_slider(cid, "reference_height", 0.30)
+    skill.apply_constraint(cid, 6, 7)  # keyframe 6's waypoint sits below it: red
+    assert 6 in controller.state[GHOSTS_NODE].params["red"]
+    skill.owner.call(prepared[0])  # the ghosts prepared before the edit, drawn after it
+    flagged = {g.keyframe: g.violates for g in skill.ghost_table()}
+    assert cid in flagged[6]
+    assert 6 in controller.state[GHOSTS_NODE].params["red"]
+    held_path.set()
+    assert future.result(timeout=60)
+    skill.wait_idle()
+
+
 def test_most_likely_row_is_the_kde_argmax() -> None:
     """The ghosts' fallback pose: numpy gives the row sklearn's KDE scores highest where its tree
     is accurate (densities far from underflow, as on the real keyframes), and the row of the
