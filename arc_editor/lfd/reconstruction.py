@@ -24,7 +24,6 @@ reconstruct with ``certify=False`` and certify off-thread
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -32,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arc_editor.constraints import ConstraintSet
+from arc_editor.errors import LfdError
 from arc_editor.lfd.joint_path import JointPath
 from arc_editor.lfd.keyframe_model import (
     RECONSTRUCT,
@@ -39,7 +39,7 @@ from arc_editor.lfd.keyframe_model import (
     check_configurations,
     keyframe_seed,
 )
-from arc_editor.lfd.memo import IdentityMemo
+from arc_editor.lfd.memo import IdentityMemo, signature
 from arc_editor.lfd.parameters import LearningParameters
 from arc_editor.robot import CollisionWorld, Sawyer
 from arc_editor.robot.certify import MotionVerdict
@@ -99,7 +99,7 @@ def choose_waypoint(
     ids = sorted(keyframe.constraint_ids)
     key = (
         keyframe.index,
-        tuple((cid, json.dumps(constraints[cid].to_json(), sort_keys=True)) for cid in ids),
+        tuple((cid, signature(constraints[cid])) for cid in ids),
         params.bandwidth,
         params.reconstruction_samples,
         params.reconstruction_max_draws,
@@ -145,9 +145,9 @@ def _choose_waypoint(
     if not valid_count:
         return None, violations
     candidates = np.concatenate(found)[:wanted]
-    scores = kde.score_samples(candidates)
-    best = int(np.argmax(scores))
+    best = most_likely_row(candidates, keyframe.kde_source, params.bandwidth)
     q = candidates[best]
+    score = float(kde.score_samples(candidates[best : best + 1])[0])  # sklearn's, as reported
     position, quat = robot.fk_pose(q)
     return (
         Waypoint(
@@ -156,7 +156,7 @@ def _choose_waypoint(
             q,
             position,
             quat,
-            float(scores[best]),
+            score,
             len(candidates),
             drawn,
         ),
@@ -186,6 +186,27 @@ def _valid(
     return valid
 
 
+def most_likely_row(
+    points: NDArray[np.float64], source: NDArray[np.float64], bandwidth: float
+) -> int:
+    """The row of ``points`` of highest log-density under a Gaussian KDE of ``source`` — the
+    argmax of ``fit_kde(source, bandwidth).score_samples(points)`` without its constant, exact
+    (sklearn's tree overrates points far from ``source`` once their density underflows). In
+    numpy, one matrix product: sklearn's input checks and tree walk cost several times more,
+    and every relearnt keyframe pays this before an edit's ghosts can be drawn."""
+    points, source = np.asarray(points, dtype=float), np.asarray(source, dtype=float)
+    # |x - s|² as |x|² + |s|² - 2 x·s: one matrix product instead of an (N, M, 7) array
+    squared = (
+        np.einsum("ij,ij->i", points, points)[:, None]
+        + np.einsum("ij,ij->i", source, source)[None, :]
+        - 2.0 * (points @ source.T)
+    )
+    exponent = np.maximum(squared, 0.0) / (-2.0 * bandwidth * bandwidth)
+    peak = exponent.max(axis=1, keepdims=True)
+    log_density = peak[:, 0] + np.log(np.exp(exponent - peak).sum(axis=1))
+    return int(np.argmax(log_density))
+
+
 def interpolate(
     waypoints: Sequence[Waypoint], step: float
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
@@ -212,6 +233,24 @@ def reconstruct(
 ) -> Reconstruction:
     """One reconstruction of the skill: waypoints per keyframe, then the checked path
     (certified between waypoints unless ``certify`` is off; module docstring)."""
+    chosen = choose_waypoints(keyframes, robot, constraints, params, seed, scene)
+    if not chosen.success:
+        return chosen
+    return with_checked_path(chosen, keyframes, robot, constraints, params, scene, certify)
+
+
+def choose_waypoints(
+    keyframes: Sequence[LearnedKeyframe],
+    robot: Sawyer,
+    constraints: ConstraintSet,
+    params: LearningParameters,
+    seed: int,
+    scene: Scene | None = None,
+) -> Reconstruction:
+    """The first half of :func:`reconstruct`: every active keyframe's waypoint, path not checked
+    yet (``path`` is ``None``, also on success). Whether the reconstruction succeeds is settled
+    here, so the editor can draw the ghosts (they need waypoints, not the path) before
+    :func:`with_checked_path` finishes it."""
     waypoints: list[Waypoint] = []
     skipped: list[int] = []
     for keyframe in keyframes:
@@ -243,16 +282,27 @@ def reconstruct(
         waypoints.append(waypoint)
     if len(waypoints) < 2:
         return _failure(seed, waypoints, skipped, "fewer than two valid waypoints")
-    path = checked_path(waypoints, keyframes, robot, constraints, params, scene, certify)
-    return Reconstruction(
-        True,
-        "",
-        seed,
-        waypoints,
-        skipped,
-        path,
-        float(np.mean(path.compliant)),
-        int(np.sum(path.collision)),
+    return Reconstruction(True, "", seed, waypoints, skipped, None, 0.0, 0)
+
+
+def with_checked_path(
+    chosen: Reconstruction,
+    keyframes: Sequence[LearnedKeyframe],
+    robot: Sawyer,
+    constraints: ConstraintSet,
+    params: LearningParameters,
+    scene: Scene | None = None,
+    certify: bool = True,
+) -> Reconstruction:
+    """The second half of :func:`reconstruct`: the successful waypoints of
+    :func:`choose_waypoints` with their checked path, compliance and collisions."""
+    if not chosen.success:
+        raise LfdError(f"no path through a failed reconstruction: {chosen.reason}")
+    path = checked_path(chosen.waypoints, keyframes, robot, constraints, params, scene, certify)
+    return chosen._replace(
+        path=path,
+        compliance=float(np.mean(path.compliant)),
+        collisions=int(np.sum(path.collision)),
     )
 
 
@@ -380,7 +430,7 @@ def _checked_segment(
         return positions, quats, collision, holds
 
     key = (
-        tuple((cid, json.dumps(constraints[cid].to_json(), sort_keys=True)) for cid in shared),
+        tuple((cid, signature(constraints[cid])) for cid in shared),
         step,
         first,
         scene is None,

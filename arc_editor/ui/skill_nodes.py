@@ -12,7 +12,6 @@ mesh: a rebuild changes only poses and colours.
 
 from __future__ import annotations
 
-import json
 from typing import NamedTuple
 
 import numpy as np
@@ -20,10 +19,11 @@ from numpy.typing import NDArray
 
 from arc_editor.constraints import ConstraintSet
 from arc_editor.geometry import quat_to_matrix
+from arc_editor.lfd.draft import Draft
 from arc_editor.lfd.editing import SkillEditor
 from arc_editor.lfd.keyframe_model import LearnedKeyframe
-from arc_editor.lfd.memo import IdentityMemo
-from arc_editor.lfd.reconstruction import Reconstruction
+from arc_editor.lfd.memo import IdentityMemo, signature
+from arc_editor.lfd.reconstruction import Reconstruction, most_likely_row
 from arc_editor.lfd.skill import Skill
 from arc_editor.robot import Sawyer
 from arc_editor.ui.state import Node, Rgb
@@ -130,8 +130,8 @@ keyframe it did not relearn (:mod:`arc_editor.lfd.memo`)."""
 
 def _fallback_q(model: Skill, keyframe: LearnedKeyframe) -> NDArray[np.float64]:
     def most_likely() -> NDArray[np.float64]:
-        scores = keyframe.kde(model.params.bandwidth).score_samples(keyframe.data)
-        return keyframe.data[int(np.argmax(scores))]
+        data, bandwidth = keyframe.data, model.params.bandwidth
+        return data[most_likely_row(data, keyframe.kde_source, bandwidth)]
 
     return _FALLBACK.get((keyframe.kde_source, keyframe.data), model.params.bandwidth, most_likely)
 
@@ -143,8 +143,14 @@ def ghosts(editor: SkillEditor) -> list[Ghost]:
     One FK batch for all ghosts and one constraint check per distinct constraint set: this runs
     after every edit.
     """
-    model, draft, robot = editor.model, editor.draft, editor.robot
-    reconstruction = editor.reconstruction
+    return ghosts_of(editor.model, editor.draft, editor.robot, editor.reconstruction)
+
+
+def ghosts_of(
+    model: Skill, draft: Draft, robot: Sawyer, reconstruction: Reconstruction | None
+) -> list[Ghost]:
+    """:func:`ghosts` of any model and reconstruction — only its waypoints are read, so a
+    rebuild's ghosts can be drawn before its path is checked."""
     by_keyframe = {w.keyframe: w for w in reconstruction.waypoints} if reconstruction else {}
     drawn = list(model.keyframes)
     if not drawn:
@@ -209,9 +215,7 @@ def _admitting(
                 found.append(f"{name}: {needs}")
         return found
 
-    key = tuple(
-        (name, json.dumps(constraints[name].to_json(), sort_keys=True)) for name in sorted(ids)
-    )
+    key = tuple((name, signature(constraints[name])) for name in sorted(ids))
     return list(_ADVICE.get((keyframe.data, robot), key, advice))
 
 
