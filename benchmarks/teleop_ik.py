@@ -12,8 +12,11 @@ of both and their ratio. Aim (issue #15): p99 ≤ 1 ms and ≤ 5× the bare step
 
 Then the loop: :class:`~arc_editor.teleop.TeleopLoop` at ``--rate`` (no fallback, to measure it)
 for ``--loop-seconds`` while this thread moves the tong along the circle at 60 Hz; reported: the
-fraction of missed deadlines (aim < 0.1 %), beside two floors measured right after on the same
-schedule for as long: no work at all (the machine's wake-up jitter) and the bare step. Also the
+fraction of missed deadlines (aim < 0.1 %) and, from the schedule's tick record, the
+distribution (p50/p90/p99/p99.9) of each tick's step time and of its start's lateness, for all
+ticks and for the missed ones: whether misses are slow steps or late starts. Beside it, two
+floors measured right after on the same schedule for as long: no work at all (the machine's
+wake-up jitter) and the bare step. Also the
 collision-model rebuild when an obstacle is toggled (``TeleopSolver.set_scene``, the narrow-gap
 box on and off 20 times). ``/proc/loadavg`` is saved before and after: on a shared machine
 absolute times are noise, the ratios less so.
@@ -41,6 +44,7 @@ from arc_editor.robot import Sawyer
 from arc_editor.robot.sawyer import TOOL_FRAME
 from arc_editor.scene import load_scene
 from arc_editor.teleop import FixedRateSchedule, TeleopLoop, TeleopSolver, solve_until
+from arc_editor.teleop.schedule import TickRecord
 
 DT = 1 / 200
 """The soak's (and the warm-up's) time step; this benchmark steps at 1 / ``--rate``."""
@@ -88,6 +92,29 @@ def percentiles(samples: list[float]) -> dict[str, float]:
         "p99_ms": float(np.percentile(array, 99)),
         "max_ms": float(array.max()),
         "summary_s": summary(samples),
+    }
+
+
+def distribution(record: TickRecord | None) -> dict[str, object]:
+    """p50/p90/p99/p99.9 (ms) of the ticks' work and lateness, all and missed ones."""
+    if record is None or not record.work_s.size:
+        return {}
+
+    def spread(values: np.ndarray) -> dict[str, float]:
+        if not values.size:
+            return {}
+        quantiles = np.percentile(values * 1e3, [50, 90, 99, 99.9])
+        return dict(
+            zip(("p50_ms", "p90_ms", "p99_ms", "p99.9_ms"), quantiles.tolist(), strict=True)
+        )
+
+    missed = record.missed
+    return {
+        "ticks_recorded": int(record.work_s.size),
+        "work": spread(record.work_s),
+        "late": spread(record.late_s),
+        "work_of_missed": spread(record.work_s[missed]),
+        "late_of_missed": spread(record.late_s[missed]),
     }
 
 
@@ -146,6 +173,7 @@ def loop_run(robot: Sawyer, rate_hz: float, seconds: float) -> dict[str, float]:
     finally:
         loop.stop()
     stats = loop.stats
+    ticks = distribution(loop.tick_record())
     return {
         "rate_hz": rate_hz,
         "seconds": seconds,
@@ -154,6 +182,7 @@ def loop_run(robot: Sawyer, rate_hz: float, seconds: float) -> dict[str, float]:
         "miss_fraction": stats.miss_fraction,
         "mean_step_ms": stats.mean_step_s * 1e3,
         "max_step_ms": stats.max_step_s * 1e3,
+        "tick_distribution": ticks,
         "loadavg_before": load_before,
         "loadavg_after": loadavg(),
     }
@@ -184,6 +213,7 @@ def schedule_floor(robot: Sawyer, rate_hz: float, seconds: float) -> dict[str, d
             "ticks": schedule.ticks,
             "missed_deadlines": schedule.missed,
             "miss_fraction": schedule.miss_fraction,
+            "tick_distribution": distribution(schedule.record()),
         }
     return floors
 
@@ -277,6 +307,14 @@ def main() -> None:
             f"schedule with no work {100 * floors['no_work']['miss_fraction']:.2f} %, with the "
             f"bare step {100 * floors['bare_step']['miss_fraction']:.2f} %"
         )
+        for name, ticks in (
+            ("loop", loop["tick_distribution"]),
+            *((n, f["tick_distribution"]) for n, f in floors.items()),
+        ):
+            for part in ("work", "late", "work_of_missed", "late_of_missed"):
+                if ticks.get(part):
+                    values = " / ".join(f"{v:.3f}" for v in ticks[part].values())
+                    print(f"  {name} {part} p50/p90/p99/p99.9 ms: {values}")
     print(
         f"scene rebuild (obstacle toggle): p50 {rebuild['p50_ms']:.1f} ms, "
         f"max {rebuild['max_ms']:.1f} ms (20 toggles)"

@@ -174,3 +174,18 @@ def test_the_solver_follows_a_rate_change_with_its_per_step_bounds(robot: Sawyer
     assert fastest > 0.99  # the velocity limit was active, over 1 ms steps
     with pytest.raises(ParameterError, match="dt"):
         solver.set_time_step(0.0)
+
+
+def test_the_tick_record_tells_a_slow_step_from_a_late_start() -> None:
+    schedule = FixedRateSchedule(100.0)
+    assert schedule.wait()
+    time.sleep(0.03)  # three periods of work: misses, and the schedule restarts from now
+    assert schedule.finish()
+    assert schedule.wait()  # due at once after the restart
+    second = schedule.finish()  # no work
+    record = schedule.record()
+    assert record.missed.tolist() == [True, second]
+    assert record.work_s[0] >= 0.03
+    assert (record.late_s >= 0.0).all()
+    assert not schedule.finish(worked=False)  # not recorded
+    assert schedule.record().work_s.size == 2

@@ -21,7 +21,7 @@ from typing import NamedTuple
 from numpy.typing import ArrayLike
 
 from arc_editor.teleop.rates import check_rate
-from arc_editor.teleop.schedule import FixedRateSchedule, RateFallback
+from arc_editor.teleop.schedule import FixedRateSchedule, RateFallback, TickRecord
 from arc_editor.teleop.solver import StepResult, TeleopSolver, check_target
 
 logger = logging.getLogger(__name__)
@@ -77,6 +77,7 @@ class TeleopLoop:
         self._missed = 0
         self._max_step = 0.0
         self._total_step = 0.0
+        self._schedule: FixedRateSchedule | None = None
 
     # ------------------------------------------------------------------ inputs and outputs
 
@@ -101,6 +102,13 @@ class TeleopLoop:
         with self._lock:
             mean = self._total_step / self._steps if self._steps else 0.0
             return LoopStats(self._steps, self._missed, self._max_step, mean, self.rate_hz)
+
+    def tick_record(self) -> TickRecord | None:
+        """Lateness, work time and miss of the recent ticks at the current rate (``None``
+        before the loop first ran): whether misses come from slow steps or late starts."""
+        with self._lock:
+            schedule = self._schedule
+        return None if schedule is None else schedule.record()
 
     @property
     def running(self) -> bool:
@@ -131,6 +139,8 @@ class TeleopLoop:
 
     def _run(self) -> None:
         schedule = FixedRateSchedule(self.rate_hz)
+        with self._lock:
+            self._schedule = schedule
         window = (0, 0)  # ticks and misses at the start of the current window
         first = True
         while schedule.wait(self._stop):
@@ -165,12 +175,13 @@ class TeleopLoop:
             self.fallback_reason = reason
             self._steps = self._missed = 0
             self._max_step = self._total_step = 0.0
+            self._schedule = schedule = FixedRateSchedule(self.rate_hz)
         for callback in list(self.on_fallback):
             try:
                 callback(reason)
             except Exception:
                 logger.exception("teleop on_fallback callback failed")
-        return FixedRateSchedule(self.rate_hz)
+        return schedule
 
     def _tick(self, target: tuple[object, object], schedule: FixedRateSchedule) -> None:
         begin = time.perf_counter()
