@@ -189,3 +189,22 @@ def test_the_tick_record_tells_a_slow_step_from_a_late_start() -> None:
     assert (record.late_s >= 0.0).all()
     assert not schedule.finish(worked=False)  # not recorded
     assert schedule.record().work_s.size == 2
+
+
+def test_a_started_loop_freezes_the_heap_and_records_its_ticks() -> None:
+    import gc
+
+    gc.unfreeze()
+    solver = SlowSolver(step_s=0.03)  # three periods of 100 Hz: every tick misses
+    loop = TeleopLoop(solver, rate_hz=100.0)  # type: ignore[arg-type]
+    assert loop.tick_record() is None
+    loop.set_target(*POSE)
+    loop.start()
+    assert gc.get_freeze_count() > 0  # a full collection no longer walks the editor's heap
+    deadline = time.monotonic() + 30.0
+    while solver.steps < 3 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    loop.stop()
+    record = loop.tick_record()
+    assert record is not None and record.work_s.size == loop.stats.steps >= 3
+    assert record.missed.all() and (record.work_s >= 0.03).all()

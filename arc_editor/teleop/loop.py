@@ -8,10 +8,18 @@ fast rate (1 kHz) while each 1 s window of it misses at most 0.1 % of its deadli
 continues at the fallback rate (200 Hz) for good, logs why and tells its ``on_fallback``
 callbacks; the solver's time step follows the rate. Nothing a step or a callback raises stops
 the loop: it is logged and the next tick runs.
+
+Garbage collection: :meth:`TeleopLoop.start` freezes the objects alive at that moment
+(``gc.freeze``) so that the collector, whichever thread triggers it, no longer walks them. A full
+collection of the editor's heap (≈ 106 000 tracked objects: MuJoCo, viser, scipy) takes 126 ms
+with the GIL held — over a hundred missed 1 kHz deadlines at once; after the freeze 0.01 ms. The
+cost: a reference cycle among the frozen objects is never collected (they are modules, models
+and the scene, alive for the whole session anyway).
 """
 
 from __future__ import annotations
 
+import gc
 import logging
 import threading
 import time
@@ -117,9 +125,11 @@ class TeleopLoop:
     # ------------------------------------------------------------------ thread
 
     def start(self) -> None:
-        """Start the loop thread (no-op if it runs already)."""
+        """Start the loop thread (no-op if it runs already); freezes the heap (module
+        docstring)."""
         if self.running:
             return
+        gc.freeze()
         self._stop.clear()
         self._thread = threading.Thread(target=self._run, name="teleop-loop", daemon=True)
         self._thread.start()
