@@ -163,31 +163,26 @@ class ToolIK:
 def qp_objective(
     configuration: mink.Configuration, tasks: Sequence[mink.Task], damping: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """:math:`(H, c)` of the tasks, as ``mink.build_ik``: one :math:`W^T W` of the stacked
-    weighted residuals, the LM terms and ``damping`` on the diagonal, dense tasks added."""
+    """:math:`(H, c)` of the tasks, as ``mink.build_ik``: :math:`\\sum W_i^T W_i` of the weighted
+    residuals, the LM terms and ``damping`` on the diagonal, dense tasks added. Accumulated task
+    by task rather than stacked first (the same sum; 50 vs 75 µs for the frame and posture
+    tasks, the stacking was a third of it)."""
     nv = configuration.model.nv
-    weighted: list[NDArray[np.float64]] = []
-    errors: list[NDArray[np.float64]] = []
-    mu = 0.0
-    dense: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
+    hessian = np.zeros((nv, nv))
+    linear = np.zeros(nv)
+    diagonal = damping
     for task in tasks:
         residual = task.compute_qp_residual(configuration)
         if residual is None:
-            dense.append(task.compute_qp_objective(configuration))
+            h_task, c_task = task.compute_qp_objective(configuration)
+            hessian += h_task
+            linear += c_task
         else:
-            weighted.append(residual[0])
-            errors.append(residual[1])
-            mu += residual[2]
-    if weighted:
-        stacked = np.vstack(weighted)
-        hessian = stacked.T @ stacked
-        linear = -(np.concatenate(errors) @ stacked)
-    else:
-        hessian, linear = np.zeros((nv, nv)), np.zeros(nv)
-    hessian.flat[:: nv + 1] += damping + mu
-    for h_task, c_task in dense:
-        hessian += h_task
-        linear += c_task
+            weighted, error, mu = residual
+            hessian += weighted.T @ weighted
+            linear -= error @ weighted
+            diagonal += mu
+    hessian.flat[:: nv + 1] += diagonal
     return hessian, linear
 
 
