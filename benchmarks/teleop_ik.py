@@ -8,7 +8,9 @@ ConfigurationLimit, VelocityLimit, CollisionAvoidanceLimit (scene ``pouring``) a
 ConstraintLimits, stepping at ``--rate`` (default 1 kHz). Baseline **in the same run, interleaved
 step by step** (so load hits both alike): a FrameTask + ConfigurationLimit step on the same path
 (mink + daqp, nothing else). Reported per repeat and as the median over ``--repeats``: p50/p99
-of both and their ratio. Aim (issue #15): p99 ≤ 1 ms and ≤ 5× the bare step's p99.
+of both and their ratio. Aim (issue #15): p99 ≤ 1 ms and ≤ 5× the bare step's p99. Then the
+parts of the full step, each timed by itself along one more run of the path (medians): the
+constraint rows per constraint, the QP objective, inequalities, collision limit and solve.
 
 Then the loop: :class:`~arc_editor.teleop.TeleopLoop` at ``--rate`` (no fallback, to measure it)
 for ``--loop-seconds`` while this thread moves the tong along the circle at 60 Hz; reported: the
@@ -30,10 +32,13 @@ import argparse
 import statistics
 import time
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import mink
 import numpy as np
+import qpsolvers
 from _common import save, summary
 from scipy.spatial.transform import Rotation
 
@@ -41,11 +46,14 @@ from arc_editor.constraints import ConstraintSet
 from arc_editor.demogen import POURING_START_Q
 from arc_editor.paths import CONSTRAINTS_DIR
 from arc_editor.robot import Sawyer
+from arc_editor.robot.ik import qp_inequalities, qp_objective
 from arc_editor.robot.sawyer import TOOL_FRAME
 from arc_editor.scene import load_scene
 from arc_editor.teleop import FixedRateSchedule, TeleopLoop, TeleopSolver, solve_until
+from arc_editor.teleop.assist import ConstraintAssist, site_pose, terms_at, world_site_jacobian
 from arc_editor.teleop.schedule import TickRecord
 
+T = TypeVar("T")
 DT = 1 / 200
 """The soak's (and the warm-up's) time step; this benchmark steps at 1 / ``--rate``."""
 TONG_RATE_HZ = 60.0
@@ -158,6 +166,57 @@ def interleaved_steps(
     return solver, full, bare, statuses, errors, worst
 
 
+def step_parts(robot: Sawyer, steps: int, dt: float) -> dict[str, float]:
+    """Median time (ms) of each part of the full step, each timed by itself on the state the
+    step before left along the path: the tool pose and Jacobian, every constraint's rows and
+    all of them (what the assist evaluates once per step), the QP objective, the inequalities
+    (all; the collision limit alone), the QP solve, and the step itself. Where the time above
+    the bare step goes."""
+    solver, centre, quat, _ = pouring_setup(robot, dt)
+    assist = ConstraintAssist(solver.constraints)
+    times: dict[str, list[float]] = {}
+
+    def timed(name: str, run: Callable[..., T], *args: object, **kwargs: object) -> T:
+        begin = time.perf_counter()
+        out = run(*args, **kwargs)
+        times.setdefault(name, []).append(time.perf_counter() - begin)
+        return out
+
+    for i in range(steps):
+        timed("step", solver.step, *tong_pose(centre, quat, i * dt))
+        ik = solver.ik
+        configuration = ik.configuration
+        position, quaternion = timed("tool_pose", site_pose, configuration)
+        jacobian = timed("tool_jacobian", world_site_jacobian, configuration)
+        for c in solver.constraints:
+            timed(f"rows_{c.id}", c.ik_rows, position, quaternion, jacobian)
+        timed("constraint_rows_all", terms_at, configuration, assist.constraints)
+        assist.cache.at(configuration)  # the limits below read the rows from the cache
+        hessian, linear = timed("qp_objective", qp_objective, configuration, ik.tasks, ik.damping)
+        limits = [*ik.limits, *assist.limits]
+        lower, upper, rows, bounds = timed(
+            "qp_inequalities", qp_inequalities, configuration, limits, dt
+        )
+        if solver.collision_limit is not None:
+            timed(
+                "collision_limit", solver.collision_limit.compute_qp_inequalities, configuration, dt
+            )
+        timed(
+            "qp_solve",
+            qpsolvers.solve_qp,
+            hessian,
+            linear,
+            rows,
+            bounds,
+            None,
+            None,
+            lower,
+            upper,
+            solver="daqp",
+        )
+    return {name: float(np.median(values) * 1e3) for name, values in times.items()}
+
+
 def loop_run(robot: Sawyer, rate_hz: float, seconds: float) -> dict[str, float]:
     """The loop at ``rate_hz`` (no fallback) for ``seconds`` with the tong moving at 60 Hz."""
     solver, centre, quat, _ = pouring_setup(robot, 1.0 / rate_hz)
@@ -257,6 +316,8 @@ def main() -> None:
             f"{repeats[-1]['ratio_p50']:.1f}x p99 {repeats[-1]['ratio_p99']:.1f}x",
             flush=True,
         )
+    parts = step_parts(robot, args.steps, dt)
+    print("step parts (median ms):", {k: round(v, 3) for k, v in parts.items()})
     load_after_steps = loadavg()
 
     def median(key: str, sub: str | None = None) -> float:
@@ -337,6 +398,7 @@ def main() -> None:
             "constraints": sorted(worst),
             "medians": medians,
             "repeat_results": repeats,
+            "step_parts_median_ms": parts,
             "loop": loop,
             "scene_rebuild": rebuild,
             "statuses": dict(statuses),
