@@ -45,9 +45,16 @@ TOOL_ORIENTATION_COST = 0.5
 
 
 def tool_target(position: ArrayLike, quaternion_wxyz: ArrayLike) -> mink.SE3:
-    """The tool pose as mink's ``SE3`` (position (3,), quaternion (4,) w, x, y, z)."""
-    return mink.SE3.from_rotation_and_translation(
-        mink.SO3(np.asarray(quaternion_wxyz, dtype=float)), np.asarray(position, dtype=float)
+    """The tool pose as mink's ``SE3`` (position (3,), quaternion (4,) w, x, y, z), built from
+    its parameters at once (what ``SE3.from_rotation_and_translation`` stores; 3 vs 12 µs, at
+    every IK step)."""
+    return mink.SE3(
+        np.concatenate(
+            (
+                np.asarray(quaternion_wxyz, dtype=float).reshape(4),
+                np.asarray(position, dtype=float).reshape(3),
+            )
+        )
     )
 
 
