@@ -1,7 +1,7 @@
 """The teleop step's shortcuts give what the long way gives: the QP with box bounds is mink's,
-the broadphase finds every penetration, the term cache serves only the configuration it was
-computed at, a step evaluates the assist terms once and its orientation error is the geodesic
-angle."""
+DAQP called directly is qpsolvers' DAQP, the broadphase finds every penetration, the term cache
+serves only the configuration it was computed at, a step evaluates the assist terms once and its
+orientation error is the geodesic angle."""
 
 from __future__ import annotations
 
@@ -9,12 +9,14 @@ import mink
 import mujoco
 import numpy as np
 import pytest
+import qpsolvers
 
 from arc_editor.constraints import ConstraintSet, HeightConstraint
 from arc_editor.demogen import POURING_START_Q
 from arc_editor.geometry import normalize, quaternion_angle
 from arc_editor.paths import CONSTRAINTS_DIR
 from arc_editor.robot import Sawyer
+from arc_editor.robot.ik import solve_daqp
 from arc_editor.scene import load_scene
 from arc_editor.teleop.assist import ConstraintAssist, term_jacobians
 from arc_editor.teleop.solver import TeleopSolver, orientation_angle
@@ -56,6 +58,32 @@ def test_the_qp_with_box_bounds_is_minks(pouring_solver: TeleopSolver) -> None:
         solved += 1
     assert solved >= 10
     solver.reset(POURING_START_Q)
+
+
+def test_daqp_called_directly_is_qpsolvers_daqp() -> None:
+    rng = np.random.default_rng(11)
+    outcomes = set()
+    for trial in range(40):
+        factor = rng.normal(size=(9, 7))
+        hessian, linear = factor.T @ factor + 1e-6 * np.eye(7), rng.normal(size=7)
+        rows, bounds = rng.normal(size=(5, 7)), rng.normal(size=5) * (trial % 3)  # some infeasible
+        lower, upper = -rng.uniform(0.1, 1, 7), rng.uniform(0.1, 1, 7)
+        upper[0] = np.inf  # as the joint and velocity boxes leave a free joint
+        for g, h, lb, ub in (
+            (rows, bounds, lower, upper),
+            (None, None, lower, upper),
+            (rows, bounds, None, None),
+            (None, None, None, None),
+        ):
+            expected = qpsolvers.solve_qp(hessian, linear, g, h, lb=lb, ub=ub, solver="daqp")
+            found = solve_daqp(hessian, linear, g, h, lb, ub)
+            outcomes.add(expected is None)
+            if expected is None:
+                assert found is None
+            else:
+                assert found is not None
+                np.testing.assert_array_equal(found, expected)
+    assert outcomes == {True, False}  # solved and infeasible QPs both met
 
 
 def test_the_broadphase_finds_every_penetrated_obstacle() -> None:

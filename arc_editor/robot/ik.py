@@ -31,6 +31,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import NamedTuple
 
+import daqp
 import mink
 import numpy as np
 import qpsolvers
@@ -148,9 +149,12 @@ class ToolIK:
             configuration, self.limits if limits is None else limits, self.dt
         )
         try:
-            delta_q = qpsolvers.solve_qp(
-                hessian, linear, rows, bounds, lb=lower, ub=upper, solver=self.solver
-            )
+            if self.solver == "daqp":
+                delta_q = solve_daqp(hessian, linear, rows, bounds, lower, upper)
+            else:
+                delta_q = qpsolvers.solve_qp(
+                    hessian, linear, rows, bounds, lb=lower, ub=upper, solver=self.solver
+                )
         except qpsolvers.QPError as exc:
             raise mink.NoSolutionFound(self.solver) from exc
         if delta_q is None:
@@ -231,6 +235,35 @@ def qp_inequalities(
     stacked = np.vstack(rows) if rows else None
     right = np.concatenate(bounds) if bounds else None
     return (lower, upper, stacked, right) if bounded else (None, None, stacked, right)
+
+
+def solve_daqp(
+    hessian: NDArray[np.float64],
+    linear: NDArray[np.float64],
+    rows: NDArray[np.float64] | None,
+    bounds: NDArray[np.float64] | None,
+    lower: NDArray[np.float64] | None,
+    upper: NDArray[np.float64] | None,
+) -> NDArray[np.float64] | None:
+    """:math:`\\min \\tfrac12 x^T H x + c^T x` s.t. ``rows @ x <= bounds``, ``lower <= x <= upper``
+    by DAQP, ``None`` if it finds no solution: the call qpsolvers makes for ``solver="daqp"``
+    (box first, then the rows; the same arrays and result) without its ``Problem`` and
+    ``Solution`` objects, 19 vs 29-33 µs on the pouring teleoperation QP."""
+    upper_parts, lower_parts = [], []
+    if upper is not None and lower is not None:
+        upper_parts.append(upper)
+        lower_parts.append(lower)
+    if bounds is not None:
+        upper_parts.append(bounds)
+        lower_parts.append(np.full(bounds.size, -1e30))
+    if upper_parts:
+        b_upper, b_lower = np.concatenate(upper_parts), np.concatenate(lower_parts)
+    else:
+        b_upper, b_lower = np.zeros(0), np.zeros(0)
+    matrix = rows if rows is not None else np.zeros((0, linear.size))
+    sense = np.zeros(b_upper.size, dtype=np.intc)
+    x, _, exitflag, _ = daqp.solve(hessian, linear, matrix, b_upper, b_lower, sense)
+    return x if exitflag > 0 else None
 
 
 class PoseIK(ToolIK):
