@@ -10,7 +10,8 @@ near a reference configuration, the limits, and one quadratic program per call,
         + c_P^2 \lVert v\,\Delta t + (q - q_P) \rVert^2 + \lambda \lVert v\,\Delta t \rVert^2
     \quad \text{s.t. the limits},
 
-assembled here and solved by qpsolvers (:math:`W_F`: position cost 1, orientation cost 0.5).
+assembled here and solved by DAQP, called directly (:func:`solve_daqp`; qpsolvers for any other
+backend) (:math:`W_F`: position cost 1, orientation cost 0.5).
 The QP is mink's (``mink.build_ik``) but for its joint and velocity limits: on a model of hinge
 and slide joints (``nq == nv``) ``ConfigurationLimit`` and ``VelocityLimit`` are the box
 :math:`\max(\gamma (q_{min} - q), -\dot q_{max} \Delta t) \le \Delta q \le
