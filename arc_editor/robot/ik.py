@@ -48,8 +48,8 @@ TOOL_ORIENTATION_COST = 0.5
 
 def tool_target(position: ArrayLike, quaternion_wxyz: ArrayLike) -> mink.SE3:
     """The tool pose as mink's ``SE3`` (position (3,), quaternion (4,) w, x, y, z), built from
-    its parameters at once (what ``SE3.from_rotation_and_translation`` stores; 3 vs 12 µs, at
-    every IK step)."""
+    its parameters at once (what ``SE3.from_rotation_and_translation`` stores; 9.5 vs 12 µs
+    interleaved A/B, load 3.8, at every IK step)."""
     return mink.SE3(
         np.concatenate(
             (
@@ -177,8 +177,8 @@ def qp_objective(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """:math:`(H, c)` of the tasks, as ``mink.build_ik``: :math:`\\sum W_i^T W_i` of the weighted
     residuals, the LM terms and ``damping`` on the diagonal, dense tasks added. Accumulated task
-    by task rather than stacked first (the same sum; 50 vs 75 µs for the frame and posture
-    tasks, the stacking was a third of it)."""
+    by task rather than stacked first: the same sum without the stacking copies (70 vs 72 µs,
+    interleaved A/B along the pouring teleop path, load 3.8)."""
     nv = configuration.model.nv
     hessian = np.zeros((nv, nv))
     linear = np.zeros(nv)
@@ -249,7 +249,8 @@ def solve_daqp(
     """:math:`\\min \\tfrac12 x^T H x + c^T x` s.t. ``rows @ x <= bounds``, ``lower <= x <= upper``
     by DAQP, ``None`` if it finds no solution: the call qpsolvers makes for ``solver="daqp"``
     (box first, then the rows; the same arrays and result) without its ``Problem`` and
-    ``Solution`` objects, 19 vs 29-33 µs on the pouring teleoperation QP."""
+    ``Solution`` objects: 30 vs 66-73 µs on the pouring teleoperation QP (interleaved A/B along
+    its path, load 3.8)."""
     upper_parts, lower_parts = [], []
     if upper is not None and lower is not None:
         upper_parts.append(upper)

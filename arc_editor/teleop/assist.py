@@ -352,7 +352,7 @@ class ConstraintAssist:
                 for terms, held in zip(at, held_before, strict=True)
             ]
             if not any(mask.any() for mask in masks):
-                return  # most steps: nothing to correct, no stacking (20 → 6 µs)
+                return  # most steps: nothing to correct, no stacking (38 → 30 µs, load 3.8)
             jacobian = np.vstack([t.jacobian[m, :dof] for t, m in zip(at, masks, strict=True)])
             residual = np.concatenate(
                 [t.value[m] + ASSIST_MARGIN for t, m in zip(at, masks, strict=True)]
