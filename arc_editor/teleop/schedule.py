@@ -17,7 +17,8 @@ assist's constraints are toggled on later, an obstacle is switched on, another p
 Waking: the schedule sleeps until :data:`SPIN_S` before the tick and spins the rest. A sleep
 alone wakes late (measured on 2 loaded cores, 1 kHz pouring loop: 0.17 ms median, 0.8 ms p90)
 and on a core gone cold; with the spin the median is 0 and the step itself ran faster
-(1.04 → 0.75 ms median in the loop), missed deadlines 70 % → 32 % at load 1.8. The spin holds
+(1.04 → 0.75 ms median in the loop), missed deadlines 70 % → 32 % at load 1.8 (two more
+alternating pairs at load 3.8-4.8: 90 → 75 %, 96 → 35 %; noisy, always lower). The spin holds
 the GIL for at most :data:`SPIN_S` per tick. Each tick's lateness (start after its due time) and
 work time are kept for the last :data:`RECORD_TICKS` ticks (:meth:`FixedRateSchedule.record`),
 so a reader can tell misses of slow steps from misses of late starts.
