@@ -10,7 +10,8 @@ near a reference configuration, the limits, and one quadratic program per call,
         + c_P^2 \lVert v\,\Delta t + (q - q_P) \rVert^2 + \lambda \lVert v\,\Delta t \rVert^2
     \quad \text{s.t. the limits},
 
-assembled here and solved by qpsolvers (:math:`W_F`: position cost 1, orientation cost 0.5).
+assembled here and solved by DAQP, called directly (:func:`solve_daqp`; qpsolvers for any other
+backend) (:math:`W_F`: position cost 1, orientation cost 0.5).
 The QP is mink's (``mink.build_ik``) but for its joint and velocity limits: on a model of hinge
 and slide joints (``nq == nv``) ``ConfigurationLimit`` and ``VelocityLimit`` are the box
 :math:`\max(\gamma (q_{min} - q), -\dot q_{max} \Delta t) \le \Delta q \le
@@ -31,6 +32,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import NamedTuple
 
+import daqp
 import mink
 import numpy as np
 import qpsolvers
@@ -45,9 +47,16 @@ TOOL_ORIENTATION_COST = 0.5
 
 
 def tool_target(position: ArrayLike, quaternion_wxyz: ArrayLike) -> mink.SE3:
-    """The tool pose as mink's ``SE3`` (position (3,), quaternion (4,) w, x, y, z)."""
-    return mink.SE3.from_rotation_and_translation(
-        mink.SO3(np.asarray(quaternion_wxyz, dtype=float)), np.asarray(position, dtype=float)
+    """The tool pose as mink's ``SE3`` (position (3,), quaternion (4,) w, x, y, z), built from
+    its parameters at once (what ``SE3.from_rotation_and_translation`` stores; 9.5 vs 12 µs
+    interleaved A/B, load 3.8, at every IK step)."""
+    return mink.SE3(
+        np.concatenate(
+            (
+                np.asarray(quaternion_wxyz, dtype=float).reshape(4),
+                np.asarray(position, dtype=float).reshape(3),
+            )
+        )
     )
 
 
@@ -141,9 +150,12 @@ class ToolIK:
             configuration, self.limits if limits is None else limits, self.dt
         )
         try:
-            delta_q = qpsolvers.solve_qp(
-                hessian, linear, rows, bounds, lb=lower, ub=upper, solver=self.solver
-            )
+            if self.solver == "daqp":
+                delta_q = solve_daqp(hessian, linear, rows, bounds, lower, upper)
+            else:
+                delta_q = qpsolvers.solve_qp(
+                    hessian, linear, rows, bounds, lb=lower, ub=upper, solver=self.solver
+                )
         except qpsolvers.QPError as exc:
             raise mink.NoSolutionFound(self.solver) from exc
         if delta_q is None:
@@ -163,31 +175,26 @@ class ToolIK:
 def qp_objective(
     configuration: mink.Configuration, tasks: Sequence[mink.Task], damping: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """:math:`(H, c)` of the tasks, as ``mink.build_ik``: one :math:`W^T W` of the stacked
-    weighted residuals, the LM terms and ``damping`` on the diagonal, dense tasks added."""
+    """:math:`(H, c)` of the tasks, as ``mink.build_ik``: :math:`\\sum W_i^T W_i` of the weighted
+    residuals, the LM terms and ``damping`` on the diagonal, dense tasks added. Accumulated task
+    by task rather than stacked first: the same sum without the stacking copies (70 vs 72 µs,
+    interleaved A/B along the pouring teleop path, load 3.8)."""
     nv = configuration.model.nv
-    weighted: list[NDArray[np.float64]] = []
-    errors: list[NDArray[np.float64]] = []
-    mu = 0.0
-    dense: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
+    hessian = np.zeros((nv, nv))
+    linear = np.zeros(nv)
+    diagonal = damping
     for task in tasks:
         residual = task.compute_qp_residual(configuration)
         if residual is None:
-            dense.append(task.compute_qp_objective(configuration))
+            h_task, c_task = task.compute_qp_objective(configuration)
+            hessian += h_task
+            linear += c_task
         else:
-            weighted.append(residual[0])
-            errors.append(residual[1])
-            mu += residual[2]
-    if weighted:
-        stacked = np.vstack(weighted)
-        hessian = stacked.T @ stacked
-        linear = -(np.concatenate(errors) @ stacked)
-    else:
-        hessian, linear = np.zeros((nv, nv)), np.zeros(nv)
-    hessian.flat[:: nv + 1] += damping + mu
-    for h_task, c_task in dense:
-        hessian += h_task
-        linear += c_task
+            weighted, error, mu = residual
+            hessian += weighted.T @ weighted
+            linear -= error @ weighted
+            diagonal += mu
+    hessian.flat[:: nv + 1] += diagonal
     return hessian, linear
 
 
@@ -229,6 +236,36 @@ def qp_inequalities(
     stacked = np.vstack(rows) if rows else None
     right = np.concatenate(bounds) if bounds else None
     return (lower, upper, stacked, right) if bounded else (None, None, stacked, right)
+
+
+def solve_daqp(
+    hessian: NDArray[np.float64],
+    linear: NDArray[np.float64],
+    rows: NDArray[np.float64] | None,
+    bounds: NDArray[np.float64] | None,
+    lower: NDArray[np.float64] | None,
+    upper: NDArray[np.float64] | None,
+) -> NDArray[np.float64] | None:
+    """:math:`\\min \\tfrac12 x^T H x + c^T x` s.t. ``rows @ x <= bounds``, ``lower <= x <= upper``
+    by DAQP, ``None`` if it finds no solution: the call qpsolvers makes for ``solver="daqp"``
+    (box first, then the rows; the same arrays and result) without its ``Problem`` and
+    ``Solution`` objects: 30 vs 66-73 µs on the pouring teleoperation QP (interleaved A/B along
+    its path, load 3.8)."""
+    upper_parts, lower_parts = [], []
+    if upper is not None and lower is not None:
+        upper_parts.append(upper)
+        lower_parts.append(lower)
+    if bounds is not None:
+        upper_parts.append(bounds)
+        lower_parts.append(np.full(bounds.size, -1e30))
+    if upper_parts:
+        b_upper, b_lower = np.concatenate(upper_parts), np.concatenate(lower_parts)
+    else:
+        b_upper, b_lower = np.zeros(0), np.zeros(0)
+    matrix = rows if rows is not None else np.zeros((0, linear.size))
+    sense = np.zeros(b_upper.size, dtype=np.intc)
+    x, _, exitflag, _ = daqp.solve(hessian, linear, matrix, b_upper, b_lower, sense)
+    return x if exitflag > 0 else None
 
 
 class PoseIK(ToolIK):

@@ -8,10 +8,18 @@ fast rate (1 kHz) while each 1 s window of it misses at most 0.1 % of its deadli
 continues at the fallback rate (200 Hz) for good, logs why and tells its ``on_fallback``
 callbacks; the solver's time step follows the rate. Nothing a step or a callback raises stops
 the loop: it is logged and the next tick runs.
+
+Garbage collection: :meth:`TeleopLoop.start` freezes the objects alive at that moment
+(``gc.freeze``) so that the collector, whichever thread triggers it, no longer walks them. A full
+collection of the editor's heap (≈ 106 000 tracked objects: MuJoCo, viser, scipy) takes 126 ms
+with the GIL held — over a hundred missed 1 kHz deadlines at once; after the freeze 0.01 ms. The
+cost: a reference cycle among the frozen objects is never collected (they are modules, models
+and the scene, alive for the whole session anyway).
 """
 
 from __future__ import annotations
 
+import gc
 import logging
 import threading
 import time
@@ -21,7 +29,7 @@ from typing import NamedTuple
 from numpy.typing import ArrayLike
 
 from arc_editor.teleop.rates import check_rate
-from arc_editor.teleop.schedule import FixedRateSchedule, RateFallback
+from arc_editor.teleop.schedule import FixedRateSchedule, RateFallback, TickRecord
 from arc_editor.teleop.solver import StepResult, TeleopSolver, check_target
 
 logger = logging.getLogger(__name__)
@@ -77,6 +85,7 @@ class TeleopLoop:
         self._missed = 0
         self._max_step = 0.0
         self._total_step = 0.0
+        self._schedule: FixedRateSchedule | None = None
 
     # ------------------------------------------------------------------ inputs and outputs
 
@@ -102,6 +111,13 @@ class TeleopLoop:
             mean = self._total_step / self._steps if self._steps else 0.0
             return LoopStats(self._steps, self._missed, self._max_step, mean, self.rate_hz)
 
+    def tick_record(self) -> TickRecord | None:
+        """Lateness, work time and miss of the recent ticks at the current rate (``None``
+        before the loop first ran): whether misses come from slow steps or late starts."""
+        with self._lock:
+            schedule = self._schedule
+        return None if schedule is None else schedule.record()
+
     @property
     def running(self) -> bool:
         return self._thread is not None and self._thread.is_alive()
@@ -109,9 +125,11 @@ class TeleopLoop:
     # ------------------------------------------------------------------ thread
 
     def start(self) -> None:
-        """Start the loop thread (no-op if it runs already)."""
+        """Start the loop thread (no-op if it runs already); freezes the heap (module
+        docstring)."""
         if self.running:
             return
+        gc.freeze()
         self._stop.clear()
         self._thread = threading.Thread(target=self._run, name="teleop-loop", daemon=True)
         self._thread.start()
@@ -131,6 +149,8 @@ class TeleopLoop:
 
     def _run(self) -> None:
         schedule = FixedRateSchedule(self.rate_hz)
+        with self._lock:
+            self._schedule = schedule
         window = (0, 0)  # ticks and misses at the start of the current window
         first = True
         while schedule.wait(self._stop):
@@ -165,12 +185,13 @@ class TeleopLoop:
             self.fallback_reason = reason
             self._steps = self._missed = 0
             self._max_step = self._total_step = 0.0
+            self._schedule = schedule = FixedRateSchedule(self.rate_hz)
         for callback in list(self.on_fallback):
             try:
                 callback(reason)
             except Exception:
                 logger.exception("teleop on_fallback callback failed")
-        return FixedRateSchedule(self.rate_hz)
+        return schedule
 
     def _tick(self, target: tuple[object, object], schedule: FixedRateSchedule) -> None:
         begin = time.perf_counter()
