@@ -131,11 +131,14 @@ class Sawyer:
         data = self._data
         data.qpos[: self.dof] = q
         mujoco.mj_kinematics(self.model, data)
+        return self._site_jacobian(data)
+
+    def _site_jacobian(self, data: mujoco.MjData) -> NDArray[np.float64]:
+        """The (6, 7) world Jacobian of ``right_hand`` in ``data`` after ``mj_kinematics``."""
         mujoco.mj_comPos(self.model, data)
-        jac_pos = np.zeros((3, self.model.nv))
-        jac_rot = np.zeros((3, self.model.nv))
-        mujoco.mj_jacSite(self.model, data, jac_pos, jac_rot, self._tool_site)
-        return np.vstack([jac_pos, jac_rot])[:, : self.dof]
+        jacobian = np.zeros((6, self.model.nv))
+        mujoco.mj_jacSite(self.model, data, jacobian[:3], jacobian[3:], self._tool_site)
+        return jacobian[:, : self.dof]
 
     def fk_pose_jacobian(
         self, q: ArrayLike
@@ -150,10 +153,7 @@ class Sawyer:
         mujoco.mj_kinematics(self.model, data)
         position = data.site_xpos[self._tool_site].copy()
         quaternion = matrix_to_quat(data.site_xmat[self._tool_site].reshape(3, 3))
-        mujoco.mj_comPos(self.model, data)
-        jacobian = np.zeros((6, self.model.nv))
-        mujoco.mj_jacSite(self.model, data, jacobian[:3], jacobian[3:], self._tool_site)
-        return position, quaternion, jacobian[:, : self.dof]
+        return position, quaternion, self._site_jacobian(data)
 
     @cached_property
     def urdf(self) -> yourdfpy.URDF:
